@@ -1,0 +1,37 @@
+"""``shearstudy run [SCENE.toml] [--out DIR] [--np N] [--threads N] [--json]``."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+
+def register(sub) -> None:
+    p = sub.add_parser("run", help="run a scene in LAMMPS (default: the embedded quick scene)",
+                       description="Run a scene: write a run folder with scene, deck, LAMMPS log, "
+                                   "time series, profiles and summary.")
+    p.add_argument("scene", nargs="?", help="scene TOML file (default: the embedded quick scene)")
+    p.add_argument("--out", help="run folder (default: runs/<scene>-<timestamp>)")
+    p.add_argument("--np", type=int, default=1, help="MPI ranks, through the environment's mpiexec (default 1)")
+    p.add_argument("--threads", type=int, default=1, help="OpenMP threads (OPENMP package styles, default 1)")
+    p.add_argument("--force", action="store_true", help="overwrite a finished run folder")
+    p.add_argument("--json", action="store_true", help="print one JSON object when done")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from .. import scene as scene_mod
+    from ..run import SUMMARY_KEYS, run_scene
+
+    scene = scene_mod.load(args.scene)
+    summary = run_scene(scene, args.out, np=args.np, threads=args.threads, force=args.force,
+                        progress=not args.no_progress, command=["shearstudy"] + sys.argv[1:])
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        width = max(map(len, SUMMARY_KEYS))
+        for k in SUMMARY_KEYS:
+            v = summary[k]
+            print(f"{k:<{width}}  {v:.6g}" if isinstance(v, float) else f"{k:<{width}}  {v}")
+    return 0

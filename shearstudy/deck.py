@@ -1,0 +1,190 @@
+"""Scene -> LAMMPS input deck.
+
+The deck is plain LAMMPS text with comments citing the paper (Saitoh &
+Hayakawa 2007).  It holds only the blocks the scene needs: no rotation
+integration when tangential forces are off, no contact computes unless
+contacts are measured, no dump unless one is asked for.
+
+Everything runs in ``units lj`` with σ = m = U₀ = 1 (see ``scene.py``).
+The contact law of Eqs. (3)–(4),
+    F_n = m k_n Δ − m η_n v_n,   h_t = −m k_t w_t − m η_t c_t,
+maps onto ``pair_style gran/hooke/history Kn Kt γn γt μ 1``, whose force is
+    F_n = K_n δ − m_eff γ_n v_n,  F_t = −(K_t ξ + m_eff γ_t v_t)  (capped at μ|F_n|),
+with m_eff = m_i m_j/(m_i + m_j) = m/2 for two disks of mass m (wall disks
+are given the mobile mass and moved, not frozen, so every pair has m_eff =
+m/2).  Hence K_n = m k_n, K_t = m k_t, γ_n = 2η_n, γ_t = 2η_t (notes §6).
+
+The Python driver (``worker.py``) executes :attr:`Deck.setup` and then
+drives ``run`` in chunks; the written file ends with the equivalent single
+``run`` so it also runs standalone under ``lmp -in``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import __version__
+from .scene import Scene
+
+MOBILE, WALL = 1, 2  # atom types
+
+
+@dataclass(frozen=True)
+class LammpsContact:
+    """gran/hooke(/history) parameters for a scene (LAMMPS units)."""
+
+    Kn: float
+    Kt: float
+    gamma_n: float
+    gamma_t: float
+    mu: float
+    history: bool
+
+    @property
+    def pair_style(self) -> str:
+        if self.history:
+            return (f"pair_style      gran/hooke/history {self.Kn:.10g} {self.Kt:.10g} "
+                    f"{self.gamma_n:.10g} {self.gamma_t:.10g} {self.mu:.10g} 1")
+        # no tangential interaction: gran/hooke with zero tangential damping and friction
+        return f"pair_style      gran/hooke {self.Kn:.10g} 0 {self.gamma_n:.10g} 0 0 0"
+
+
+def lammps_contact(scene: Scene) -> LammpsContact:
+    """Eqs. (3)–(4) -> LAMMPS parameters through m_eff = m/2 (see module docstring)."""
+    c, m = scene.contact, scene.particles.mass
+    return LammpsContact(Kn=m * c.kn, Kt=m * c.kt, gamma_n=2 * scene.eta_n, gamma_t=2 * c.eta_t,
+                         mu=c.mu, history=c.tangential)
+
+
+@dataclass(frozen=True)
+class Deck:
+    """A generated deck: ``setup`` (everything before the run) and the run length in steps."""
+
+    scene: Scene
+    setup: str
+    n_steps: int
+
+    @property
+    def text(self) -> str:
+        return (self.setup +
+                "\n# ---- run: shearstudy drives this in chunks of measure.sample_every steps ----\n"
+                f"run             {self.n_steps}\n")
+
+    def write(self, path: str | Path) -> Path:
+        path = Path(path)
+        path.write_text(self.text)
+        return path
+
+
+def y_bounds(scene: Scene) -> tuple[float, float]:
+    """Box bounds along y (LAMMPS units): one wall-disk diameter beyond the wall-disk centres."""
+    ybox = scene.wall_y + scene.walls.diameter
+    return -ybox, ybox
+
+
+def _f(x: float) -> str:
+    return f"{x:.10g}"
+
+
+def shear_deck(scene: Scene, dump_path: str = "dump.lammpstrj") -> Deck:
+    """The plane-shear deck of Sec. II B for ``scene``."""
+    s, p, w, c = scene, scene.particles, scene.walls, scene.contact
+    L, H = s.length, s.box.height
+    yw = s.wall_y
+    ylo, yhi = y_bounds(s)
+    inner = H / 2 - p.diameter / 2  # mobile centres start inside the wall crests
+    v_wall = w.U / 2
+    law = lammps_contact(s)
+    T0 = s.initial.theta * w.U**2 / 8  # θ = 8T/U² (Eq. 19); LAMMPS 2D temperature = ½⟨|c|²⟩ m = T
+    S = s.measure.sample_every
+    rows = [
+        f"# shearstudy {__version__} deck for scene '{s.name}' (generated: edit the scene, not this file)",
+        "# Saitoh & Hayakawa, PRE 75, 021302 (2007): 2D disks sheared between bumpy walls at +-U/2.",
+        f"# units lj, sigma = m = U0 = 1; one scene time unit 2 sigma/U = {_f(s.time_unit)} LAMMPS time units",
+        f"# N = {p.n}, Delta = {_f(H)}, nubar = {_f(s.box.nubar)}, L = N pi d^2/4/(nubar Delta) = {_f(L)}",
+        "",
+        "units           lj",
+        "dimension       2",
+        "atom_style      sphere",
+        "atom_modify     map array          # the sampler gathers atoms by ID",
+        "boundary        p f p              # periodic in x (Sec. II B), walls in y",
+        "comm_modify     vel yes            # granular pair styles need ghost velocities",
+        "",
+        f"region          box block 0 {_f(L)} {_f(ylo)} {_f(yhi)} -0.5 0.5 units box",
+        "create_box      2 box",
+        "",
+        f"# bumpy walls (Sec. II B): {s.n_wall} disks of diameter {_f(w.diameter)} per wall, spacing "
+        f"{_f(s.wall_spacing)}, centres at y = +-{_f(yw)} so the crests are at +-Delta/2",
+        # lattice constant 1 (scale 1/spacing in lj reduced density), rows one unit apart in y
+        f"lattice         custom {_f(1 / s.wall_spacing)} a1 {_f(s.wall_spacing)} 0 0 a2 0 1 0 a3 0 0 1 "
+        f"basis 0 0 0 origin 0.5 {_f(yw % 1.0)} 0",
+        f"region          wtop block INF INF {_f(yw - 0.25)} {_f(yw + 0.25)} INF INF units box",
+        f"region          wbot block INF INF {_f(-yw - 0.25)} {_f(-yw + 0.25)} INF INF units box",
+        f"create_atoms    {WALL} region wtop",
+        f"lattice         custom {_f(1 / s.wall_spacing)} a1 {_f(s.wall_spacing)} 0 0 a2 0 1 0 a3 0 0 1 "
+        f"basis 0 0 0 origin 0.5 {_f((-yw) % 1.0)} 0",
+        f"create_atoms    {WALL} region wbot",
+        "",
+        "# mobile disks at random non-overlapping positions (Sec. II C)",
+        f"region          inner block 0 {_f(L)} {_f(-inner)} {_f(inner)} -0.5 0.5 units box",
+        f"create_atoms    {MOBILE} random {p.n} {s.time.seed} inner overlap {_f(p.diameter)} maxtry 1000",
+        "",
+        f"set             type {MOBILE} diameter {_f(p.diameter)}",
+        f"set             type {MOBILE} mass {_f(p.mass)}   # explicit: set density would give sphere masses",
+        f"set             type {WALL} diameter {_f(w.diameter)}",
+        f"set             type {WALL} mass {_f(p.mass)}   # wall disks as heavy as mobile ones: m_eff = m/2 for every pair",
+        f"group           mobile type {MOBILE}",
+        "group           wtop region wtop",
+        "group           wbot region wbot",
+        "",
+        "# contact law, Eqs. (3)-(4): K = m k, gamma = 2 eta because LAMMPS damps with m_eff = m/2",
+        law.pair_style,
+        "pair_coeff      * *",
+        "neighbor        0.2 bin",
+        f"neigh_modify    delay 0 every 1 check yes exclude type {WALL} {WALL}   # wall-wall pairs never interact",
+        f"timestep        {_f(s.dt_lammps)}   # = {_f(s.time.dt)} (2 sigma/U)",
+        "",
+        f"# Maxwellian initial velocities at theta = {_f(s.initial.theta)} (T = theta U^2/8), no net momentum",
+        f"velocity        mobile create {_f(T0)} {s.time.seed} dist gaussian mom yes rot no loop geom",
+        f"velocity        wtop set {_f(v_wall)} 0 0",
+        f"velocity        wbot set {_f(-v_wall)} 0 0",
+        "",
+    ]
+    if c.tangential:
+        rows.append("fix             integrate mobile nve/sphere disc   # rotation with I = m sigma^2/8 (Eq. 6)")
+    else:
+        rows.append("fix             integrate mobile nve               # no tangential force: no rotation")
+    if w.dynamics == "constant":
+        rows += [f"fix             movetop wtop move linear {_f(v_wall)} 0 0   # walls at +-U/2",
+                 f"fix             movebot wbot move linear {_f(-v_wall)} 0 0"]
+    else:
+        rows += ["# Eq. (8) walls: the driver integrates M_w dc/dt = -m gamma_w (c - U/2) + F_ex between chunks",
+                 f"variable        vtop internal {_f(v_wall)}",
+                 f"variable        vbot internal {_f(-v_wall)}",
+                 "fix             movetop wtop move variable NULL NULL NULL v_vtop NULL NULL",
+                 "fix             movebot wbot move variable NULL NULL NULL v_vbot NULL NULL"]
+    if s.measure.wall_forces or w.dynamics == "eq8":
+        rows += ["",
+                 f"# forces on the walls, averaged over every step between samples ({S} steps)",
+                 "compute         ftop wtop reduce sum fx fy",
+                 "compute         fbot wbot reduce sum fx fy",
+                 f"fix             wallforce all ave/time 1 {S} {S} c_ftop[1] c_ftop[2] c_fbot[1] c_fbot[2]"]
+    if s.measure.contacts:
+        rows += ["",
+                 "# contacts among mobile disks (Sec. V: fraction in contact, multibody)",
+                 "compute         ncontact mobile contact/atom mobile",
+                 "variable        incontact atom c_ncontact>0",
+                 "variable        multibody atom c_ncontact>1",
+                 "compute         contacts mobile reduce sum v_incontact v_multibody c_ncontact"]
+    if s.measure.dump_every:
+        rows += ["",
+                 f"dump            frames mobile custom {s.measure.dump_every} {dump_path} id type x y z vx vy vz",
+                 "dump_modify     frames sort id"]
+    rows += ["",
+             "thermo_style    custom step atoms",
+             "thermo_modify   lost error   # a disk leaving the box stops the run",
+             f"thermo          {max(s.n_steps // 10, S)}",
+             "fix             2d all enforce2d   # last fix: zero z motion and in-plane spin axes",
+             ""]
+    return Deck(scene=s, setup="\n".join(rows), n_steps=s.n_steps)

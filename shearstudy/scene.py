@@ -1,0 +1,414 @@
+"""Scenes: what to simulate, read from TOML, validated and converted to LAMMPS units in one place.
+
+A scene is a TOML file with the sections below; every key, its default, its
+allowed range and its unit is declared once, in the section dataclasses, and
+validation, documentation (``shearstudy check --keys``) and dotted-key
+overrides (``walls.spacing = 1.5``) all read that declaration.
+
+Units of the scene file
+-----------------------
+The paper's (Saitoh & Hayakawa 2007, Eq. 19): lengths in σ (the diameter of a
+mobile disk), masses in m, times in 2σ/U, temperatures in U²/8.  The contact
+constants k_n, k_t, η_n, η_t of Eqs. (3)–(4) are in units of U₀/σ (η) and
+(U₀/σ)² (k), with U₀ = 1 the LAMMPS velocity unit; they equal the paper's
+(U/σ)² and U/σ units when ``walls.U = 1`` (the default).  LAMMPS runs in
+``units lj`` with σ = m = U₀ = 1, so its time unit is σ/U₀ and a scene time
+t (units 2σ/U) is 2t/U LAMMPS time units.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from importlib import resources
+from pathlib import Path
+
+from .errors import SceneError
+
+REQUIRED = object()  # sentinel default: the key must be given
+
+#: densest mean area fraction the random sequential placement of LAMMPS
+#: ``create_atoms random ... overlap`` reliably reaches in a channel
+#: (random sequential adsorption jams at 0.547 in 2D; placement is checked at run time too)
+NU_PLACEMENT_MAX = 0.45
+
+#: the largest time step allowed, as a fraction of the binary contact duration t_c
+MAX_DT_FRACTION_OF_CONTACT = 0.25
+
+
+def spec(default=REQUIRED, lo=None, hi=None, *, lo_open=False, hi_open=False, choices=None,
+         units="", doc=""):
+    """A declared scene key: default, allowed range (open or closed ends) or choices, unit, meaning."""
+    return field(default=default, metadata=dict(lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open,
+                                                choices=choices, units=units, doc=doc))
+
+
+@dataclass(frozen=True)
+class Particles:
+    n: int = spec(lo=1, doc="number of mobile disks N")
+    diameter: float = spec(1.0, lo=0, lo_open=True, units="σ", doc="disk diameter")
+    mass: float = spec(1.0, lo=0, lo_open=True, units="m", doc="disk mass")
+
+
+@dataclass(frozen=True)
+class Box:
+    height: float = spec(lo=0, lo_open=True, units="σ", doc="channel height Δ between the wall crests")
+    nubar: float = spec(lo=0, hi=NU_PLACEMENT_MAX, lo_open=True, units="1",
+                        doc="mean area fraction ν̄ = N π d²/4 / (L Δ); sets the box length L")
+
+
+@dataclass(frozen=True)
+class Walls:
+    diameter: float = spec(1.0, lo=0, lo_open=True, units="σ", doc="diameter of the wall disks")
+    spacing: float = spec(1.0, lo=0, lo_open=True, units="σ",
+                          doc="centre-to-centre distance of wall disks (rounded so L/spacing is whole)")
+    U: float = spec(1.0, lo=0, lo_open=True, units="U₀",
+                    doc="relative wall speed U: the top wall moves at +U/2, the bottom at −U/2")
+    dynamics: str = spec("constant", choices=("constant", "eq8"),
+                         doc="'constant': walls at ±U/2; 'eq8': the paper's Eq. (8) relaxing wall")
+    mass_ratio: float = spec(5.0e6, lo=0, lo_open=True, units="m", doc="Eq. (8) wall mass M_w / m")
+    gamma: float = spec(10.0, lo=0, units="U/(2σ)", doc="Eq. (8) relaxation rate γ_w")
+
+
+@dataclass(frozen=True)
+class Contact:
+    kn: float = spec(3.0e3, lo=0, lo_open=True, units="(U₀/σ)²", doc="normal stiffness k_n, Eq. (3)")
+    kt: float = spec(7.5e2, lo=0, units="(U₀/σ)²", doc="tangential stiffness k_t, Eq. (4)")
+    eta_n: float = spec(3.0, lo=0, units="U₀/σ", doc="normal damping η_n, Eq. (3)")
+    eta_t: float = spec(1.5, lo=0, units="U₀/σ", doc="tangential damping η_t, Eq. (4)")
+    mu: float = spec(0.2, lo=0, hi=1, units="1", doc="Coulomb friction μ, Eq. (4)")
+    tangential: bool = spec(True, doc="tangential forces and disk rotation on (false: frictionless, no rotation)")
+    target_e: float | None = spec(None, lo=0, hi=1, lo_open=True, hi_open=True, units="1",
+                                  doc="if set, η_n is chosen so the particle-particle ē equals it "
+                                      "(closed form of the linear spring-dashpot, notes §6); "
+                                      "then eta_n must not be given")
+
+
+@dataclass(frozen=True)
+class Time:
+    dt: float = spec(4.0e-4, lo=0, lo_open=True, units="2σ/U", doc="time step δt")
+    t_end: float = spec(lo=0, lo_open=True, units="2σ/U", doc="run length")
+    seed: int = spec(1, lo=1, hi=2**31 - 1, doc="random seed (positions and velocities)")
+
+
+@dataclass(frozen=True)
+class Initial:
+    theta: float = spec(1.0, lo=0, lo_open=True, units="U²/8",
+                        doc="temperature of the initial Maxwellian (unstated in the paper)")
+
+
+@dataclass(frozen=True)
+class Measure:
+    bin: float = spec(1.0, lo=0, lo_open=True, units="σ", doc="slab width of the profiles")
+    sample_every: int = spec(100, lo=1, units="steps", doc="steps between profile samples")
+    window: float = spec(10.0, lo=0, lo_open=True, units="2σ/U", doc="length of each averaging window")
+    blocks: int = spec(5, lo=2, doc="blocks per window for the standard errors")
+    contacts: bool = spec(True, doc="sample the fraction of disks in contact and in multibody contact")
+    wall_forces: bool = spec(True, doc="sample the time-averaged forces on both walls")
+    dump_every: int = spec(0, lo=0, units="steps", doc="steps between dump frames (0: no dump)")
+
+
+SECTIONS = {"particles": Particles, "box": Box, "walls": Walls, "contact": Contact,
+            "time": Time, "initial": Initial, "measure": Measure}
+TOP_KEYS = {"name": str, "description": str}
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated scene.  Derived geometry and LAMMPS parameters are properties."""
+
+    particles: Particles
+    box: Box
+    walls: Walls
+    contact: Contact
+    time: Time
+    initial: Initial = Initial()
+    measure: Measure = Measure()
+    name: str = "scene"
+    description: str = ""
+
+    # -- geometry (units σ) ---------------------------------------------------
+    @property
+    def length(self) -> float:
+        """Box length L along x from N, Δ and ν̄: L = N π d²/4 / (ν̄ Δ), units σ."""
+        return self.particles.n * math.pi * self.particles.diameter**2 / 4 / (self.box.nubar * self.box.height)
+
+    @property
+    def n_wall(self) -> int:
+        """Wall disks per wall: L / spacing rounded, so the periodic wall has no seam."""
+        return max(1, round(self.length / self.walls.spacing))
+
+    @property
+    def wall_spacing(self) -> float:
+        """Actual wall-disk spacing L / n_wall, units σ."""
+        return self.length / self.n_wall
+
+    @property
+    def wall_y(self) -> float:
+        """y of the top wall-disk centres: the crests of the bumpy wall are at ±Δ/2."""
+        return self.box.height / 2 + self.walls.diameter / 2
+
+    @property
+    def n_bins(self) -> int:
+        return round(self.box.height / self.measure.bin)
+
+    # -- time (LAMMPS units: σ/U₀) -------------------------------------------
+    @property
+    def time_unit(self) -> float:
+        """One scene time unit 2σ/U in LAMMPS time units."""
+        return 2.0 / self.walls.U
+
+    @property
+    def dt_lammps(self) -> float:
+        return self.time.dt * self.time_unit
+
+    @property
+    def n_steps(self) -> int:
+        return round(self.time.t_end / self.time.dt)
+
+    @property
+    def window_steps(self) -> int:
+        return round(self.measure.window / self.time.dt)
+
+    # -- contact law (LAMMPS parameters, notes §6) ----------------------------
+    @property
+    def eta_n(self) -> float:
+        """η_n, from the scene or solved from ``contact.target_e`` (closed form, notes §6)."""
+        c = self.contact
+        if c.target_e is None:
+            return c.eta_n
+        a = -math.log(c.target_e) / math.pi
+        # ē = exp(−π η_n / √(2k_n − η_n²))  ⇒  η_n = a √(2k_n/(1+a²)), a = −ln ē / π
+        return a * math.sqrt(2 * c.kn / (1 + a * a))
+
+    @property
+    def contact_time(self) -> float:
+        """Binary contact duration t_c = π/√(2k_n − η_n²) (notes §6), LAMMPS time units."""
+        disc = 2 * self.contact.kn - self.eta_n**2
+        return math.pi / math.sqrt(disc) if disc > 0 else float("nan")
+
+    def e_pp_closed_form(self) -> float:
+        """Particle-particle normal restitution of the linear spring-dashpot (notes §6, E2)."""
+        disc = 2 * self.contact.kn - self.eta_n**2
+        return math.exp(-math.pi * self.eta_n / math.sqrt(disc)) if disc > 0 else 0.0
+
+    # -- overrides and serialisation -----------------------------------------
+    def to_dict(self) -> dict:
+        out = {"name": self.name}
+        if self.description:
+            out["description"] = self.description
+        for sec in SECTIONS:
+            out[sec] = {k: v for k, v in dataclasses.asdict(getattr(self, sec)).items() if v is not None}
+        return out
+
+    def with_values(self, overrides: dict) -> "Scene":
+        """A new validated scene with dotted keys replaced, e.g. ``{"walls.spacing": 1.5}``."""
+        raw = self.to_dict()
+        for key, value in overrides.items():
+            sec, _, k = key.partition(".")
+            if not k:
+                raw[sec] = value
+            else:
+                raw.setdefault(sec, {})[k] = value
+        return from_dict(raw, source=f"scene {self.name!r} with {overrides}")
+
+    def to_toml(self) -> str:
+        return to_toml(self.to_dict())
+
+
+# ---------------------------------------------------------------------------
+# validation
+# ---------------------------------------------------------------------------
+
+def _describe_range(meta) -> str:
+    lo, hi = meta["lo"], meta["hi"]
+    left = "(" if meta["lo_open"] else "["
+    right = ")" if meta["hi_open"] else "]"
+    if lo is not None and hi is not None:
+        return f"{left}{lo}, {hi}{right}"
+    if lo is not None:
+        return f"{'>' if meta['lo_open'] else '>='} {lo}"
+    if hi is not None:
+        return f"{'<' if meta['hi_open'] else '<='} {hi}"
+    return "any finite value"
+
+
+def _check_value(key: str, value, f: dataclasses.Field, problems: list[str]):
+    """Type- and range-check one value; append a message and return None on failure."""
+    meta = f.metadata
+    kind = f.type if isinstance(f.type, str) else f.type.__name__
+    want_bool = kind.startswith("bool")
+    want_int = kind.startswith("int")
+    want_str = kind.startswith("str")
+    if want_bool:
+        if not isinstance(value, bool):
+            problems.append(f"{key} = {value!r}: must be true or false")
+            return None
+        return value
+    if want_str:
+        if not isinstance(value, str):
+            problems.append(f"{key} = {value!r}: must be a string")
+            return None
+        if meta["choices"] and value not in meta["choices"]:
+            problems.append(f"{key} = {value!r}: must be one of {', '.join(map(repr, meta['choices']))}")
+            return None
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        problems.append(f"{key} = {value!r}: must be a {'whole number' if want_int else 'number'}")
+        return None
+    if want_int and not (isinstance(value, int) or float(value).is_integer()):
+        problems.append(f"{key} = {value!r}: must be a whole number")
+        return None
+    if not math.isfinite(value):
+        problems.append(f"{key} = {value!r}: must be finite")
+        return None
+    lo, hi = meta["lo"], meta["hi"]
+    bad = ((lo is not None and (value < lo or (meta["lo_open"] and value == lo))) or
+           (hi is not None and (value > hi or (meta["hi_open"] and value == hi))))
+    if bad:
+        unit = f" {meta['units']}" if meta["units"] else ""
+        problems.append(f"{key} = {value!r}: allowed range is {_describe_range(meta)}{unit} ({meta['doc']})")
+        return None
+    return int(value) if want_int else float(value)
+
+
+def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
+    """Rules that involve more than one key."""
+    d = s.particles.diameter
+    if s.walls.spacing - s.walls.diameter >= d:
+        problems.append(f"walls.spacing = {s.walls.spacing}: the gap between wall disks must be smaller than "
+                        f"a disk, i.e. spacing < walls.diameter + particles.diameter = {s.walls.diameter + d}")
+    if s.box.height < 2 * d:
+        problems.append(f"box.height = {s.box.height}: must be at least two diameters ({2 * d} σ)")
+    if s.measure.bin > s.box.height:
+        problems.append(f"measure.bin = {s.measure.bin}: must not exceed the channel height box.height = {s.box.height}")
+    elif abs(s.box.height / s.measure.bin - s.n_bins) > 1e-9 * s.n_bins:
+        problems.append(f"measure.bin = {s.measure.bin}: must divide box.height = {s.box.height} into whole slabs")
+    if "target_e" in raw.get("contact", {}) and "eta_n" in raw.get("contact", {}):
+        problems.append("contact.target_e and contact.eta_n are both given: give one (target_e sets eta_n)")
+    if 2 * s.contact.kn <= s.eta_n**2:
+        problems.append(f"contact.eta_n = {s.eta_n:g}: must satisfy η_n² < 2 k_n = {2 * s.contact.kn:g} "
+                        "(an overdamped contact never separates)")
+    elif s.dt_lammps > MAX_DT_FRACTION_OF_CONTACT * s.contact_time:
+        tc = s.contact_time / s.time_unit
+        problems.append(f"time.dt = {s.time.dt:g}: must be at most {MAX_DT_FRACTION_OF_CONTACT} of the contact "
+                        f"duration t_c = {tc:.4g} (2σ/U), i.e. dt <= {MAX_DT_FRACTION_OF_CONTACT * tc:.4g}")
+    n_steps, S = s.n_steps, s.measure.sample_every
+    if abs(s.time.t_end / s.time.dt - n_steps) > 1e-6 * max(1, n_steps):
+        problems.append(f"time.t_end = {s.time.t_end:g}: must be a whole number of time steps time.dt = {s.time.dt:g}")
+    if abs(s.measure.window / s.time.dt - s.window_steps) > 1e-6 * max(1, s.window_steps):
+        problems.append(f"measure.window = {s.measure.window:g}: must be a whole number of time steps time.dt = {s.time.dt:g}")
+    if s.window_steps % S:
+        problems.append(f"measure.sample_every = {S}: must divide the window of {s.window_steps} steps "
+                        f"(measure.window = {s.measure.window:g})")
+    if s.window_steps > n_steps:
+        problems.append(f"measure.window = {s.measure.window:g}: must not exceed time.t_end = {s.time.t_end:g}")
+    elif n_steps % s.window_steps:
+        problems.append(f"measure.window = {s.measure.window:g}: must divide time.t_end = {s.time.t_end:g} "
+                        "into whole windows")
+    if s.window_steps // S < s.measure.blocks:
+        problems.append(f"measure.blocks = {s.measure.blocks}: a window holds only {s.window_steps // S} samples")
+    if s.measure.dump_every and s.measure.dump_every % S:
+        problems.append(f"measure.dump_every = {s.measure.dump_every}: must be a multiple of "
+                        f"measure.sample_every = {S}, so dump frames are sample frames")
+
+
+def from_dict(raw: dict, source: str = "scene") -> Scene:
+    """Validate a raw (TOML-shaped) dict; raise :class:`SceneError` listing every problem."""
+    problems: list[str] = []
+    for key in raw:
+        if key not in SECTIONS and key not in TOP_KEYS:
+            allowed = ", ".join(list(SECTIONS) + list(TOP_KEYS))
+            problems.append(f"{key}: unknown key or section (allowed: {allowed})")
+    built = {}
+    for sec, cls in SECTIONS.items():
+        given = raw.get(sec, {})
+        if not isinstance(given, dict):
+            problems.append(f"[{sec}] must be a table of keys")
+            given = {}
+        names = {f.name: f for f in fields(cls)}
+        for key in given:
+            if key not in names:
+                problems.append(f"{sec}.{key}: unknown key (allowed in [{sec}]: {', '.join(names)})")
+        values = {}
+        for name, f in names.items():
+            key = f"{sec}.{name}"
+            if name in given:
+                v = _check_value(key, given[name], f, problems)
+                if v is not None:
+                    values[name] = v
+                elif f.default is not REQUIRED:
+                    values[name] = f.default
+            elif f.default is REQUIRED:
+                problems.append(f"{key}: missing (required; {f.metadata['doc']}"
+                                f"{', units ' + f.metadata['units'] if f.metadata['units'] else ''})")
+            else:
+                values[name] = f.default
+        built[sec] = values
+    for key, kind in TOP_KEYS.items():
+        if key in raw and not isinstance(raw[key], kind):
+            problems.append(f"{key} = {raw[key]!r}: must be a string")
+    if problems:
+        raise SceneError(problems, source)
+    scene = Scene(**{sec: cls(**built[sec]) for sec, cls in SECTIONS.items()},
+                  name=str(raw.get("name", "scene")), description=str(raw.get("description", "")))
+    _cross_checks(scene, raw, problems)
+    if problems:
+        raise SceneError(problems, source)
+    return scene
+
+
+def load(path: str | Path | None = None) -> Scene:
+    """Load and validate a scene file; ``None`` gives the embedded default scene (``quick``)."""
+    if path is None:
+        text = resources.files("shearstudy").joinpath("data/quick.toml").read_text()
+        source = "embedded default scene (quick.toml)"
+        default_name = "quick"
+    else:
+        path = Path(path)
+        if not path.exists():
+            raise SceneError([f"file not found: {path}"], str(path))
+        text = path.read_text()
+        source = str(path)
+        default_name = path.stem
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError([f"not valid TOML: {exc}"], source) from exc
+    raw.setdefault("name", default_name)
+    return from_dict(raw, source)
+
+
+def keys_table() -> list[tuple[str, str, str, str]]:
+    """(dotted key, default, allowed, meaning) for every scene key, for documentation."""
+    rows = []
+    for sec, cls in SECTIONS.items():
+        for f in fields(cls):
+            m = f.metadata
+            default = "required" if f.default is REQUIRED else repr(f.default)
+            allowed = (", ".join(map(repr, m["choices"])) if m["choices"] else
+                       "true/false" if str(f.type).startswith("bool") else _describe_range(m))
+            unit = f" [{m['units']}]" if m["units"] else ""
+            rows.append((f"{sec}.{f.name}", default, allowed + unit, m["doc"]))
+    return rows
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    raise TypeError(f"cannot write {v!r} to TOML")
+
+
+def to_toml(d: dict) -> str:
+    """Write a scene dict (top keys plus one level of tables) as TOML."""
+    lines = [f"{k} = {_toml_value(v)}" for k, v in d.items() if not isinstance(v, dict)]
+    for k, v in d.items():
+        if isinstance(v, dict):
+            lines += ["", f"[{k}]"] + [f"{kk} = {_toml_value(vv)}" for kk, vv in v.items() if vv is not None]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,156 @@
+"""The in-process driver of one run: ``python -m shearstudy.worker RUN_DIR``.
+
+It is started by :func:`shearstudy.run.run_scene` as a subprocess (under
+``mpiexec -n N`` for MPI runs), so that a LAMMPS crash cannot take down the
+caller (a notebook kernel, a sweep).  It builds the deck from the run folder's
+``scene.toml``, executes its setup, then runs ``run S pre no post no`` chunks
+of S = ``measure.sample_every`` steps, sampling after each chunk, closing a
+profile window every ``measure.window``, and writing as it goes:
+
+* ``timeseries.csv``: one row per sample, flushed at once;
+* ``profiles.npz``: rewritten (atomically) at every closed window;
+* ``summary.json``: at the end, or when the run stops early.
+
+Only rank 0 writes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from . import __version__, scene as scene_mod
+from .deck import shear_deck
+from .engine import new_lammps
+from .errors import RunAborted
+from .sampling import Sampler, TimeSeries
+
+
+def _eq8_wall_update(lmp, scene, vel: list[float], forces: list[float]) -> list[float]:
+    """Advance the Eq. (8) wall velocities over one chunk (explicit Euler, LAMMPS units).
+
+    M_w dc/dt = −m γ_w (c − (±U/2)) + F_ex, with γ_w given in units U/(2σ).
+    """
+    w, S = scene.walls, scene.measure.sample_every
+    m = scene.particles.mass
+    M = w.mass_ratio * m
+    rate = w.gamma / scene.time_unit  # γ_w in 1/(LAMMPS time)
+    dt = S * scene.dt_lammps
+    out = []
+    for c, target, F, name in ((vel[0], w.U / 2, forces[0], "vtop"), (vel[1], -w.U / 2, forces[2], "vbot")):
+        c = c + dt / M * (-m * rate * (c - target) + F)
+        lmp.set_internal_variable(name, c)
+        out.append(c)
+    return out
+
+
+def drive(run_dir: Path, threads: int = 1, progress: bool = True) -> dict:
+    """Run the scene in ``run_dir`` to its end; return the summary (on rank 0)."""
+    run_dir = Path(run_dir)
+    scene = scene_mod.load(run_dir / "scene.toml")
+    deck = shear_deck(scene, dump_path=str(run_dir / "dump.lammpstrj"))
+    args = ["-log", str(run_dir / "log.lammps")]
+    if threads > 1:
+        args += ["-sf", "omp", "-pk", "omp", str(threads)]
+    lmp = new_lammps(args)
+    root = lmp.extract_setting("world_rank") == 0
+    S, W = scene.measure.sample_every, scene.window_steps
+    n_steps = scene.n_steps
+    t0 = time.perf_counter()
+    status, reason, step = "finished", "", 0
+    series = TimeSeries(run_dir / "timeseries.csv") if root else None
+    bar = None
+    row: dict = {}
+    try:
+        lmp.commands_string(deck.setup)
+        sampler = Sampler(lmp, scene)
+        if root and progress:
+            from tqdm import tqdm
+            bar = tqdm(total=n_steps, unit="step", unit_scale=True, desc=f"shearstudy {scene.name}",
+                       file=sys.stderr, mininterval=1.0, dynamic_ncols=True)
+        wall_v = [scene.walls.U / 2, -scene.walls.U / 2]
+        first = True
+        while step < n_steps:
+            lmp.command(f"run {S} pre {'yes' if first else 'no'} post no")
+            first = False
+            step += S
+            row = sampler.sample(step)
+            if scene.walls.dynamics == "eq8":
+                wall_v = _eq8_wall_update(lmp, scene, wall_v, sampler.wall_forces())
+            if root:
+                series.write(row)
+            if not row["finite"]:
+                raise RunAborted(f"non-finite kinetic energy or position at step {step} "
+                                 f"(t = {step * scene.time.dt:g}, units 2σ/U)")
+            if root:
+                if step % W == 0:
+                    sampler.accumulator.close_window((step - W) * scene.time.dt, step * scene.time.dt)
+                    _write_profiles(run_dir, scene, sampler)
+                if bar is not None:
+                    bar.update(S)
+    except Exception as exc:  # LAMMPS errors arrive as plain Exceptions
+        status, reason = "aborted", f"{type(exc).__name__}: {exc}".strip()
+    finally:
+        if bar is not None:
+            bar.close()
+        if series is not None:
+            series.close()
+    wall_s = time.perf_counter() - t0
+    lmp.close()
+    if not root:
+        return {}
+    summary = _summary(run_dir, scene, sampler if "sampler" in locals() else None, step, wall_s, row)
+    summary.update(status=status, reason=reason, threads=threads)
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
+def _write_profiles(run_dir: Path, scene, sampler: Sampler) -> None:
+    meta = {"source": "dem", "scene": scene.name, "nubar": scene.box.nubar, "height": scene.box.height,
+            "length": scene.length, "n": scene.particles.n, "U": scene.walls.U,
+            "sample_every_steps": scene.measure.sample_every, "dt": scene.time.dt,
+            "e_pp_closed_form": scene.e_pp_closed_form(), "mu": scene.contact.mu,
+            "tangential": scene.contact.tangential, "version": __version__}
+    sampler.accumulator.profiles(meta).save(run_dir / "profiles.npz")
+
+
+def _summary(run_dir: Path, scene, sampler, step: int, wall_s: float, row: dict) -> dict:
+    from .profiles import Profiles
+
+    mean_nu = None
+    prof_path = run_dir / "profiles.npz"
+    if prof_path.exists():
+        mean_nu = Profiles.load(prof_path).mean_nu(-1)
+    return {
+        "run_dir": str(run_dir),
+        "scene": scene.name,
+        "steps": step,
+        "t_end": step * scene.time.dt,
+        "wall_s": wall_s,
+        "steps_per_s": step / wall_s if wall_s > 0 else None,
+        "n_samples": sampler.n_samples if sampler is not None else 0,
+        "nubar": scene.box.nubar,
+        "mean_nu": mean_nu,
+        "E_final": row.get("E") if row else None,
+        "N": scene.particles.n,
+        "L": scene.length,
+        "height": scene.box.height,
+        "version": __version__,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m shearstudy.worker")
+    ap.add_argument("run_dir", type=Path)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--no-progress", action="store_true")
+    a = ap.parse_args(argv)
+    summary = drive(a.run_dir, threads=a.threads, progress=not a.no_progress)
+    return 0 if summary.get("status", "finished") == "finished" else 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())
