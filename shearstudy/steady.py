@@ -1,0 +1,535 @@
+"""Steady plane shear (Saitoh & Hayakawa 2007, Sec. V), its fit to DEM, and Johnson–Jackson walls.
+
+Units are the paper's (Eqs. 19–20): y in σ, u_x in U/2, θ = 8T/U², stresses
+p = P_yy and τ = P_xy in ρ_pU²/4, heat flux in ρ_pU³/8.  The channel is
+−Δ/2 ≤ y ≤ Δ/2 with the top wall moving at u_w = +1.
+
+The steady equations (notes §4, E14–E16).  With u_y = 0, P_yy = p and
+P_xy = τ are constants, so (Eqs. 48–49, E14)
+
+    θ = p/α(ν),   du_x/dy = −2τ/(η θ^½),   α = ν[1 + (1+e)νg]/2,
+
+and the energy equation (46) becomes d/dy[F(ν) ν'] = G(ν) (Eq. 50) with F, G of
+Eqs. (51)–(52) corrected (:func:`F`, :func:`G`).  The heat flux is
+q_y = p^{3/2} F ν'.  By symmetry ν, θ are even and u_x is odd, so everything is
+solved on the half channel 0 ≤ y ≤ Δ/2.
+
+How the profile is computed.  The first integral (53), ½ w² = I(ν) with
+w = F ν' and I(ν) = ∫_{ν₀}^{ν} F G dν', and the quadrature (54),
+y(ν) = ∫_{ν₀}^{ν} F dν'/√(2I), are evaluated with the substitution
+ν = ν₀ ± s²: then dν = ±2s ds and I ≈ F₀G₀ s², so the integrable 1/√ singularity
+of (54) at y = 0 disappears and dy/ds is smooth.  The s axis is covered by
+Gauss–Legendre panels, refined where the integrands are not resolved, with a
+spectral cumulative-integration matrix for I(s), y(s) and the other running
+integrals.  The centre value ν₀ is then shot (Brent's method) until the channel
+mean (2/Δ)∫₀^{Δ/2} ν dy equals ν̄ (the printed I₁ lacks the 1/Δ, notes §4).
+A centre maximum (the paper's cluster, G(ν₀) < 0) and a centre minimum (a
+wall-dense state, G(ν₀) > 0) are both handled.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.polynomial import legendre as _leg
+
+from . import kinetic as kt
+from .errors import InputError, NoSteadyProfile
+
+MEAN_TOL = 1e-11  # shooting tolerance on the channel mean of ν (the issue asks for 1e-10)
+
+
+# -- the steady equations --------------------------------------------------------
+def F(nu, e, with_lambda=True):
+    """F(ν) = α^{−3/2}[α' κ/α − λ] of Eq. (51), α = ν[1+(1+e)νg]/2 (E14), α' = ½ + r d(ν²g)/dν, r = (1+e)/2 (E15).
+
+    q_y = p^{3/2} F(ν) dν/dy.  ``with_lambda=False`` drops λ (reduced model, notes §2).
+    """
+    a = kt.alpha(nu, e)
+    bracket = kt.dalpha(nu, e) * kt.kappa(nu, e) / a
+    if with_lambda:
+        bracket = bracket - kt.lam(nu, e)
+    return bracket / a**1.5
+
+
+def G(nu, e, eps, cooling=1.0):
+    """G(ν) = ε·2α^½/η − (1−e) ξ α^{−3/2} of Eq. (52) with α of E14, ε = (τ/p)² (notes §4).
+
+    The first term is viscous heating, the second collisional loss; ``cooling``
+    multiplies the loss like it multiplies χ in :func:`shearstudy.kinetic.chi` (E3).
+    """
+    a = kt.alpha(nu, e)
+    return eps * 2.0 * np.sqrt(a) / kt.eta(nu, e) - cooling * (1.0 - e) * kt.xi(nu, e) / a**1.5
+
+
+def check_height(height) -> float:
+    """Channel width Δ (units σ) as a float; :class:`InputError` unless Δ > 0."""
+    h = float(height)
+    if not (h > 0.0 and math.isfinite(h)):
+        raise InputError(f"channel height Delta = {height!r} must be a positive number (units sigma)")
+    return h
+
+
+def check_nubar(nubar) -> float:
+    """Mean area fraction ν̄ as a float; :class:`InputError` unless 0 < ν̄ < ν_c."""
+    return float(kt.check_nu(float(nubar)))
+
+
+# -- Gauss–Legendre panels ---------------------------------------------------------
+_N = 16  # nodes per panel
+_X, _W = _leg.leggauss(_N)
+_VINV = np.linalg.inv(_leg.legvander(_X, _N - 1))  # nodal values -> Legendre coefficients
+# _CUM[i, j] = ∫_{-1}^{x_i} ℓ_j(x) dx (ℓ_j the Lagrange basis on the nodes): nodal cumulative integral
+_CUM = np.array([_leg.legval(_X, _leg.legint(np.eye(_N)[k], lbnd=-1)) for k in range(_N)]).T @ _VINV
+_RES_TOL = 1e-11  # relative size of the two highest Legendre coefficients that counts as resolved
+_MAX_PASSES = 40
+_MAX_PANELS = 6000
+_MIN_WIDTH = 1e-7  # narrowest panel, relative to the s range
+
+
+def _nodes(edges):
+    """Gauss nodes (K, N) of the panels [edges[k], edges[k+1]] and the panel half-widths (K,)."""
+    half = 0.5 * np.diff(edges)
+    mid = edges[:-1] + half
+    return mid[:, None] + half[:, None] * _X, half
+
+
+def _cumulative(v, half):
+    """Running integral of nodal values ``v`` (K, N) from the first edge: (at nodes, at panel starts, at panel ends)."""
+    total = (v @ _W) * half
+    ends = np.cumsum(total)
+    starts = ends - total
+    return starts[:, None] + (v @ _CUM.T) * half[:, None], starts, ends
+
+
+def _unresolved(v, floor=0.0):
+    """Panels whose Legendre series of ``v`` has not decayed to max(_RES_TOL, floor) (relative)."""
+    c = np.abs(v @ _VINV.T)
+    return c[:, -2:].sum(axis=1) > np.maximum(_RES_TOL, floor) * c.max(axis=1)
+
+
+def _noise_floor(nu):
+    """Relative rounding noise of the coefficients per panel: g_f (Eq. 24) loses ν/(ν_c − ν) digits near ν_c."""
+    return 100.0 * np.finfo(float).eps * np.max(nu / (kt.NU_C - nu), axis=1)
+
+
+def _bisect(edges, which):
+    """Split the panels flagged in ``which`` in two."""
+    mids = 0.5 * (edges[:-1] + edges[1:])[which]
+    return np.sort(np.concatenate([edges, mids]))
+
+
+def _integral_to(v, half, x):
+    """∫ from the panel start to local coordinate x ∈ [−1, 1] of one panel's nodal values ``v`` (N,)."""
+    return half * _leg.legval(x, _leg.legint(_VINV @ v, lbnd=-1))
+
+
+# -- one branch of the quadrature (54) from a given ν(0) -----------------------------
+@dataclass
+class _Shot:
+    """Result of walking the quadrature from ν₀ to y = Δ/2 (or failing to)."""
+
+    nu0: float
+    ok: bool
+    reason: str = ""  # why the wall was not reached: "turns" (I → 0) or "bound" (ν → 0 or ν_c)
+    y_reached: float = 0.0
+    mean: float = float("nan")
+    nu_wall: float = float("nan")
+    edges: np.ndarray | None = None
+    s_wall: float = float("nan")
+
+
+class _Quadrature:
+    """The steady ν equation for fixed (e, ε): walk Eqs. (53)–(54) out from a centre value ν₀."""
+
+    def __init__(self, e, eps, half_height, with_lambda=True, cooling=1.0):
+        self.e, self.eps, self.L = e, eps, half_height
+        self.with_lambda, self.cooling = with_lambda, cooling
+
+    def FG(self, nu):
+        return F(nu, self.e, self.with_lambda), G(nu, self.e, self.eps, self.cooling)
+
+    @staticmethod
+    def direction(centre: str) -> int:
+        """ν = ν₀ + σ s²: σ = −1 away from a centre maximum, +1 away from a centre minimum."""
+        return -1 if centre == "max" else 1
+
+    def s_max(self, nu0, sigma):
+        """Largest s before ν leaves (0, ν_c)."""
+        room = nu0 if sigma < 0 else kt.NU_C - nu0
+        return math.sqrt(room * (1.0 - 1e-12))
+
+    def evaluate(self, nu0, sigma, edges):
+        """Nodal ν, dI/ds, I, dy/ds and y on the panels; panels from ``first_bad`` on have I ≤ 0 (branch turned)."""
+        s, half = _nodes(edges)
+        nu = nu0 + sigma * s * s
+        Fv, Gv = self.FG(nu)
+        dI = 2.0 * sigma * s * Fv * Gv  # dI/ds, I(ν) = ∫_{ν₀}^{ν} F G dν' (Eq. 53)
+        I, _, _ = _cumulative(dI, half)
+        good = np.all(I > 0.0, axis=1) & np.all(np.isfinite(I), axis=1)
+        first_bad = int(np.argmin(good)) if not good.all() else good.size
+        n = first_bad
+        dy = 2.0 * s[:n] * Fv[:n] / np.sqrt(2.0 * I[:n])  # dy/ds from Eq. (54)
+        y, y0, y1 = _cumulative(dy, half[:n])
+        return {"s": s, "half": half, "nu": nu, "F": Fv, "dI": dI, "I": I, "dy": dy, "y": y,
+                "y_start": y0, "y_end": y1, "first_bad": first_bad}
+
+    def walk(self, nu0, centre) -> _Shot:
+        """Integrate from ν(0) = ν₀ (ν'(0) = 0) to y = Δ/2 with adaptive panels; return the channel mean."""
+        sigma = self.direction(centre)
+        if not sigma * self.FG(nu0)[1] > 0.0:
+            return _Shot(nu0, False, "sign")  # G(ν₀) of the wrong sign: ν cannot move this way from y = 0
+        s_max = self.s_max(nu0, sigma)
+        edges = np.linspace(0.0, s_max, 33)
+        for _ in range(_MAX_PASSES):
+            ev = self.evaluate(nu0, sigma, edges)
+            k, K = ev["first_bad"], edges.size - 1
+            refine = np.zeros(K, bool)
+            needed = ev["y_start"] < self.L
+            floor = _noise_floor(ev["nu"][:k])
+            refine[:k] = needed & (_unresolved(ev["dI"][:k], floor) | _unresolved(ev["dy"], floor))
+            if k < K and (k == 0 or ev["y_end"][-1] < self.L):
+                refine[k] = True  # localise where the first integral vanishes
+            refine &= np.diff(edges) > _MIN_WIDTH * s_max  # integrable end-point singularities stop here
+            if not refine.any() or K + refine.sum() > _MAX_PANELS:
+                break
+            edges = _bisect(edges, refine)
+        reached = ev["y_end"][-1] if ev["first_bad"] > 0 else 0.0
+        if reached < self.L:
+            reason = "turns" if ev["first_bad"] < edges.size - 1 else "bound"
+            return _Shot(nu0, False, reason, y_reached=float(reached))
+        return self._wall(nu0, sigma, edges, ev)
+
+    def _wall(self, nu0, sigma, edges, ev) -> _Shot:
+        """Locate y(s_w) = Δ/2 inside its panel (Legendre interpolation) and integrate ν up to it."""
+        kw = int(np.searchsorted(ev["y_end"], self.L))
+        half, y0 = ev["half"][kw], ev["y_start"][kw]
+        coef = _VINV @ ev["dy"][kw]
+        prim = _leg.legint(coef, lbnd=-1)
+        lo, hi = -1.0, 1.0
+        x = -1.0 + 2.0 * (self.L - y0) / (ev["y_end"][kw] - y0)
+        for _ in range(60):  # safeguarded Newton on the monotone y(x)
+            r = y0 + half * _leg.legval(x, prim) - self.L
+            if r == 0.0:
+                break
+            lo, hi = (x, hi) if r < 0 else (lo, x)
+            step = r / (half * _leg.legval(x, coef))
+            x = x - step if lo <= x - step <= hi else 0.5 * (lo + hi)
+            if abs(step) < 1e-15:
+                break
+        s_wall = edges[kw] + half * (x + 1.0)
+        mass_nodes = ev["nu"][: ev["first_bad"]] * ev["dy"]
+        _, m0, _ = _cumulative(mass_nodes, ev["half"][: ev["first_bad"]])
+        mass = m0[kw] + _integral_to(mass_nodes[kw], half, x)
+        return _Shot(nu0, True, y_reached=self.L, mean=float(mass / self.L),
+                     nu_wall=float(nu0 + sigma * s_wall**2), edges=edges[: kw + 2].copy(), s_wall=float(s_wall))
+
+    def profile(self, shot: _Shot, centre: str) -> dict:
+        """Half-channel profile of a successful shot: nodal y, ν and the running integrals (from y = 0) of
+
+        ``mass`` = ∫ν dy, ``shear`` = ∫α^½/η dy (so u_x = −2τ p^{−½}·shear), ``inv_alpha`` = ∫ν/α dy
+        (θ = p/α), ``loss`` = ∫ χ/p^{3/2} dy, plus the value I at the wall (w_wall = ±√(2I)).
+        """
+        sigma = self.direction(centre)
+        edges = shot.edges.copy()
+        edges[-1] = shot.s_wall
+        ev = self.evaluate(shot.nu0, sigma, edges)
+        nu, dy, half = ev["nu"], ev["dy"], ev["half"]
+        e = self.e
+        a = kt.alpha(nu, e)
+        integrands = {
+            "mass": nu * dy,
+            "shear": np.sqrt(a) / kt.eta(nu, e) * dy,
+            "inv_alpha": nu / a * dy,
+            # χ/p^{3/2} with θ = p/α and u_y = 0 (Eq. 23, notes §1)
+            "loss": kt.chi(nu, 1.0 / a, 0.0, e, self.cooling) * dy,
+        }
+        out = {"y": np.concatenate([[0.0], ev["y"].ravel(), [ev["y_end"][-1]]]),
+               "nu": np.concatenate([[shot.nu0], nu.ravel(), [shot.nu_wall]])}
+        for name, v in integrands.items():
+            run, _, ends = _cumulative(v, half)
+            out[name] = np.concatenate([[0.0], run.ravel(), [ends[-1]]])
+        # ∫ ν·shear dy, for ν-weighted slab averages of u_x
+        run, _, ends = _cumulative(nu * _cumulative(integrands["shear"], half)[0] * dy, half)
+        out["nu_shear"] = np.concatenate([[0.0], run.ravel(), [ends[-1]]])
+        I_wall = float(_cumulative(ev["dI"], half)[2][-1])
+        out["w_wall"] = sigma * math.sqrt(2.0 * max(I_wall, 0.0))  # w = F ν' at y = Δ/2
+        return out
+
+
+# -- root finding (Brent), kept here so the steady command does not import scipy.optimize ----
+def _brentq(f, xa, xb, fa, fb, xtol=1e-15, ftol=0.0, maxiter=200):
+    """Brent's method on a bracket [xa, xb] with f(xa)·f(xb) < 0 (a transcription of scipy's brentq)."""
+    rtol = 4.0 * np.finfo(float).eps
+    xpre, xcur, fpre, fcur = xa, xb, fa, fb
+    xblk = fblk = spre = scur = 0.0
+    for _ in range(maxiter):
+        if fpre * fcur < 0:
+            xblk, fblk = xpre, fpre
+            spre = scur = xcur - xpre
+        if abs(fblk) < abs(fcur):
+            xpre, xcur, xblk = xcur, xblk, xcur
+            fpre, fcur, fblk = fcur, fblk, fcur
+        delta = 0.5 * (xtol + rtol * abs(xcur))
+        sbis = 0.5 * (xblk - xcur)
+        if fcur == 0 or abs(sbis) < delta or abs(fcur) <= ftol:
+            return xcur
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
+                spre, scur = scur, stry
+            else:
+                spre = scur = sbis
+        else:
+            spre = scur = sbis
+        xpre, fpre = xcur, fcur
+        xcur += scur if abs(scur) > delta else (delta if sbis > 0 else -delta)
+        fcur = f(xcur)
+    return xcur
+
+
+# -- shooting on ν(0) ----------------------------------------------------------------
+def _centre_grid(centre, nubar, n=24):
+    """Trial ν(0) values, from next to ν̄ outwards: up towards ν_c for a maximum, down towards 0 for a minimum."""
+    ladder = np.geomspace(1.0 - 1e-9, 1e-9, n)
+    if centre == "max":
+        return kt.NU_C - (kt.NU_C - nubar) * ladder
+    return nubar * ladder
+
+
+def _shoot(quad: _Quadrature, nubar: float, centre: str):
+    """Find ν(0) whose profile has channel mean ν̄ (to MEAN_TOL).
+
+    Walks the trial grid outward from ν̄ until the mean crosses ν̄, then polishes
+    the bracket with Brent's method.  Returns (shot, None) on success or
+    (None, description of what was found) when no profile of this kind exists.
+    """
+    means, reasons = [], set()
+    prev = None
+    for nu0 in _centre_grid(centre, nubar):
+        shot = quad.walk(nu0, centre)
+        if not shot.ok:
+            reasons.add(shot.reason)
+            prev = None
+            continue
+        means.append(shot.mean)
+        if abs(shot.mean - nubar) <= MEAN_TOL:
+            return shot, None
+        if prev is not None and (prev.mean - nubar) * (shot.mean - nubar) < 0:
+            return _polish(quad, nubar, centre, prev, shot), None
+        prev = shot
+    return None, {"means": means, "reasons": reasons}
+
+
+def _polish(quad, nubar, centre, a: _Shot, b: _Shot) -> _Shot:
+    """Brent's method on ν(0) between two successful shots that bracket ν̄."""
+    last = {}
+
+    def f(nu0):
+        shot = quad.walk(nu0, centre)
+        if not shot.ok:
+            raise NoSteadyProfile(f"the quadrature from nu(0) = {nu0:.12g} does not reach the wall "
+                                  f"although neighbouring centre values do ({shot.reason})")
+        last[nu0] = shot
+        return shot.mean - nubar
+
+    nu0 = _brentq(f, a.nu0, b.nu0, a.mean - nubar, b.mean - nubar, ftol=MEAN_TOL)
+    return last.get(nu0) or quad.walk(nu0, centre)
+
+
+def _no_profile_message(e, eps, nubar, height, found: dict) -> str:
+    """Explain why no steady profile exists and which ν̄ the shooting could reach."""
+    parts = [f"no steady profile for e = {e:g}, eps = (tau/p)^2 = {eps:.6g}, nubar = {nubar:g}, Delta = {height:g}."]
+    for centre, info in found.items():
+        kind = "a density maximum (cluster)" if centre == "max" else "a density minimum (wall-dense)"
+        why = []
+        if "sign" in info["reasons"]:
+            why.append("G(nu(0)) has the wrong sign for trial nu(0): " +
+                       ("viscous heating exceeds the collisional loss there" if centre == "max"
+                        else "the collisional loss exceeds viscous heating there"))
+        if "turns" in info["reasons"]:
+            why.append("the first integral (53) vanishes before the wall for trial nu(0)")
+        if "bound" in info["reasons"]:
+            why.append("nu reaches " + ("0" if centre == "max" else f"nu_c = {kt.NU_C}") + " before the wall for trial nu(0)")
+        means = info["means"]
+        if means:
+            rng = f"admissible mean area fractions found: {min(means):.6g} .. {max(means):.6g}"
+            if nubar > max(means):
+                rng += (f"; a larger nubar would need nu(0) to pass nu_c = {kt.NU_C}" if centre == "max"
+                        else f"; a larger nubar would need nu at the wall to pass nu_c = {kt.NU_C}")
+        else:
+            rng = "no centre value gives a monotone profile"
+        parts.append(f"With {kind} at y = 0: {rng}" + (f" ({'; '.join(why)})" if why else "") + ".")
+    return " ".join(parts)
+
+
+def _centres(centre, nubar, quad) -> list[str]:
+    """Which kinds of centre to try: ``auto`` tries first the one the sign of G(ν̄) suggests."""
+    if centre in ("max", "min"):
+        return [centre]
+    if centre != "auto":
+        raise InputError(f"centre must be 'auto', 'max' or 'min', got {centre!r}")
+    heating_wins = quad.FG(nubar)[1] > 0  # G(ν̄) > 0: the centre is a density minimum
+    return ["min", "max"] if heating_wins else ["max", "min"]
+
+
+def shoot_profile(e, eps, nubar, height, with_lambda=True, centre="auto", cooling=1.0):
+    """The half-channel ν profile for ε = (τ/p)² (it depends on ε alone): returns (quadrature, shot, centre kind).
+
+    Raises :class:`NoSteadyProfile` with the admissible range found when none exists.
+    """
+    e = kt.check_e(e)
+    nubar, height = check_nubar(nubar), check_height(height)
+    eps = float(eps)
+    if not (eps >= 0.0 and math.isfinite(eps)):
+        raise InputError(f"eps = (tau/p)^2 = {eps!r} must be a non-negative number")
+    quad = _Quadrature(e, eps, 0.5 * height, with_lambda, cooling)
+    found = {}
+    for kind in _centres(centre, nubar, quad):
+        shot, info = _shoot(quad, nubar, kind)
+        if shot is not None:
+            return quad, shot, kind
+        found[kind] = info
+    raise NoSteadyProfile(_no_profile_message(e, eps, nubar, height, found))
+
+
+# -- the steady state ------------------------------------------------------------------
+def _mirror(half_values, parity):
+    """Values on 0 ≤ y ≤ Δ/2 (y[0] = 0) extended to −Δ/2 ≤ y ≤ Δ/2: parity +1 even, −1 odd."""
+    v = np.asarray(half_values, float)
+    return np.concatenate([parity * v[:0:-1], v])
+
+
+def _running_from_bottom(y, f):
+    """∫_{−Δ/2}^{y} f dy at the nodes y (trapezoid)."""
+    return np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(y))])
+
+
+@dataclass
+class SteadyState:
+    """A steady profile across the channel −Δ/2 ≤ y ≤ Δ/2 (units as in the module docstring).
+
+    ``y``, ``nu``, ``theta``, ``ux`` are arrays on the solver's nodes (not
+    uniform; ν, θ even and u_x odd in y).  ``p`` = P_yy and ``tau`` = P_xy
+    (ρ_pU²/4), ``eps`` = (τ/p)², ``nu0``/``theta0`` at y = 0,
+    ``nu_wall``/``theta_wall``/``ux_wall`` at y = +Δ/2, ``q_wall`` the heat flux
+    q_y at y = +Δ/2 (ρ_pU³/8; negative when heat flows from the wall into the gas),
+    ``dissipation`` = ∫₀^{Δ/2} χ dy (ρ_pU³/8).
+    """
+
+    y: np.ndarray
+    nu: np.ndarray
+    theta: np.ndarray
+    ux: np.ndarray
+    e: float
+    p: float
+    tau: float
+    eps: float
+    nubar: float
+    height: float
+    nu0: float
+    nu_wall: float
+    theta0: float
+    theta_wall: float
+    ux_wall: float
+    q_wall: float = float("nan")
+    dissipation: float = float("nan")
+    centre: str = ""
+    with_lambda: bool = True
+    cooling: float = 1.0
+    method: str = "quadrature"
+    phi: float | None = None
+    Phi: float | None = None
+    running: dict | None = field(default=None, repr=False)  # ∫_{−Δ/2}^{y} of nu, nu*theta, nu*ux at y
+
+    def running_integrals(self) -> dict:
+        """∫_{−Δ/2}^{y} ν dy, ∫ νθ dy, ∫ ν u_x dy at the nodes (the solver's, else trapezoid)."""
+        if self.running is not None:
+            return self.running
+        return {"nu": _running_from_bottom(self.y, self.nu),
+                "nu_theta": _running_from_bottom(self.y, self.nu * self.theta),
+                "nu_ux": _running_from_bottom(self.y, self.nu * self.ux)}
+
+    def to_profiles(self, h: float = 1.0):
+        """Slab averages on round(Δ/h) equal slabs as a one-window :class:`~shearstudy.profiles.Profiles`.
+
+        ν is the slab's mean area fraction; θ and u_x are ν-weighted (per
+        particle) averages, which is what the DEM slab profiles measure.
+        """
+        from .profiles import Profiles
+
+        n = max(1, int(round(self.height / check_height(h))))
+        edges = np.linspace(-0.5 * self.height, 0.5 * self.height, n + 1)
+        run = {k: np.diff(np.interp(edges, self.y, v)) for k, v in self.running_integrals().items()}
+        meta = {"source": "steady", "method": self.method, "e": self.e, "p": self.p, "tau": self.tau,
+                "eps": self.eps, "nubar": self.nubar, "height": self.height, "centre": self.centre,
+                "with_lambda": self.with_lambda, "cooling": self.cooling, "phi": self.phi, "Phi": self.Phi}
+        return Profiles(y_edges=edges, t_start=[0.0], t_end=[0.0], nu=run["nu"] / np.diff(edges),
+                        ux=run["nu_ux"] / run["nu"], uy=np.zeros(n), theta=run["nu_theta"] / run["nu"], meta=meta)
+
+    def energy_budget(self) -> dict:
+        """Steady energy balance over the upper half channel (notes §4), units ρ_pU³/8.
+
+        ``heating`` = ∫₀^{Δ/2} (−τ du_x/dy) dy = −τ u_x(Δ/2); ``wall_heat_in`` = −q_y(Δ/2);
+        ``dissipation`` = ∫₀^{Δ/2} χ dy; ``residual`` = heating + wall_heat_in − dissipation (0 in a steady state).
+        """
+        heating = -self.tau * self.ux_wall
+        out = {"heating": heating, "wall_heat_in": -self.q_wall, "dissipation": self.dissipation}
+        out["residual"] = heating - self.q_wall - self.dissipation
+        return out
+
+    def summary(self) -> dict:
+        """Scalars of the state (JSON-friendly)."""
+        keys = ("e", "p", "tau", "eps", "nubar", "height", "nu0", "nu_wall", "theta0", "theta_wall", "ux_wall",
+                "q_wall", "dissipation", "centre", "with_lambda", "cooling", "method", "phi", "Phi")
+        return {k: getattr(self, k) for k in keys}
+
+
+def _state_from_shot(quad: _Quadrature, shot: _Shot, centre: str, p: float, tau: float, nubar: float) -> SteadyState:
+    """θ and u_x from p and τ via Eqs. (48)–(49) (θ = p/α, E14; du_x/dy = −2τ/(ηθ^½)), u_x(0) = 0."""
+    e = quad.e
+    prof = quad.profile(shot, centre)
+    y, nu = prof["y"], prof["nu"]
+    theta = p / kt.alpha(nu, e)
+    ux = -2.0 * tau / math.sqrt(p) * prof["shear"]
+    L = quad.L
+    ends = {k: prof[k][-1] for k in ("mass", "inv_alpha", "nu_shear")}
+    even = lambda c, end: np.concatenate([end - c[:0:-1], end + c])  # ∫_{−L}^{y} of an even integrand
+    odd = lambda c, end: np.concatenate([c[:0:-1] - end, c - end])  # ∫_{−L}^{y} of an odd integrand
+    ux_scale = -2.0 * tau / math.sqrt(p)
+    running = {"nu": even(prof["mass"], ends["mass"]),
+               "nu_theta": p * even(prof["inv_alpha"], ends["inv_alpha"]),
+               "nu_ux": ux_scale * odd(prof["nu_shear"], ends["nu_shear"])}
+    return SteadyState(
+        y=_mirror(y, -1), nu=_mirror(nu, 1), theta=_mirror(theta, 1), ux=_mirror(ux, -1),
+        e=e, p=p, tau=tau, eps=quad.eps, nubar=nubar, height=2.0 * L,
+        nu0=float(nu[0]), nu_wall=float(nu[-1]), theta0=float(theta[0]), theta_wall=float(theta[-1]),
+        ux_wall=float(ux[-1]), q_wall=p**1.5 * prof["w_wall"], dissipation=p**1.5 * prof["loss"][-1],
+        centre=centre, with_lambda=quad.with_lambda, cooling=quad.cooling, running=running)
+
+
+def solve_steady(e, tau, p, nubar, height, with_lambda=True, centre="auto", cooling=1.0) -> SteadyState:
+    """Steady state of Sec. V for given stresses: shoot ν(0) on Eq. (54), then θ, u_x from Eqs. (48)–(49).
+
+    Parameters (paper units): ``e`` restitution (0, 1]; ``tau`` = P_xy and
+    ``p`` = P_yy > 0 (ρ_pU²/4); ``nubar`` mean area fraction (0, ν_c);
+    ``height`` Δ (σ); ``with_lambda`` keeps λ in F (False: reduced model, notes §2);
+    ``centre`` "auto", "max" (cluster at y = 0) or "min" (wall-dense);
+    ``cooling`` the χ prefactor (E3).  The paper's cases: e = 0.85, τ = −0.0017,
+    p = 0.1 and e = 0.798, τ = −0.0017, p = 0.06, ν̄ = 0.121, Δ = 180.
+    """
+    p, tau = float(p), float(tau)
+    if not (p > 0.0 and math.isfinite(p)):
+        raise InputError(f"normal stress p = {p!r} must be positive (units rho_p U^2/4)")
+    if not math.isfinite(tau):
+        raise InputError(f"shear stress tau = {tau!r} must be a finite number (units rho_p U^2/4)")
+    quad, shot, kind = shoot_profile(e, (tau / p) ** 2, nubar, height, with_lambda, centre, cooling)
+    return _state_from_shot(quad, shot, kind, p, tau, float(nubar))
