@@ -1,0 +1,388 @@
+"""Binary collisions in LAMMPS: the restitution the contact law really produces (issue 5).
+
+Two disks (``pair="pp"``), or one disk against a wall disk (``pair="pw"``),
+meet at relative speed ``speed`` and incidence angle γ (between the relative
+velocity and the line of centres, paper Sec. II A).  Many collisions — one
+per (angle, phase) — run side by side in one LAMMPS instance, far enough
+apart never to meet, with the contact law of :func:`shearstudy.deck.lammps_contact`
+and the integrators of the shear decks (``nve/sphere disc`` with friction,
+``nve`` without; wall disks of the mobile mass moved by ``fix move``).
+
+Measured per collision (the paper's definitions, Eqs. 2, 7):
+
+* ē = −g_n'/g_n, β = −c_t'/c_t, with c the contact-point relative velocity of
+  Eq. (2); the "before" values use the line of centres at the instant the
+  disks touch, the "after" values the line at the instant they part (both
+  found from the straight free flights, so a central force keeps c_t
+  exactly: β = −1 without friction);
+* the spin: ``spin_ratio`` = I_disc Δω / (∫ torque dt) with I_disc = mσ²/8
+  (1 if LAMMPS integrates the disc inertia, 1.25 for its sphere default) and
+  ``A_measured`` = Δc_t/Δg_t (Walton's A = 1 + mσ²/(4I) = 3 for two disks);
+* the contact duration from the number of steps with overlap;
+* the energy bookkeeping: kinetic (translational + disc rotational) loss
+  against the work of the normal dashpot and of the tangential force.
+
+Theory for LAMMPS's force law F_n = K_n δ − m_eff γ_n v_n, F_t = −(K_t ξ +
+m_eff γ_t v_t) capped at μ|F_n| (lammps-notes), with the kinematic reduced
+mass m_red (m/2 for two disks, m against an unintegrated wall disk) and
+LAMMPS's m_eff = m/2 in both cases (notes §6):
+
+* normal: δ̈ + 2a δ̇ + ω₀² δ = 0 with 2a = m_eff γ_n/m_red, ω₀² = K_n/m_red, so
+  t_c = π/√(ω₀² − a²) and ē = exp(−a t_c) (particle–particle: the scene's
+  :meth:`~shearstudy.scene.Scene.e_pp_closed_form`; particle–wall: half the
+  damping rate and half the stiffness rate, ē_pw = exp(−πη_n/√(4k_n − η_n²)));
+* the same for the integrator: :func:`e_verlet` iterates LAMMPS's velocity
+  Verlet exactly (force from the half-step velocity, contact while δ > 0).
+  One collision's ē depends on where the first overlapping step falls
+  (its phase, a saw-tooth of ±2.5e-3 at 51 steps/contact); the phase
+  average equals the closed form to ~1e-4 (:func:`e_verlet_mean`);
+* tangential, Appendix (A1)–(A5) with A restored (E17–E19): while sticking
+  m_t ẅ + m_eff γ_t ẇ + K_t w = 0, m_t = m_red/A, so
+  β₀ = e^{−b t_c}[(b/Ω) sin Ωt_c − cos Ωt_c], b = m_eff γ_t/(2m_t),
+  Ω = √(K_t/m_t − b²); sliding gives Walton's β = −1 + μ(1+ē)A cot γ
+  (Eq. 7), and cot γ_c = (1+β₀)/[μ(1+ē)A].
+
+Units: everything here is in LAMMPS units (σ = m = U₀ = 1); times divided by
+``scene.time_unit`` give the paper's 2σ/U.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .deck import lammps_contact
+from .engine import new_lammps
+from .errors import InputError
+from .scene import Scene
+
+PAIRS = ("pp", "pw")  # particle–particle, particle–wall
+MOBILE, WALL = 1, 2
+
+
+# ---------------------------------------------------------------------------
+# masses of a colliding pair
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PairMasses:
+    """Masses and radii that set a binary contact (LAMMPS units)."""
+
+    m_red: float  # kinematic reduced mass of the relative normal motion
+    m_eff: float  # LAMMPS's m_i m_j/(m_i + m_j), multiplies γ_n and γ_t
+    m_t: float  # effective mass of the tangential contact-point motion (rotation included)
+    A: float  # Walton's A = m_red/m_t = 1 + mσ²/(4I)
+    r_a: float  # radius of the mobile disk
+    r_b: float  # radius of the partner (disk or wall disk)
+
+
+def pair_masses(scene: Scene, pair: str = "pp") -> PairMasses:
+    """m_red, m_eff, m_t and A for two mobile disks (``pp``) or a disk against a wall disk (``pw``).
+
+    Disk inertia I = mσ²/8 (Eq. 6, ``nve/sphere disc``).  A wall disk has the
+    mobile mass (so m_eff = m/2) but is moved, not integrated: kinematically
+    infinitely heavy, and it does not spin.  Without tangential forces
+    (``contact.tangential = false``) disks do not spin and A = 1.
+    """
+    _check_pair(pair)
+    m, d = scene.particles.mass, scene.particles.diameter
+    inertia = m * d * d / 8
+    spin = (d / 2) ** 2 / inertia if scene.contact.tangential else 0.0  # r²/I per spinning disk
+    if pair == "pp":
+        m_red, inv_t, r_b = m / 2, 2 / m + 2 * spin, d / 2
+    else:
+        m_red, inv_t, r_b = m, 1 / m + spin, scene.walls.diameter / 2
+    m_t = 1 / inv_t
+    return PairMasses(m_red=m_red, m_eff=m / 2, m_t=m_t, A=m_red / m_t, r_a=d / 2, r_b=r_b)
+
+
+def _check_pair(pair: str) -> None:
+    if pair not in PAIRS:
+        raise InputError(f"pair = {pair!r}: must be 'pp' (two disks) or 'pw' (disk against a wall disk)")
+
+
+# ---------------------------------------------------------------------------
+# theory
+# ---------------------------------------------------------------------------
+def _normal_rates(scene: Scene, pair: str) -> tuple[float, float]:
+    """(a, ω₀²) of δ̈ + 2a δ̇ + ω₀² δ = 0 for the pair under LAMMPS's force law."""
+    law, pm = lammps_contact(scene), pair_masses(scene, pair)
+    return pm.m_eff * law.gamma_n / (2 * pm.m_red), law.Kn / pm.m_red
+
+
+def contact_time_theory(scene: Scene, pair: str = "pp") -> float:
+    """Continuous-time contact duration t_c = π/√(ω₀² − a²) (LAMMPS time units; NaN if overdamped)."""
+    a, w2 = _normal_rates(scene, pair)
+    return math.pi / math.sqrt(w2 - a * a) if w2 > a * a else float("nan")
+
+
+def e_theory(scene: Scene, pair: str = "pp") -> float:
+    """Continuous-time normal restitution ē = exp(−a t_c) of the linear spring–dashpot (notes §6)."""
+    a, _ = _normal_rates(scene, pair)
+    tc = contact_time_theory(scene, pair)
+    return math.exp(-a * tc) if math.isfinite(tc) else 0.0
+
+
+def _verlet_normal(a2: float, w2: float, dt: float, phase):
+    """LAMMPS's velocity Verlet through one normal contact, vectorised over ``phase`` ∈ (0, 1].
+
+    Relative approach speed 1; the first step with overlap has δ = phase·dt.
+    Each step: the force −ω₀²δ − 2a u uses the half-step rate u (LAMMPS
+    computes forces between the two half kicks), the two half kicks make one
+    full kick, then δ advances.  Returns (ē, steps with overlap).
+    """
+    s = np.atleast_1d(np.asarray(phase, dtype=float))
+    d, u = s * dt, np.ones_like(s)
+    n = np.zeros(s.shape, dtype=int)
+    active = d > 0
+    for _ in range(100000):
+        if not active.any():
+            break
+        u = np.where(active, u - dt * (w2 * d + a2 * u), u)
+        d = np.where(active, d + dt * u, d)
+        n += active
+        active &= d > 0
+    return -u, n
+
+
+def e_verlet(scene: Scene, phase, pair: str = "pp", dt: float | None = None):
+    """ē of LAMMPS's integrator for a collision whose first overlapping step has δ = phase·g_n·δt.
+
+    Exact for a head-on collision (the map is linear, so the speed drops out);
+    ``dt`` in LAMMPS units, default the scene's.  Returns (ē, steps in contact).
+    """
+    a, w2 = _normal_rates(scene, pair)
+    return _verlet_normal(2 * a, w2, scene.dt_lammps if dt is None else dt, phase)
+
+
+def e_verlet_mean(scene: Scene, pair: str = "pp", dt: float | None = None, n_phase: int = 256) -> float:
+    """Phase-averaged ē of LAMMPS's velocity Verlet: what many collisions measure on average."""
+    e, _ = e_verlet(scene, (np.arange(n_phase) + 0.5) / n_phase, pair, dt)
+    return float(e.mean())
+
+
+def beta0_theory(scene: Scene, pair: str = "pp") -> float:
+    """Walton's sticking β₀ for LAMMPS's tangential law, Appendix (A2)–(A4) with A restored (E17–E19).
+
+    β₀ = −ẇ(t_c)/ẇ(0) for m_t ẅ + m_eff γ_t ẇ + K_t w = 0 over the normal contact time t_c.
+    """
+    law, pm = lammps_contact(scene), pair_masses(scene, pair)
+    b = pm.m_eff * law.gamma_t / (2 * pm.m_t)
+    om2 = law.Kt / pm.m_t - b * b
+    tc = contact_time_theory(scene, pair)
+    if om2 <= 0 or not math.isfinite(tc):
+        raise InputError("beta0_theory: the tangential oscillator is overdamped (k_t too small for eta_t)")
+    om = math.sqrt(om2)
+    return math.exp(-b * tc) * (b / om * math.sin(om * tc) - math.cos(om * tc))
+
+
+def cot_gamma_c(beta0: float, ebar: float, mu: float, A: float = 3.0) -> float:
+    """Critical angle of Eq. (7): cot γ_c = (1+β₀)/[μ(1+ē)A] (notes §6; the printed form lacks A and divides wrongly)."""
+    return (1 + beta0) / (mu * (1 + ebar) * A) if mu > 0 else float("inf")
+
+
+def beta_walton(gamma_deg, ebar: float, beta0: float, mu: float, A: float = 3.0):
+    """Walton's β(γ), Eq. (7): −1 + μ(1+ē)A cot γ when sliding (γ ≥ γ_c), β₀ when sticking (γ ≤ γ_c)."""
+    g = np.radians(np.asarray(gamma_deg, dtype=float))
+    with np.errstate(divide="ignore"):
+        cot = np.cos(g) / np.sin(g)
+    return np.minimum(-1.0 + mu * (1 + ebar) * A * cot, beta0)
+
+
+# ---------------------------------------------------------------------------
+# LAMMPS runs
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Collision:
+    """One measured collision (velocities in LAMMPS units, angles in degrees)."""
+
+    gamma_deg: float
+    phase: float
+    e: float  # −g_n'/g_n
+    beta: float  # −c_t'/c_t (nan head-on)
+    spin_ratio: float  # I_disc Δω_a / ∫τ_a dt (nan if no torque)
+    A_measured: float  # Δc_t / Δg_t (nan if no tangential change)
+    omega_a: float  # spin of the mobile disk after the collision
+    omega_b: float
+    n_contact: int  # steps with overlap
+    t_contact: float  # n_contact · δt, LAMMPS time units
+    ke_loss: float  # translational + disc rotational kinetic energy lost
+    work_dashpot: float  # Σ m_eff γ_n v_n g_n δt (v_n: the half-step rate LAMMPS damps with)
+    work_tangential: float  # −Σ F_t·c_t δt: tangential dashpot, friction and the spring energy left at parting
+    work_elastic: float  # Σ K_n δ g_n δt over the contact: zero up to the integration error
+
+
+def _layout(gammas_deg, phases, speed: float, sep: float, dt: float, pair: str, n0: int, spacing: float):
+    """Initial positions and velocities of every collision; contact at t* = (n0 − phase)δt."""
+    rows = []
+    k = 0
+    side = max(1, math.ceil(math.sqrt(len(gammas_deg) * len(phases))))
+    for gam in gammas_deg:
+        for ph in phases:
+            X = np.array([(k % side) * spacing, (k // side) * spacing])
+            g = math.radians(gam)
+            n_c = np.array([math.cos(g), math.sin(g)])  # from partner b to mobile a at contact
+            gvec = np.array([-speed, 0.0])  # relative velocity v_a − v_b
+            r0 = sep * n_c - gvec * (n0 - ph) * dt  # a − b at t = 0
+            if pair == "pp":
+                xa, xb, va, vb = X + r0 / 2, X - r0 / 2, gvec / 2, -gvec / 2
+            else:
+                xa, xb, va, vb = X + r0, X, gvec, np.zeros(2)
+            rows.append(dict(gamma=gam, phase=ph, xa=xa, xb=xb, va=va, vb=vb))
+            k += 1
+    return rows, side
+
+
+def collision_setup(scene: Scene, layout: list[dict], side: int, spacing: float, pair: str, dt: float) -> str:
+    """LAMMPS commands for the collisions of ``layout``: the shear decks' contact law and integrators."""
+    p, law = scene.particles, lammps_contact(scene)
+    lo, hi = -spacing, side * spacing
+    rows = ["units lj", "dimension 2", "atom_style sphere", "atom_modify map array sort 0 0.0",
+            "boundary f f p", "comm_modify vel yes",
+            f"region box block {lo:.10g} {hi:.10g} {lo:.10g} {hi:.10g} -0.5 0.5 units box",
+            "create_box 2 box"]
+    for c in layout:
+        rows.append(f"create_atoms {MOBILE} single {c['xa'][0]:.17g} {c['xa'][1]:.17g} 0 units box")
+        rows.append(f"create_atoms {MOBILE if pair == 'pp' else WALL} single "
+                    f"{c['xb'][0]:.17g} {c['xb'][1]:.17g} 0 units box")
+    wd = p.diameter if pair == "pp" else scene.walls.diameter
+    rows += [f"set type {MOBILE} diameter {p.diameter:.10g}", f"set type {MOBILE} mass {p.mass:.10g}",
+             f"set type {WALL} diameter {wd:.10g}", f"set type {WALL} mass {p.mass:.10g}",
+             f"group mobile type {MOBILE}", f"group wall type {WALL}",
+             law.pair_style, "pair_coeff * *",
+             "neighbor 0.2 bin", "neigh_modify delay 0 every 1 check yes",
+             f"timestep {dt:.17g}"]
+    for i, c in enumerate(layout):
+        for j, v in ((2 * i + 1, c["va"]), (2 * i + 2, c["vb"])):
+            rows.append(f"set atom {j} vx {v[0]:.17g} vy {v[1]:.17g}")
+    if scene.contact.tangential:
+        rows.append("fix integrate mobile nve/sphere disc")
+    else:
+        rows.append("fix integrate mobile nve")
+    if pair == "pw":
+        rows.append("fix wallmove wall move linear 0 0 0   # as the shear decks: moved, not integrated")
+    rows.append("fix 2d all enforce2d")
+    return "\n".join(rows)
+
+
+def _sample(lmp, n_atoms: int) -> dict:
+    """Per-atom x, v, omega_z, f, torque_z of the local atoms, ordered by ID."""
+    nl = lmp.extract_global("nlocal")
+    ids = np.array(lmp.numpy.extract_atom("id")[:nl]).astype(int)
+    order = np.argsort(ids)
+    get = lambda name: np.array(lmp.numpy.extract_atom(name)[:nl])[order]  # noqa: E731
+    x, v, f, om, tq = get("x"), get("v"), get("f"), get("omega"), get("torque")
+    return dict(x=x[:, :2], v=v[:, :2], f=f[:, :2], om=om[:, 2], tq=tq[:, 2])
+
+
+def collide(scene: Scene, gammas_deg=(0.0,), pair: str = "pp", speed: float = 1.0, n_phase: int = 1,
+            dt: float | None = None) -> list[Collision]:
+    """Run one collision per (angle, phase) in one LAMMPS instance and measure each.
+
+    ``n_phase`` collisions per angle have their first overlapping step at
+    phases (j + ½)/n_phase of a time step; ``dt`` overrides the scene's δt
+    (LAMMPS units).  ``speed`` is the relative speed |v_a − v_b| (LAMMPS units).
+    """
+    _check_pair(pair)
+    gammas = [float(g) for g in np.atleast_1d(gammas_deg)]
+    if any(not 0 <= g < 90 for g in gammas):
+        raise InputError(f"incidence angles must lie in [0, 90) degrees, got {gammas}")
+    if speed <= 0 or n_phase < 1:
+        raise InputError("speed must be positive and n_phase at least 1")
+    dt = scene.dt_lammps if dt is None else float(dt)
+    pm = pair_masses(scene, pair)
+    law = lammps_contact(scene)
+    sep = pm.r_a + pm.r_b
+    phases = [(j + 0.5) / n_phase for j in range(n_phase)]
+    n0 = 3
+    tc = contact_time_theory(scene, pair)
+    n_run = n0 + int(1.3 * tc / dt) + 4
+    spacing = sep + 2.0 + 2 * speed * n_run * dt
+    layout, side = _layout(gammas, phases, speed, sep, dt, pair, n0, spacing)
+    n_atoms = 2 * len(layout)
+    lmp = new_lammps()
+    try:
+        lmp.commands_string(collision_setup(scene, layout, side, spacing, pair, dt))
+        lmp.command("run 0 post no")
+        frames = [_sample(lmp, n_atoms)]
+        for _ in range(n_run):
+            lmp.command("run 1 pre no post no")
+            frames.append(_sample(lmp, n_atoms))
+    finally:
+        lmp.close()
+    st = {k: np.stack([fr[k] for fr in frames]) for k in frames[0]}  # (steps+1, atoms, ...)
+    return [_measure(st, 2 * i, 2 * i + 1, c, scene, pm, law, dt, pair) for i, c in enumerate(layout)]
+
+
+def _touch_normal(r0: np.ndarray, g: np.ndarray, sep: float, sign: float) -> np.ndarray:
+    """Unit line of centres where the straight flight r0 + g t has |r| = sep (sign −1: earlier root)."""
+    a, b, c = g @ g, 2 * r0 @ g, r0 @ r0 - sep * sep
+    t = (-b + sign * math.sqrt(max(b * b - 4 * a * c, 0.0))) / (2 * a)
+    r = r0 + g * t
+    return r / np.linalg.norm(r)
+
+
+def _measure(st, ia, ib, c, scene, pm, law, dt, pair) -> Collision:
+    m, inertia = scene.particles.mass, scene.particles.mass * scene.particles.diameter**2 / 8
+    x, v, f, om, tq = st["x"], st["v"], st["f"], st["om"], st["tq"]
+    r = x[:, ia] - x[:, ib]
+    dist = np.linalg.norm(r, axis=1)
+    sep = pm.r_a + pm.r_b
+    overlap = dist < sep
+    n_contact = int(overlap.sum())
+    if n_contact == 0 or overlap[-1]:
+        raise InputError("a collision did not start or did not end within the run (check speed and angle)")
+    k_first, k_last = int(np.argmax(overlap)), int(len(overlap) - 1 - np.argmax(overlap[::-1]))
+    g0, g1 = v[0, ia] - v[0, ib], v[-1, ia] - v[-1, ib]
+    n_in = _touch_normal(r[0], g0, sep, -1.0)
+    n_out = _touch_normal(r[-1], g1, sep, +1.0)  # flight back in time from the end: the later root of −g
+
+    def ct(g, n, oma, omb):
+        t = np.array([-n[1], n[0]])
+        return g @ t - (pm.r_a * oma + pm.r_b * omb)
+
+    ob0 = om[0, ib] if pair == "pp" else 0.0
+    ob1 = om[-1, ib] if pair == "pp" else 0.0
+    gn0, gn1 = g0 @ n_in, g1 @ n_out
+    ct0, ct1 = ct(g0, n_in, om[0, ia], ob0), ct(g1, n_out, om[-1, ia], ob1)
+    e = -gn1 / gn0
+    beta = -ct1 / ct0 if abs(ct0) > 1e-12 * abs(gn0) else float("nan")
+    t_in, t_out = np.array([-n_in[1], n_in[0]]), np.array([-n_out[1], n_out[0]])
+    dgt = g1 @ t_out - g0 @ t_in
+    dct = ct1 - ct0
+    A_meas = dct / dgt if abs(dgt) > 1e-9 * abs(gn0) else float("nan")
+    torque_imp = dt * tq[:, ia].sum()
+    d_om = om[-1, ia] - om[0, ia]
+    spin_ratio = inertia * d_om / torque_imp if abs(torque_imp) > 1e-12 else float("nan")
+
+    def ke(k):
+        out = 0.5 * m * (v[k, ia] @ v[k, ia]) + 0.5 * inertia * om[k, ia] ** 2
+        if pair == "pp":
+            out += 0.5 * m * (v[k, ib] @ v[k, ib]) + 0.5 * inertia * om[k, ib] ** 2
+        return out
+
+    # Velocity Verlet changes the kinetic energy over step k by exactly F_k·v_k δt with the
+    # full-step v_k (the mean of the two half-step velocities around the force evaluation),
+    # so ke_loss = work_dashpot + work_tangential − work_elastic to round-off; the dashpot
+    # force uses the half-step velocity v_k − F_k δt/(2m) LAMMPS computed it from.
+    wd = wt = we = 0.0
+    for k in np.flatnonzero(overlap):
+        n = r[k] / dist[k]
+        t = np.array([-n[1], n[0]])
+        fa = f[k, ia]
+        g = v[k, ia] - v[k, ib]
+        gh = g - 0.5 * dt * fa * (1 / m + (1 / m if pair == "pp" else 0.0))
+        we += law.Kn * (sep - dist[k]) * (g @ n) * dt
+        wd += pm.m_eff * law.gamma_n * (gh @ n) * (g @ n) * dt
+        spin_power = tq[k, ia] * om[k, ia] + (tq[k, ib] * om[k, ib] if pair == "pp" else 0.0)
+        wt -= ((fa @ t) * (g @ t) + spin_power) * dt
+    return Collision(gamma_deg=c["gamma"], phase=c["phase"], e=float(e), beta=float(beta),
+                     spin_ratio=float(spin_ratio), A_measured=float(A_meas), omega_a=float(om[-1, ia]),
+                     omega_b=float(ob1), n_contact=n_contact, t_contact=n_contact * dt,
+                     ke_loss=float(ke(0) - ke(-1)), work_dashpot=float(wd), work_tangential=float(wt),
+                     work_elastic=float(we))
+
+
+def collisions_table(results: list[Collision]) -> list[dict]:
+    return [asdict(r) for r in results]
