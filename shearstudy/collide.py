@@ -50,8 +50,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 
 import numpy as np
+from scipy.optimize import brentq
 
 from .deck import lammps_contact
 from .engine import new_lammps
@@ -146,6 +148,24 @@ def _verlet_normal(a2: float, w2: float, dt: float, phase):
     return -u, n
 
 
+def verlet_restitution(a2: float, w2: float, dt: float, n_phase: int = 256) -> float:
+    """Phase-averaged ē of velocity Verlet for δ̈ + a2 δ̇ + w2 δ = 0 (what many LAMMPS collisions average to)."""
+    e, _ = _verlet_normal(a2, w2, dt, (np.arange(n_phase) + 0.5) / n_phase)
+    return float(e.mean())
+
+
+@lru_cache(maxsize=64)
+def eta_n_for_measured_e(kn: float, target_e: float, dt: float) -> float:
+    """η_n (Eq. 3 units) whose particle–particle ē measured in LAMMPS at time step ``dt`` equals ``target_e``.
+
+    For two disks a2 = 2η_n and w2 = 2k_n (m_eff = m_red = m/2, γ_n = 2η_n, deck.py);
+    the measured ē is the phase average of the exact integrator map (checked against
+    LAMMPS collisions in tests/test_collide.py).
+    """
+    hi = math.sqrt(2 * kn) * 0.999
+    return float(brentq(lambda eta: verlet_restitution(2 * eta, 2 * kn, dt) - target_e, 1e-9, hi, xtol=1e-12))
+
+
 def e_verlet(scene: Scene, phase, pair: str = "pp", dt: float | None = None):
     """ē of LAMMPS's integrator for a collision whose first overlapping step has δ = phase·g_n·δt.
 
@@ -158,8 +178,8 @@ def e_verlet(scene: Scene, phase, pair: str = "pp", dt: float | None = None):
 
 def e_verlet_mean(scene: Scene, pair: str = "pp", dt: float | None = None, n_phase: int = 256) -> float:
     """Phase-averaged ē of LAMMPS's velocity Verlet: what many collisions measure on average."""
-    e, _ = e_verlet(scene, (np.arange(n_phase) + 0.5) / n_phase, pair, dt)
-    return float(e.mean())
+    a, w2 = _normal_rates(scene, pair)
+    return verlet_restitution(2 * a, w2, scene.dt_lammps if dt is None else dt, n_phase)
 
 
 def beta0_theory(scene: Scene, pair: str = "pp") -> float:

@@ -82,8 +82,12 @@ class Contact:
     tangential: bool = spec(True, doc="tangential forces and disk rotation on (false: frictionless, no rotation)")
     target_e: float | None = spec(None, lo=0, hi=1, lo_open=True, hi_open=True, units="1",
                                   doc="if set, η_n is chosen so the particle-particle ē equals it "
-                                      "(closed form of the linear spring-dashpot, notes §6); "
-                                      "then eta_n must not be given")
+                                      "(see contact.calibrate); then eta_n must not be given")
+    calibrate: str = spec("closed-form", choices=("closed-form", "measured"),
+                          doc="how target_e sets η_n: 'closed-form' of the linear spring-dashpot "
+                              "(notes §6), or 'measured': the ē LAMMPS binary collisions give at this δt "
+                              "(phase-averaged velocity Verlet, shearstudy.collide; issue 5). "
+                              "Ignored without target_e")
 
 
 @dataclass(frozen=True)
@@ -91,6 +95,9 @@ class Time:
     dt: float = spec(4.0e-4, lo=0, lo_open=True, units="2σ/U", doc="time step δt")
     t_end: float = spec(lo=0, lo_open=True, units="2σ/U", doc="run length")
     seed: int = spec(1, lo=1, hi=2**31 - 1, doc="random seed (positions and velocities)")
+    checkpoint: float = spec(0.0, lo=0, units="2σ/U",
+                             doc="interval of restart checkpoints, a whole number of measure.window "
+                                 "(0: about a tenth of the run)")
 
 
 @dataclass(frozen=True)
@@ -110,8 +117,16 @@ class Measure:
     dump_every: int = spec(0, lo=0, units="steps", doc="steps between dump frames (0: no dump)")
 
 
+@dataclass(frozen=True)
+class Monitor:
+    max_overlap: float = spec(0.1, lo=0, hi=1, lo_open=True, units="σ",
+                              doc="largest allowed overlap of two mobile disks (checked every window)")
+    max_energy: float = spec(100.0, lo=0, lo_open=True, units="m U²/2 per disk",
+                             doc="largest allowed kinetic energy per mobile disk (checked every sample)")
+
+
 SECTIONS = {"particles": Particles, "box": Box, "walls": Walls, "contact": Contact,
-            "time": Time, "initial": Initial, "measure": Measure}
+            "time": Time, "initial": Initial, "measure": Measure, "monitor": Monitor}
 TOP_KEYS = {"name": str, "description": str}
 
 
@@ -126,6 +141,7 @@ class Scene:
     time: Time
     initial: Initial = Initial()
     measure: Measure = Measure()
+    monitor: Monitor = Monitor()
     name: str = "scene"
     description: str = ""
 
@@ -172,13 +188,25 @@ class Scene:
     def window_steps(self) -> int:
         return round(self.measure.window / self.time.dt)
 
+    @property
+    def checkpoint_steps(self) -> int:
+        """Steps between restart checkpoints: whole windows (``time.checkpoint``, or ~ a tenth of the run)."""
+        W = self.window_steps
+        if self.time.checkpoint > 0:
+            return round(self.time.checkpoint / self.time.dt)
+        return max(1, round(self.n_steps / W / 10)) * W
+
     # -- contact law (LAMMPS parameters, notes §6) ----------------------------
     @property
     def eta_n(self) -> float:
-        """η_n, from the scene or solved from ``contact.target_e`` (closed form, notes §6)."""
+        """η_n, from the scene or solved from ``contact.target_e`` (``contact.calibrate``: closed form, notes §6, or measured)."""
         c = self.contact
         if c.target_e is None:
             return c.eta_n
+        if c.calibrate == "measured":
+            from .collide import eta_n_for_measured_e
+
+            return eta_n_for_measured_e(c.kn, c.target_e, self.dt_lammps)
         a = -math.log(c.target_e) / math.pi
         # ē = exp(−π η_n / √(2k_n − η_n²))  ⇒  η_n = a √(2k_n/(1+a²)), a = −ln ē / π
         return a * math.sqrt(2 * c.kn / (1 + a * a))
@@ -310,6 +338,10 @@ def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
                         "into whole windows")
     if s.window_steps // S < s.measure.blocks:
         problems.append(f"measure.blocks = {s.measure.blocks}: a window holds only {s.window_steps // S} samples")
+    if s.time.checkpoint > 0 and (abs(s.time.checkpoint / s.time.dt - s.checkpoint_steps) > 1e-6 * s.checkpoint_steps
+                                  or s.checkpoint_steps % s.window_steps):
+        problems.append(f"time.checkpoint = {s.time.checkpoint:g}: must be a whole number of windows "
+                        f"(measure.window = {s.measure.window:g})")
     if s.measure.dump_every and s.measure.dump_every % S:
         problems.append(f"measure.dump_every = {s.measure.dump_every}: must be a multiple of "
                         f"measure.sample_every = {S}, so dump frames are sample frames")
