@@ -406,3 +406,86 @@ def _measure(st, ia, ib, c, scene, pm, law, dt, pair) -> Collision:
 
 def collisions_table(results: list[Collision]) -> list[dict]:
     return [asdict(r) for r in results]
+
+
+# ---------------------------------------------------------------------------
+# calibration summary (what `shearstudy collide` prints and analysis/calibration plots)
+# ---------------------------------------------------------------------------
+#: the paper's stated values (Sec. II A, Appendix) and physics-notes §6's, for the report
+PAPER = {"e": 0.85, "beta0": 0.769235, "cot_gamma_c": 1.56734}
+NOTES = {"e": 0.885, "beta0": 0.782, "cot_gamma_c": 1.575}
+
+#: the sliding-line fit uses the angles with measured β below this (well above γ_c: no partial slip)
+SLIDING_BELOW = 0.0
+
+
+def _mean_sem(values) -> tuple[float, float]:
+    a = np.asarray(values, dtype=float)
+    return float(a.mean()), float(a.std(ddof=1) / math.sqrt(len(a))) if len(a) > 1 else 0.0
+
+
+def calibration(scene: Scene, gammas_deg=tuple(range(0, 90, 5)), pair: str = "pp", speed: float = 1.0,
+                n_phase: int = 8, dt: float | None = None) -> dict:
+    """Measured ē (pp and pw), β(γ), spin and contact time beside their theory values (JSON-ready).
+
+    Times are in the paper's 2σ/U; ``dt`` (LAMMPS units) overrides the scene's δt.
+    β₀ measured is β at the smallest positive angle; the sliding slope is fitted to
+    β = −1 + s cot γ over the angles where β < SLIDING_BELOW (fully sliding), and
+    cot γ_c measured = (1 + β₀)/s.
+    """
+    from .kinetic import renormalised_e
+
+    dt = scene.dt_lammps if dt is None else float(dt)
+    tu = scene.time_unit
+    mu = scene.contact.mu if scene.contact.tangential else 0.0
+    out: dict = {"scene": scene.name, "pair": pair, "speed": speed, "n_phase": n_phase, "dt": dt / tu,
+                 "eta_n": scene.eta_n, "calibrate": scene.contact.calibrate if scene.contact.target_e else "literal"}
+    head = {}
+    for kind in PAIRS:
+        res = collide(scene, [0.0], pair=kind, speed=speed, n_phase=n_phase, dt=dt)
+        e, e_err = _mean_sem([r.e for r in res])
+        tc, _ = _mean_sem([r.t_contact for r in res])
+        head[kind] = res
+        out[f"e_{kind}"], out[f"e_{kind}_err"] = e, e_err
+        out[f"e_{kind}_theory"] = e_theory(scene, kind)
+        out[f"e_{kind}_verlet"] = verlet_restitution(2 * _normal_rates(scene, kind)[0], _normal_rates(scene, kind)[1], dt)
+        out[f"t_contact_{kind}"] = tc / tu
+        out[f"t_contact_{kind}_theory"] = contact_time_theory(scene, kind) / tu
+    out["t_contact"], out["t_contact_theory"] = out[f"t_contact_{pair}"], out[f"t_contact_{pair}_theory"]
+    out["steps_per_contact"] = contact_time_theory(scene, pair) / dt
+    ebar = out[f"e_{pair}"]
+    out["e_renormalised"] = renormalised_e(out["e_pp"], mu)  # Eq. (12) from the measured ē
+    pm = pair_masses(scene, pair)
+    out["A_theory"] = pm.A
+    oblique = [g for g in gammas_deg if g > 0]
+    res = collide(scene, oblique, pair=pair, speed=speed, n_phase=n_phase, dt=dt) if oblique else []
+    out["spin_ratio"] = _mean_sem([r.spin_ratio for r in res])[0] if res and mu > 0 else float("nan")
+    out["A_measured"] = _mean_sem([r.A_measured for r in res])[0] if res and mu > 0 else float("nan")
+    out["max_spin"] = max((abs(r.omega_a) for r in res), default=0.0)
+    if mu > 0:
+        b0 = beta0_theory(scene, pair)
+        out["beta0_theory"] = b0
+        out["cot_gamma_c_theory"] = cot_gamma_c(b0, out[f"e_{pair}_theory"], mu, pm.A)
+    rows = []
+    for g in gammas_deg:
+        if g == 0:
+            rows.append({"gamma_deg": 0.0, "measured": None, "measured_err": None, "theory": None})
+            continue
+        b, b_err = _mean_sem([r.beta for r in res if r.gamma_deg == g])
+        theory = (float(beta_walton(g, out[f"e_{pair}_theory"], out["beta0_theory"], mu, pm.A))
+                  if mu > 0 else -1.0)
+        rows.append({"gamma_deg": float(g), "cot_gamma": 1 / math.tan(math.radians(g)),
+                     "measured": b, "measured_err": b_err, "theory": theory})
+    out["beta"] = rows
+    if mu > 0 and len(oblique) >= 3:
+        b0m = rows[[r["gamma_deg"] for r in rows].index(min(oblique))]["measured"]
+        slide = [r for r in rows if r["measured"] is not None and r["measured"] < SLIDING_BELOW]
+        if len(slide) >= 2:
+            cot = np.array([r["cot_gamma"] for r in slide])
+            y = np.array([r["measured"] for r in slide]) + 1.0
+            s = float(cot @ y / (cot @ cot))  # least squares through β = −1 at cot γ = 0
+            out["sliding_slope"], out["sliding_slope_theory"] = s, mu * (1 + ebar) * pm.A
+            out["beta0_measured"], out["beta0_measured_at_deg"] = b0m, float(min(oblique))
+            out["cot_gamma_c_measured"] = (1 + b0m) / s
+    out["paper"], out["notes"] = PAPER, NOTES
+    return out

@@ -1,0 +1,74 @@
+"""``shearstudy collide [--scene SCENE.toml] [--angles 0:85:5] [--pair wall] --json``: contact-law calibration.
+
+Binary collisions in LAMMPS with the scene's contact law and δt (issue 5):
+measured ē (particle–particle and particle–wall), Walton's β(γ), the spin
+and the contact duration, with their theory values (``shearstudy.collide``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+
+def parse_angles(text: str) -> list[float]:
+    """'0:85:5' (start:stop:step, stop included) or '0,10,45' -> angles in degrees."""
+    from ..errors import InputError
+
+    try:
+        if ":" in text:
+            lo, hi, step = (float(v) for v in text.split(":"))
+            if step <= 0:
+                raise ValueError
+            n = int(math.floor((hi - lo) / step + 1e-9)) + 1
+            return [lo + i * step for i in range(n)]
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise InputError(f"--angles {text!r}: give start:stop:step (e.g. 0:85:5) or a list 0,10,45") from None
+
+
+def register(sub) -> None:
+    p = sub.add_parser("collide", help="binary collisions in LAMMPS: measured restitution e, beta(gamma), "
+                                       "spin and contact time beside theory")
+    p.add_argument("--scene", help="scene TOML whose contact law and dt are used (default: embedded quick)")
+    p.add_argument("--angles", default="0:85:5", help="incidence angles in degrees, start:stop:step or a list")
+    p.add_argument("--pair", choices=("disk", "wall"), default="disk",
+                   help="beta(gamma) for two disks or a disk against a wall disk (e for both is always given)")
+    p.add_argument("--speed", type=float, default=1.0, help="relative speed in U (default 1)")
+    p.add_argument("--phases", type=int, default=8, help="collisions per angle at spread step phases (default 8)")
+    p.add_argument("--dt", type=float, help="time step in 2sigma/U (default: the scene's)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from .. import scene as scene_mod
+    from ..collide import calibration
+
+    s = scene_mod.load(args.scene)
+    dt = None if args.dt is None else args.dt * s.time_unit
+    out = calibration(s, parse_angles(args.angles), pair="pp" if args.pair == "disk" else "pw",
+                      speed=args.speed * s.walls.U, n_phase=args.phases, dt=dt)
+    if args.json:
+        print(json.dumps(out, indent=1, allow_nan=True))
+        return 0
+    print(f"scene {out['scene']}: dt = {out['dt']:g} (2sigma/U), {out['steps_per_contact']:.1f} steps per contact, "
+          f"eta_n = {out['eta_n']:.6g} ({out['calibrate']})")
+    print(f"  e_pp = {out['e_pp']:.5f} +- {out['e_pp_err']:.1g}   theory {out['e_pp_theory']:.5f}   "
+          f"(paper {out['paper']['e']})")
+    print(f"  e_pw = {out['e_pw']:.5f} +- {out['e_pw_err']:.1g}   theory {out['e_pw_theory']:.5f}")
+    print(f"  t_contact = {out['t_contact']:.5g}   theory {out['t_contact_theory']:.5g} (2sigma/U)")
+    print(f"  Eq. (12) e from measured e_pp: {out['e_renormalised']:.4f}")
+    if "beta0_theory" in out:
+        print(f"  spin ratio {out['spin_ratio']:.4f} (1: disc inertia), A = {out['A_measured']:.4f} "
+              f"(theory {out['A_theory']:g})")
+        print(f"  beta0 theory {out['beta0_theory']:.4f}, cot gamma_c theory {out['cot_gamma_c_theory']:.4f}")
+        if "beta0_measured" in out:
+            print(f"  beta0 measured {out['beta0_measured']:.4f} (at {out['beta0_measured_at_deg']:g} deg), "
+                  f"sliding slope {out['sliding_slope']:.4f} (theory {out['sliding_slope_theory']:.4f}), "
+                  f"cot gamma_c measured {out['cot_gamma_c_measured']:.4f}")
+    print("  gamma   beta measured   Walton Eq. (7)")
+    for r in out["beta"]:
+        if r["measured"] is not None:
+            print(f"  {r['gamma_deg']:5.1f}   {r['measured']:+.4f}        {r['theory']:+.4f}")
+    return 0
