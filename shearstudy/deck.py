@@ -87,22 +87,41 @@ def _f(x: float) -> str:
     return f"{x:.10g}"
 
 
-def shear_deck(scene: Scene, dump_path: str = "dump.lammpstrj") -> Deck:
-    """The plane-shear deck of Sec. II B for ``scene``."""
-    s, p, w, c = scene, scene.particles, scene.walls, scene.contact
-    L, H = s.length, s.box.height
-    yw = s.wall_y
-    ylo, yhi = y_bounds(s)
-    inner = H / 2 - p.diameter / 2  # mobile centres start inside the wall crests
-    v_wall = w.U / 2
-    law = lammps_contact(s)
-    T0 = s.initial.theta * w.U**2 / 8  # θ = 8T/U² (Eq. 19); LAMMPS 2D temperature = ½⟨|c|²⟩ m = T
-    S = s.measure.sample_every
-    rows = [
+def shear_deck(scene: Scene, dump_path: str = "dump.lammpstrj", restart_path: str | None = None) -> Deck:
+    """The plane-shear deck of Sec. II B for ``scene``.
+
+    ``restart_path`` (a LAMMPS file pattern with ``*``) adds periodic restart
+    files every ``scene.checkpoint_steps`` steps (the driver passes it; a
+    standalone deck has none).
+    """
+    rows = (_header(scene) + _system(scene) + _interactions(scene) + _initial_velocities(scene)
+            + _fixes(scene, dump_path) + _checkpoints(scene, restart_path))
+    return Deck(scene=scene, setup="\n".join(rows), n_steps=scene.n_steps)
+
+
+def resume_setup(scene: Scene, restart_file: str, dump_path: str = "dump.lammpstrj",
+                 restart_path: str | None = None, wall_v: tuple[float, float] | None = None) -> str:
+    """Setup text that continues ``scene`` from a restart file.
+
+    The restart holds box, atoms, groups, velocities, the pair style with its
+    contact history (read in a fresh process, lammps-notes) and fix move's
+    reference state; neighbour settings, fixes and computes are re-issued
+    with the same IDs, and no velocities are created.  ``wall_v`` gives the
+    Eq. (8) wall velocities at the checkpoint.
+    """
+    rows = (["atom_modify     map array", f"read_restart    {restart_file}", "comm_modify     vel yes"]
+            + _neighbours(scene) + _fixes(scene, dump_path, append_dump=True, wall_v=wall_v)
+            + _checkpoints(scene, restart_path))
+    return "\n".join(rows)
+
+
+def _header(s: Scene) -> list[str]:
+    p, H = s.particles, s.box.height
+    return [
         f"# shearstudy {__version__} deck for scene '{s.name}' (generated: edit the scene, not this file)",
         "# Saitoh & Hayakawa, PRE 75, 021302 (2007): 2D disks sheared between bumpy walls at +-U/2.",
         f"# units lj, sigma = m = U0 = 1; one scene time unit 2 sigma/U = {_f(s.time_unit)} LAMMPS time units",
-        f"# N = {p.n}, Delta = {_f(H)}, nubar = {_f(s.box.nubar)}, L = N pi d^2/4/(nubar Delta) = {_f(L)}",
+        f"# N = {p.n}, Delta = {_f(H)}, nubar = {_f(s.box.nubar)}, L = N pi d^2/4/(nubar Delta) = {_f(s.length)}",
         "",
         "units           lj",
         "dimension       2",
@@ -111,19 +130,28 @@ def shear_deck(scene: Scene, dump_path: str = "dump.lammpstrj") -> Deck:
         "boundary        p f p              # periodic in x (Sec. II B), walls in y",
         "comm_modify     vel yes            # granular pair styles need ghost velocities",
         "",
+    ]
+
+
+def _system(s: Scene) -> list[str]:
+    """Box, wall disks, mobile disks, their sizes and masses, groups."""
+    p, w, H, L = s.particles, s.walls, s.box.height, s.length
+    yw = s.wall_y
+    ylo, yhi = y_bounds(s)
+    inner = H / 2 - p.diameter / 2  # mobile centres start inside the wall crests
+    # lattice constant 1 (scale 1/spacing is the lj reduced density), rows one unit apart in y
+    lattice = f"lattice         custom {_f(1 / s.wall_spacing)} a1 {_f(s.wall_spacing)} 0 0 a2 0 1 0 a3 0 0 1 basis 0 0 0"
+    return [
         f"region          box block 0 {_f(L)} {_f(ylo)} {_f(yhi)} -0.5 0.5 units box",
         "create_box      2 box",
         "",
         f"# bumpy walls (Sec. II B): {s.n_wall} disks of diameter {_f(w.diameter)} per wall, spacing "
         f"{_f(s.wall_spacing)}, centres at y = +-{_f(yw)} so the crests are at +-Delta/2",
-        # lattice constant 1 (scale 1/spacing in lj reduced density), rows one unit apart in y
-        f"lattice         custom {_f(1 / s.wall_spacing)} a1 {_f(s.wall_spacing)} 0 0 a2 0 1 0 a3 0 0 1 "
-        f"basis 0 0 0 origin 0.5 {_f(yw % 1.0)} 0",
+        f"{lattice} origin 0.5 {_f(yw % 1.0)} 0",
         f"region          wtop block INF INF {_f(yw - 0.25)} {_f(yw + 0.25)} INF INF units box",
         f"region          wbot block INF INF {_f(-yw - 0.25)} {_f(-yw + 0.25)} INF INF units box",
         f"create_atoms    {WALL} region wtop",
-        f"lattice         custom {_f(1 / s.wall_spacing)} a1 {_f(s.wall_spacing)} 0 0 a2 0 1 0 a3 0 0 1 "
-        f"basis 0 0 0 origin 0.5 {_f((-yw) % 1.0)} 0",
+        f"{lattice} origin 0.5 {_f((-yw) % 1.0)} 0",
         f"create_atoms    {WALL} region wbot",
         "",
         "# mobile disks at random non-overlapping positions (Sec. II C)",
@@ -138,32 +166,53 @@ def shear_deck(scene: Scene, dump_path: str = "dump.lammpstrj") -> Deck:
         "group           wtop region wtop",
         "group           wbot region wbot",
         "",
-        "# contact law, Eqs. (3)-(4): K = m k, gamma = 2 eta because LAMMPS damps with m_eff = m/2",
-        law.pair_style,
-        "pair_coeff      * *",
-        "neighbor        0.2 bin",
-        f"neigh_modify    delay 0 every 1 check yes exclude type {WALL} {WALL}   # wall-wall pairs never interact",
-        f"timestep        {_f(s.dt_lammps)}   # = {_f(s.time.dt)} (2 sigma/U)",
-        "",
+    ]
+
+
+def _neighbours(s: Scene) -> list[str]:
+    return ["neighbor        0.2 bin",
+            f"neigh_modify    delay 0 every 1 check yes exclude type {WALL} {WALL}   # wall-wall pairs never interact",
+            f"timestep        {_f(s.dt_lammps)}   # = {_f(s.time.dt)} (2 sigma/U)"]
+
+
+def _interactions(s: Scene) -> list[str]:
+    return (["# contact law, Eqs. (3)-(4): K = m k, gamma = 2 eta because LAMMPS damps with m_eff = m/2",
+             lammps_contact(s).pair_style,
+             "pair_coeff      * *"] + _neighbours(s) + [""])
+
+
+def _initial_velocities(s: Scene) -> list[str]:
+    v_wall = s.walls.U / 2
+    T0 = s.initial.theta * s.walls.U**2 / 8  # θ = 8T/U² (Eq. 19); LAMMPS 2D temperature = ½⟨|c|²⟩ m = T
+    return [
         f"# Maxwellian initial velocities at theta = {_f(s.initial.theta)} (T = theta U^2/8), no net momentum",
         f"velocity        mobile create {_f(T0)} {s.time.seed} dist gaussian mom yes rot no loop geom",
         f"velocity        wtop set {_f(v_wall)} 0 0",
         f"velocity        wbot set {_f(-v_wall)} 0 0",
         "",
     ]
-    if c.tangential:
-        rows.append("fix             integrate mobile nve/sphere disc   # rotation with I = m sigma^2/8 (Eq. 6)")
+
+
+def _fixes(s: Scene, dump_path: str, append_dump: bool = False,
+           wall_v: tuple[float, float] | None = None) -> list[str]:
+    """Integration, wall motion, measurements, thermo and enforce2d (last)."""
+    w, S = s.walls, s.measure.sample_every
+    v_wall = w.U / 2
+    v_top, v_bot = wall_v or (v_wall, -v_wall)
+    if s.contact.tangential:
+        rows = ["fix             integrate mobile nve/sphere disc   # rotation with I = m sigma^2/8 (Eq. 6)"]
     else:
-        rows.append("fix             integrate mobile nve               # no tangential force: no rotation")
+        rows = ["fix             integrate mobile nve               # no tangential force: no rotation"]
     if w.dynamics == "constant":
         rows += [f"fix             movetop wtop move linear {_f(v_wall)} 0 0   # walls at +-U/2",
                  f"fix             movebot wbot move linear {_f(-v_wall)} 0 0"]
     else:
         rows += ["# Eq. (8) walls: the driver integrates M_w dc/dt = -m gamma_w (c - U/2) + F_ex between chunks",
-                 f"variable        vtop internal {_f(v_wall)}",
-                 f"variable        vbot internal {_f(-v_wall)}",
-                 "fix             movetop wtop move variable NULL NULL NULL v_vtop NULL NULL",
-                 "fix             movebot wbot move variable NULL NULL NULL v_vbot NULL NULL"]
+                 f"variable        vtop internal {v_top!r}",
+                 f"variable        vbot internal {v_bot!r}",
+                 "variable        vzero equal 0.0   # y must be held: NULL/NULL would integrate it freely",
+                 "fix             movetop wtop move variable NULL NULL NULL v_vtop v_vzero NULL",
+                 "fix             movebot wbot move variable NULL NULL NULL v_vbot v_vzero NULL"]
     if s.measure.wall_forces or w.dynamics == "eq8":
         rows += ["",
                  f"# forces on the walls, averaged over every step between samples ({S} steps)",
@@ -180,11 +229,17 @@ def shear_deck(scene: Scene, dump_path: str = "dump.lammpstrj") -> Deck:
     if s.measure.dump_every:
         rows += ["",
                  f"dump            frames mobile custom {s.measure.dump_every} {dump_path} id type x y z vx vy vz",
-                 "dump_modify     frames sort id"]
+                 "dump_modify     frames sort id" + (" append yes" if append_dump else "")]
     rows += ["",
              "thermo_style    custom step atoms",
              "thermo_modify   lost error   # a disk leaving the box stops the run",
              f"thermo          {max(s.n_steps // 10, S)}",
              "fix             2d all enforce2d   # last fix: zero z motion and in-plane spin axes",
              ""]
-    return Deck(scene=s, setup="\n".join(rows), n_steps=s.n_steps)
+    return rows
+
+
+def _checkpoints(s: Scene, restart_path: str | None) -> list[str]:
+    if not restart_path:
+        return []
+    return [f"restart         {s.checkpoint_steps} {restart_path}   # checkpoints with contact history", ""]

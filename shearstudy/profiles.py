@@ -124,6 +124,22 @@ class Profiles:
         """Channel mean of ν in window ``i``: (1/Δ) Σ ν h."""
         return float(np.sum(self.nu[i] * self.h) / np.sum(self.h))
 
+    def select(self, keep) -> "Profiles":
+        """The windows picked by index array or boolean mask ``keep``."""
+        kw = {name: getattr(self, name)[keep] for name in FIELDS}
+        kw.update({name + "_err": getattr(self, name + "_err")[keep] for name in FIELDS})
+        return Profiles(y_edges=self.y_edges, t_start=self.t_start[keep], t_end=self.t_end[keep],
+                        meta=dict(self.meta), **kw)
+
+    def concat(self, later: "Profiles") -> "Profiles":
+        """These windows followed by those of ``later`` (same slabs; metadata of ``later``)."""
+        if not np.allclose(self.y_edges, later.y_edges):
+            raise ValueError("cannot join profiles on different slabs")
+        kw = {name: np.concatenate([getattr(self, name), getattr(later, name)])
+              for name in FIELDS + tuple(f + "_err" for f in FIELDS)}
+        return Profiles(y_edges=self.y_edges, t_start=np.concatenate([self.t_start, later.t_start]),
+                        t_end=np.concatenate([self.t_end, later.t_end]), meta=dict(later.meta), **kw)
+
     # -- file format --------------------------------------------------------
     def save(self, path: str | Path) -> Path:
         path = Path(path)

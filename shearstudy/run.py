@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 from . import __version__
+from .checkpoints import restart_files
 from .deck import shear_deck
 from .engine import mpiexec, worker_env
 from .errors import RunAborted, ShearstudyError
@@ -47,6 +48,8 @@ def prepare(scene: Scene, run_dir: str | Path, force: bool = False, np: int = 1,
     run_dir.mkdir(parents=True, exist_ok=True)
     for stale in ("summary.json", "profiles.npz", "timeseries.csv", "log.lammps", "dump.lammpstrj"):
         (run_dir / stale).unlink(missing_ok=True)
+    for stale in restart_files(run_dir).values():
+        stale.unlink()
     (run_dir / "scene.toml").write_text(scene.to_toml())
     shear_deck(scene, dump_path=str(run_dir / "dump.lammpstrj")).write(run_dir / "deck.lmp")
     provenance = {
@@ -63,10 +66,13 @@ def prepare(scene: Scene, run_dir: str | Path, force: bool = False, np: int = 1,
     return run_dir
 
 
-def worker_command(run_dir: Path, np: int = 1, threads: int = 1, progress: bool = True) -> list[str]:
+def worker_command(run_dir: Path, np: int = 1, threads: int = 1, progress: bool = True,
+                   resume: bool = False) -> list[str]:
     cmd = [sys.executable, "-m", "shearstudy.worker", str(run_dir), "--threads", str(threads)]
     if not progress:
         cmd.append("--no-progress")
+    if resume:
+        cmd.append("--resume")
     if np > 1:
         cmd = [mpiexec(), "-n", str(np)] + cmd
     return cmd
@@ -83,14 +89,32 @@ def run_scene(scene: Scene, run_dir: str | Path | None = None, np: int = 1, thre
         raise ShearstudyError(f"--np and --threads must be >= 1 (got np={np}, threads={threads})")
     run_dir = prepare(scene, run_dir or default_run_dir(scene), force=force, np=np, threads=threads,
                       command=command)
-    proc = subprocess.run(worker_command(run_dir, np, threads, progress), env=worker_env(threads),
+    return _launch(run_dir, np, threads, progress, resume=False)
+
+
+def resume_run(run_dir: str | Path, np: int = 1, threads: int = 1, progress: bool = True) -> dict:
+    """Continue an interrupted run from its last checkpoint to its planned end; return the summary."""
+    run_dir = Path(run_dir)
+    if not (run_dir / "scene.toml").exists():
+        raise ShearstudyError(f"{run_dir} is not a run folder (no scene.toml)")
+    summary_path = run_dir / "summary.json"
+    if summary_path.exists() and json.loads(summary_path.read_text()).get("status") == "finished":
+        raise ShearstudyError(f"{run_dir} is already finished; nothing to resume")
+    return _launch(run_dir, np, threads, progress, resume=True)
+
+
+def _launch(run_dir: Path, np: int, threads: int, progress: bool, resume: bool) -> dict:
+    """Run the worker subprocess and return its summary, or raise RunAborted."""
+    summary_path = run_dir / "summary.json"
+    before = summary_path.stat().st_mtime_ns if summary_path.exists() else None
+    proc = subprocess.run(worker_command(run_dir, np, threads, progress, resume), env=worker_env(threads),
                           stdout=subprocess.PIPE, text=True)
     if proc.stdout:
         sys.stderr.write(proc.stdout)
-    summary_path = run_dir / "summary.json"
-    if not summary_path.exists():
+    if not summary_path.exists() or summary_path.stat().st_mtime_ns == before:
         raise RunAborted(f"the LAMMPS worker died (exit code {proc.returncode}) without a summary; "
-                         f"samples so far are in {run_dir}\n{_log_tail(run_dir)}")
+                         f"samples so far are in {run_dir} (continue with `shearstudy run --resume {run_dir}`)"
+                         f"\n{_log_tail(run_dir)}")
     summary = json.loads(summary_path.read_text())
     if summary.get("status") != "finished":
         raise RunAborted(f"run stopped at step {summary.get('steps')} (t = {summary.get('t_end')}): "

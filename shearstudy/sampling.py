@@ -13,7 +13,9 @@ time series:
   units of m U²/σ (so a stress is force / L);
 * ``contact_frac``: fraction of mobile disks touching another mobile disk;
   ``multibody_frac``: fraction of those touching two or more (Sec. V);
-  ``contacts_per_disk``: mean contacts per mobile disk.
+  ``contacts_per_disk``: mean contacts per mobile disk;
+* ``vwall_top, vwall_bot``: wall velocities (units U₀) with Eq. (8) walls;
+* ``max_overlap``: the largest overlap of two mobile disks (units σ), at window ends.
 """
 
 from __future__ import annotations
@@ -31,7 +33,8 @@ from .scene import Scene
 LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR = 0, 1
 
 TIMESERIES_COLUMNS = ["step", "t", "E", "fx_top", "fy_top", "fx_bot", "fy_bot",
-                      "contact_frac", "multibody_frac", "contacts_per_disk"]
+                      "contact_frac", "multibody_frac", "contacts_per_disk", "vwall_top", "vwall_bot",
+                      "max_overlap"]
 
 
 def profile_accumulator(scene: Scene) -> ProfileAccumulator:
@@ -43,11 +46,18 @@ def profile_accumulator(scene: Scene) -> ProfileAccumulator:
 
 
 class TimeSeries:
-    """Append-only CSV of per-sample scalars, flushed at every row so a killed run keeps it."""
+    """Append-only CSV of per-sample scalars, flushed at every row so a killed run keeps it.
 
-    def __init__(self, path: Path, resume: bool = False):
+    With ``keep_until`` (resume), rows after that step are dropped and new rows appended.
+    """
+
+    def __init__(self, path: Path, keep_until: int | None = None):
         self.path = Path(path)
-        new = not (resume and self.path.exists())
+        new = keep_until is None or not self.path.exists()
+        if not new:
+            lines = self.path.read_text().splitlines(keepends=True)
+            kept = [lines[0]] + [ln for ln in lines[1:] if ln.strip() and _complete_row(ln, keep_until)]
+            self.path.write_text("".join(kept))
         self._fh = open(self.path, "w" if new else "a", newline="")
         self._w = csv.writer(self._fh)
         if new:
@@ -60,6 +70,17 @@ class TimeSeries:
 
     def close(self) -> None:
         self._fh.close()
+
+
+def _complete_row(line: str, keep_until: int) -> bool:
+    """A full CSV row whose step is at most ``keep_until`` (a torn last line is dropped)."""
+    fields = line.rstrip("\n").split(",")
+    if len(fields) != len(TIMESERIES_COLUMNS) or not line.endswith("\n"):
+        return False
+    try:
+        return int(fields[0]) <= keep_until
+    except ValueError:
+        return False
 
 
 def read_timeseries(path: str | Path) -> dict[str, np.ndarray]:
@@ -84,6 +105,7 @@ class Sampler:
         self.mobile = types == MOBILE
         self.accumulator = profile_accumulator(scene) if self.root else None
         self.n_samples = 0
+        self.positions = None  # mobile (x, y) of the last sample, LAMMPS units
 
     def _gather(self, name: str, dtype: int, count: int) -> np.ndarray:
         data = np.ctypeslib.as_array(self.lmp.gather_atoms(name, dtype, count))
@@ -118,6 +140,7 @@ class Sampler:
         E = (float(np.sum(v[m, 0] ** 2 + v[m, 1] ** 2)) + e_rot) / U**2
         row = {"step": step, "t": round(t, 12), "E": E,
                "finite": math.isfinite(E) and bool(np.all(np.isfinite(x[m])))}
+        self.positions = x[m, :2]  # for the run monitors
         if forces is not None:
             row.update(zip(["fx_top", "fy_top", "fx_bot", "fy_bot"], forces))
         if contacts is not None:

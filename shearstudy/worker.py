@@ -9,7 +9,11 @@ profile window every ``measure.window``, and writing as it goes:
 
 * ``timeseries.csv``: one row per sample, flushed at once;
 * ``profiles.npz``: rewritten (atomically) at every closed window;
-* ``summary.json``: at the end, or when the run stops early.
+* ``summary.json``: at the end, or when the run stops early;
+* ``restart.<step>``: LAMMPS checkpoints every ``scene.checkpoint_steps`` (the two newest kept).
+
+``--resume`` continues from the newest checkpoint covered by the samples
+(``checkpoints.py``); the run monitors are in ``monitors.py``.
 
 Only rank 0 writes.
 """
@@ -22,8 +26,8 @@ import sys
 import time
 from pathlib import Path
 
-from . import __version__, scene as scene_mod
-from .deck import shear_deck
+from . import __version__, checkpoints, monitors, scene as scene_mod
+from .deck import resume_setup, shear_deck
 from .engine import new_lammps
 from .errors import RunAborted
 from .sampling import Sampler, TimeSeries
@@ -47,12 +51,13 @@ def _eq8_wall_update(lmp, scene, vel: list[float], forces: list[float]) -> list[
     return out
 
 
-def drive(run_dir: Path, threads: int = 1, progress: bool = True) -> dict:
-    """Run the scene in ``run_dir`` to its end; return the summary (on rank 0)."""
+def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool = False) -> dict:
+    """Run the scene in ``run_dir`` to its end (or on from its last checkpoint); return the summary."""
     run_dir = Path(run_dir)
     scene = scene_mod.load(run_dir / "scene.toml")
-    deck = shear_deck(scene, dump_path=str(run_dir / "dump.lammpstrj"))
-    args = ["-log", str(run_dir / "log.lammps")]
+    dump_path = str(run_dir / "dump.lammpstrj")
+    restart_path = str(run_dir / checkpoints.PATTERN)
+    args = ["-log", "none"]
     if threads > 1:
         args += ["-sf", "omp", "-pk", "omp", str(threads)]
     lmp = new_lammps(args)
@@ -61,38 +66,60 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True) -> dict:
     n_steps = scene.n_steps
     t0 = time.perf_counter()
     status, reason, step = "finished", "", 0
-    series = TimeSeries(run_dir / "timeseries.csv") if root else None
+    previous = None  # profile windows kept from before a resume
+    wall_v = [scene.walls.U / 2, -scene.walls.U / 2]
+    if resume:
+        ck = checkpoints.latest(run_dir, scene)
+        step, previous = ck.step, ck.profiles
+        wall_v = ck.wall_v or wall_v
+        if root:
+            checkpoints.truncate_dump(Path(dump_path), step)
+        lmp.command(f"log {run_dir / 'log.lammps'} append")
+        setup = resume_setup(scene, str(ck.restart), dump_path, restart_path, wall_v=ck.wall_v)
+    else:
+        lmp.command(f"log {run_dir / 'log.lammps'}")
+        setup = shear_deck(scene, dump_path, restart_path).setup
+    series = TimeSeries(run_dir / "timeseries.csv", keep_until=step if resume else None) if root else None
     bar = None
     row: dict = {}
+    sampler = None
     try:
-        lmp.commands_string(deck.setup)
+        lmp.commands_string(setup)
         sampler = Sampler(lmp, scene)
         if root and progress:
             from tqdm import tqdm
-            bar = tqdm(total=n_steps, unit="step", unit_scale=True, desc=f"shearstudy {scene.name}",
-                       file=sys.stderr, mininterval=1.0, dynamic_ncols=True)
-        wall_v = [scene.walls.U / 2, -scene.walls.U / 2]
+            bar = tqdm(total=n_steps, initial=step, unit="step", unit_scale=True,
+                       desc=f"shearstudy {scene.name}", file=sys.stderr, mininterval=1.0, dynamic_ncols=True)
         first = True
         while step < n_steps:
-            lmp.command(f"run {S} pre {'yes' if first else 'no'} post no")
+            try:
+                lmp.command(f"run {S} pre {'yes' if first else 'no'} post no")
+            except Exception as exc:  # LAMMPS errors (lost atoms, ...) arrive as plain Exceptions
+                raise RunAborted(f"LAMMPS stopped during steps {step}-{step + S} "
+                                 f"(t = {step * scene.time.dt:g}-{(step + S) * scene.time.dt:g}, units 2σ/U): "
+                                 f"{str(exc).strip()}") from exc
             first = False
             step += S
             row = sampler.sample(step)
             if scene.walls.dynamics == "eq8":
                 wall_v = _eq8_wall_update(lmp, scene, wall_v, sampler.wall_forces())
+                row.update(vwall_top=wall_v[0], vwall_bot=wall_v[1])
+            overlap = monitors.max_overlap(scene, sampler.positions) if step % W == 0 else None
+            if overlap is not None:
+                row["max_overlap"] = overlap[0]
             if root:
                 series.write(row)
-            if not row["finite"]:
-                raise RunAborted(f"non-finite kinetic energy or position at step {step} "
-                                 f"(t = {step * scene.time.dt:g}, units 2σ/U)")
+            monitors.check_sample(scene, row, sampler.positions, overlap)
             if root:
                 if step % W == 0:
                     sampler.accumulator.close_window((step - W) * scene.time.dt, step * scene.time.dt)
-                    _write_profiles(run_dir, scene, sampler)
+                    _write_profiles(run_dir, scene, sampler, previous)
+                    checkpoints.prune(run_dir, step)
                 if bar is not None:
                     bar.update(S)
-    except Exception as exc:  # LAMMPS errors arrive as plain Exceptions
-        status, reason = "aborted", f"{type(exc).__name__}: {exc}".strip()
+    except Exception as exc:
+        status, reason = "aborted", (str(exc) if isinstance(exc, RunAborted)
+                                     else f"{type(exc).__name__}: {exc}".strip())
     finally:
         if bar is not None:
             bar.close()
@@ -102,19 +129,24 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True) -> dict:
     lmp.close()
     if not root:
         return {}
-    summary = _summary(run_dir, scene, sampler if "sampler" in locals() else None, step, wall_s, row)
-    summary.update(status=status, reason=reason, threads=threads)
+    summary = _summary(run_dir, scene, sampler, step, wall_s, row)
+    summary.update(status=status, reason=reason, threads=threads, resumed=resume)
+    if resume and (run_dir / "summary.json").exists():
+        summary["wall_s_before_resume"] = json.loads((run_dir / "summary.json").read_text()).get("wall_s")
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
 
 
-def _write_profiles(run_dir: Path, scene, sampler: Sampler) -> None:
+def _write_profiles(run_dir: Path, scene, sampler: Sampler, previous=None) -> None:
     meta = {"source": "dem", "scene": scene.name, "nubar": scene.box.nubar, "height": scene.box.height,
             "length": scene.length, "n": scene.particles.n, "U": scene.walls.U,
             "sample_every_steps": scene.measure.sample_every, "dt": scene.time.dt,
             "e_pp_closed_form": scene.e_pp_closed_form(), "mu": scene.contact.mu,
             "tangential": scene.contact.tangential, "version": __version__}
-    sampler.accumulator.profiles(meta).save(run_dir / "profiles.npz")
+    prof = sampler.accumulator.profiles(meta)
+    if previous is not None:
+        prof = previous.concat(prof)
+    prof.save(run_dir / "profiles.npz")
 
 
 def _summary(run_dir: Path, scene, sampler, step: int, wall_s: float, row: dict) -> dict:
@@ -147,8 +179,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("run_dir", type=Path)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
     a = ap.parse_args(argv)
-    summary = drive(a.run_dir, threads=a.threads, progress=not a.no_progress)
+    summary = drive(a.run_dir, threads=a.threads, progress=not a.no_progress, resume=a.resume)
     return 0 if summary.get("status", "finished") == "finished" else 3
 
 

@@ -55,16 +55,19 @@ def test_profiles_conserve_mass(default_run):
     assert summary["mean_nu"] == pytest.approx(0.121, rel=1e-12)
 
 
-def _late_mean(p: Profiles, name: str):
-    """Mean over the second half of the windows, standard error from the window-to-window scatter."""
-    a = getattr(p, name)[p.n_windows // 2:]
+def _late_mean(p: Profiles, name: str, t_from: float = 30.0):
+    """Mean over the windows starting at ``t_from`` or later, standard error from the window scatter."""
+    a = getattr(p, name)[p.t_start >= t_from]
     return a.mean(axis=0), a.std(axis=0, ddof=1) / np.sqrt(a.shape[0])
 
 
 def test_profiles_are_symmetric_and_walls_drag_the_gas(default_run):
     """ν(y) = ν(−y), u_x(y) = −u_x(−y) to statistical error; u_x next to the walls moves toward ±1.
 
-    Windows are correlated over the ~10 time units of a window, so the bound is an RMS z below 3.
+    The error of a 7-window mean comes from 6 degrees of freedom, and the windows are correlated
+    (slow drifts of a 300-disk gas), so z is t-distributed and somewhat wide: median |z| must stay
+    below 2.5 and RMS z below 4 (seen over four seeds: median <= 1.9, RMS <= 2.9).  A sign error
+    in u_x or a shifted slab gives z of order 10.
     """
     _, run_dir, _ = default_run
     p = Profiles.load(run_dir)
@@ -72,8 +75,9 @@ def test_profiles_are_symmetric_and_walls_drag_the_gas(default_run):
     ux, ux_e = _late_mean(p, "ux")
     z_nu = (nu - nu[::-1]) / np.hypot(nu_e, nu_e[::-1])
     z_ux = (ux + ux[::-1]) / np.hypot(ux_e, ux_e[::-1])
-    assert np.sqrt(np.mean(z_nu**2)) < 3
-    assert np.sqrt(np.mean(z_ux**2)) < 3
+    for z in (z_nu, z_ux):
+        assert np.median(np.abs(z)) < 2.5
+        assert np.sqrt(np.mean(z**2)) < 4
     assert ux[-1] > 0.3 and ux[0] < -0.3  # started at rest, dragged toward +1 (top) and −1 (bottom)
     assert ux[-1] > 10 * ux_e[-1] and -ux[0] > 10 * ux_e[0]
     assert p.ux[-1, -1] > p.ux[-1, p.ux.shape[1] // 2]

@@ -15,6 +15,7 @@ def register(sub) -> None:
     p.add_argument("--np", type=int, default=1, help="MPI ranks, through the environment's mpiexec (default 1)")
     p.add_argument("--threads", type=int, default=1, help="OpenMP threads (OPENMP package styles, default 1)")
     p.add_argument("--force", action="store_true", help="overwrite a finished run folder")
+    p.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR from its last checkpoint")
     p.add_argument("--json", action="store_true", help="print one JSON object when done")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
@@ -22,11 +23,17 @@ def register(sub) -> None:
 
 def main(args) -> int:
     from .. import scene as scene_mod
-    from ..run import SUMMARY_KEYS, run_scene
+    from ..errors import ShearstudyError
+    from ..run import SUMMARY_KEYS, resume_run, run_scene
 
-    scene = scene_mod.load(args.scene)
-    summary = run_scene(scene, args.out, np=args.np, threads=args.threads, force=args.force,
-                        progress=not args.no_progress, command=["shearstudy"] + sys.argv[1:])
+    if args.resume:
+        if args.scene or args.out:
+            raise ShearstudyError("--resume DIR takes the scene and folder from DIR; give no SCENE or --out")
+        summary = resume_run(args.resume, np=args.np, threads=args.threads, progress=not args.no_progress)
+    else:
+        scene = scene_mod.load(args.scene)
+        summary = run_scene(scene, args.out, np=args.np, threads=args.threads, force=args.force,
+                            progress=not args.no_progress, command=["shearstudy"] + sys.argv[1:])
     if args.json:
         print(json.dumps(summary))
     else:
