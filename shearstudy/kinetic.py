@@ -47,7 +47,7 @@ def check_nu(nu) -> np.ndarray:
     arr = np.asarray(nu, dtype=float)
     bad = ~((arr > 0.0) & (arr < NU_C))
     if np.any(bad):
-        worst = arr[bad].ravel()[0]
+        worst = float(arr[bad].ravel()[0])
         raise InputError(f"area fraction nu = {worst!r} is outside the allowed range 0 < nu < nu_c = {NU_C}")
     return arr
 

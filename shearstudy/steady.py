@@ -297,36 +297,85 @@ def _brentq(f, xa, xb, fa, fb, xtol=1e-15, ftol=0.0, maxiter=200):
 
 
 # -- shooting on ν(0) ----------------------------------------------------------------
-def _centre_grid(centre, nubar, n=24):
-    """Trial ν(0) values, from next to ν̄ outwards: up towards ν_c for a maximum, down towards 0 for a minimum."""
-    ladder = np.geomspace(1.0 - 1e-9, 1e-9, n)
+def _centre_grid(centre, nubar):
+    """Trial ν(0) values ordered outwards from ν̄: geometric in the distance from ν̄ (small-amplitude
+    profiles) and in the distance from the far end (ν_c for a maximum, 0 for a minimum)."""
+    near = np.geomspace(1e-8, 0.5, 20)
+    far = 1.0 - np.geomspace(0.4, 1e-9, 14)
+    fraction = np.concatenate([near, far])
     if centre == "max":
-        return kt.NU_C - (kt.NU_C - nubar) * ladder
-    return nubar * ladder
+        return nubar + (kt.NU_C - nubar) * fraction
+    return nubar - nubar * fraction
 
 
 def _shoot(quad: _Quadrature, nubar: float, centre: str):
     """Find ν(0) whose profile has channel mean ν̄ (to MEAN_TOL).
 
-    Walks the trial grid outward from ν̄ until the mean crosses ν̄, then polishes
-    the bracket with Brent's method.  Returns (shot, None) on success or
-    (None, description of what was found) when no profile of this kind exists.
+    Walks trial centre values outward from ν̄ until the mean crosses ν̄ (so the
+    solution closest to ν̄ is the one found), then polishes the bracket with
+    Brent's method.  Near the edges of the set of centre values that give a
+    profile at all, and near a zero ν* of G (where a profile can linger
+    arbitrarily long), the mean can run through ν̄ between two trial values, so
+    those edges are approached geometrically.  Returns (shot, None) on success,
+    or (None, what was found) when no profile of this kind exists.
     """
-    means, reasons = [], set()
-    prev = None
-    for nu0 in _centre_grid(centre, nubar):
+    found = {"means": [], "reasons": set()}
+
+    def walk(nu0):
         shot = quad.walk(nu0, centre)
-        if not shot.ok:
-            reasons.add(shot.reason)
-            prev = None
-            continue
-        means.append(shot.mean)
-        if abs(shot.mean - nubar) <= MEAN_TOL:
-            return shot, None
-        if prev is not None and (prev.mean - nubar) * (shot.mean - nubar) < 0:
-            return _polish(quad, nubar, centre, prev, shot), None
+        if shot.ok:
+            found["means"].append(shot.mean)
+        else:
+            found["reasons"].add(shot.reason)
+        return shot
+
+    def G_zero(a, b):
+        g = lambda nu: float(quad.FG(nu)[1])
+        return _brentq(g, a, b, g(a), g(b), xtol=1e-15)
+
+    bracket = _scan(walk, nubar, _centre_grid(centre, nubar), G_zero)
+    if bracket is None:
+        return None, found
+    a, b = bracket
+    return (b if a is b else _polish(quad, nubar, centre, a, b)), None
+
+
+def _scan(walk, nubar, trial, G_zero=None):
+    """Walk the trial centre values in order; return a bracket (a, b) of ν̄, (s, s) for an exact hit, or None."""
+    prev = None
+    for nu0 in trial:
+        shot = walk(nu0)
+        if shot.ok and abs(shot.mean - nubar) <= MEAN_TOL:
+            return shot, shot
+        if prev is not None:
+            if prev.ok and shot.ok and (prev.mean - nubar) * (shot.mean - nubar) < 0:
+                return prev, shot
+            if prev.ok != shot.ok:
+                hit = _approach_edge(walk, nubar, *((prev, shot) if prev.ok else (shot, prev)))
+                if hit is not None:
+                    return hit
+            if G_zero is not None and (prev.reason == "sign") != (shot.reason == "sign"):
+                side = shot if prev.reason == "sign" else prev
+                root = G_zero(prev.nu0, shot.nu0)
+                ladder = root + (side.nu0 - root) * np.geomspace(0.5, 1e-12, 24)
+                hit = _scan(walk, nubar, [side.nu0, *ladder])
+                if hit is not None:
+                    return hit
         prev = shot
-    return None, {"means": means, "reasons": reasons}
+    return None
+
+
+def _approach_edge(walk, nubar, good: _Shot, bad: _Shot, steps=30):
+    """Bisect from a shot that reaches the wall towards one that does not; return a bracket of ν̄ if met."""
+    for _ in range(steps):
+        mid = walk(0.5 * (good.nu0 + bad.nu0))
+        if not mid.ok:
+            bad = mid
+            continue
+        if (good.mean - nubar) * (mid.mean - nubar) <= 0:
+            return good, mid
+        good = mid
+    return None
 
 
 def _polish(quad, nubar, centre, a: _Shot, b: _Shot) -> _Shot:
@@ -341,6 +390,8 @@ def _polish(quad, nubar, centre, a: _Shot, b: _Shot) -> _Shot:
         last[nu0] = shot
         return shot.mean - nubar
 
+    if abs(b.mean - nubar) <= MEAN_TOL:
+        return b
     nu0 = _brentq(f, a.nu0, b.nu0, a.mean - nubar, b.mean - nubar, ftol=MEAN_TOL)
     return last.get(nu0) or quad.walk(nu0, centre)
 
@@ -382,9 +433,11 @@ def _centres(centre, nubar, quad) -> list[str]:
 
 
 def shoot_profile(e, eps, nubar, height, with_lambda=True, centre="auto", cooling=1.0):
-    """The half-channel ν profile for ε = (τ/p)² (it depends on ε alone): returns (quadrature, shot, centre kind).
+    """The half-channel ν profile for ε = (τ/p)² (it depends on ε alone).
 
-    Raises :class:`NoSteadyProfile` with the admissible range found when none exists.
+    Returns (quadrature, profile dict of :meth:`_Quadrature.profile`, centre kind
+    "max", "min" or "uniform").  Raises :class:`NoSteadyProfile` with the
+    admissible range found when none exists.
     """
     e = kt.check_e(e)
     nubar, height = check_nubar(nubar), check_height(height)
@@ -396,8 +449,11 @@ def shoot_profile(e, eps, nubar, height, with_lambda=True, centre="auto", coolin
     for kind in _centres(centre, nubar, quad):
         shot, info = _shoot(quad, nubar, kind)
         if shot is not None:
-            return quad, shot, kind
+            return quad, quad.profile(shot, kind), kind
         found[kind] = info
+    heating = eps * 2.0 * math.sqrt(kt.alpha(nubar, e)) / kt.eta(nubar, e)
+    if abs(quad.FG(nubar)[1]) <= 1e-9 * heating:  # G(ν̄) = 0: uniform shear, the limit of both kinds
+        return quad, _uniform_profile(quad, nubar), "uniform"
     raise NoSteadyProfile(_no_profile_message(e, eps, nubar, height, found))
 
 
@@ -493,10 +549,20 @@ class SteadyState:
         return {k: getattr(self, k) for k in keys}
 
 
-def _state_from_shot(quad: _Quadrature, shot: _Shot, centre: str, p: float, tau: float, nubar: float) -> SteadyState:
+def _uniform_profile(quad: _Quadrature, nubar: float, n: int = 201) -> dict:
+    """The uniform-shear profile ν ≡ ν̄ (G(ν̄) = 0, w ≡ 0) in the format of :meth:`_Quadrature.profile`."""
+    e = quad.e
+    y = np.linspace(0.0, quad.L, n)
+    a = float(kt.alpha(nubar, e))
+    shear = math.sqrt(a) / float(kt.eta(nubar, e))
+    return {"y": y, "nu": np.full(n, nubar), "mass": nubar * y, "shear": shear * y, "inv_alpha": nubar / a * y,
+            "loss": float(kt.chi(nubar, 1.0 / a, 0.0, e, quad.cooling)) * y, "nu_shear": 0.5 * nubar * shear * y * y,
+            "w_wall": 0.0}
+
+
+def _state_from_profile(quad: _Quadrature, prof: dict, centre: str, p: float, tau: float, nubar: float) -> SteadyState:
     """θ and u_x from p and τ via Eqs. (48)–(49) (θ = p/α, E14; du_x/dy = −2τ/(ηθ^½)), u_x(0) = 0."""
     e = quad.e
-    prof = quad.profile(shot, centre)
     y, nu = prof["y"], prof["nu"]
     theta = p / kt.alpha(nu, e)
     ux = -2.0 * tau / math.sqrt(p) * prof["shear"]
@@ -531,5 +597,5 @@ def solve_steady(e, tau, p, nubar, height, with_lambda=True, centre="auto", cool
         raise InputError(f"normal stress p = {p!r} must be positive (units rho_p U^2/4)")
     if not math.isfinite(tau):
         raise InputError(f"shear stress tau = {tau!r} must be a finite number (units rho_p U^2/4)")
-    quad, shot, kind = shoot_profile(e, (tau / p) ** 2, nubar, height, with_lambda, centre, cooling)
-    return _state_from_shot(quad, shot, kind, p, tau, float(nubar))
+    quad, prof, kind = shoot_profile(e, (tau / p) ** 2, nubar, height, with_lambda, centre, cooling)
+    return _state_from_profile(quad, prof, kind, p, tau, float(nubar))
