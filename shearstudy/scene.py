@@ -30,9 +30,10 @@ from .errors import SceneError
 REQUIRED = object()  # sentinel default: the key must be given
 
 #: densest mean area fraction the random sequential placement of LAMMPS
-#: ``create_atoms random ... overlap`` reliably reaches in a channel
-#: (random sequential adsorption jams at 0.547 in 2D; placement is checked at run time too)
-NU_PLACEMENT_MAX = 0.45
+#: ``create_atoms random ... overlap ... maxtry 1000`` reliably reaches in a channel: measured,
+#: all disks placed at ν̄ = 0.40 for N = 300, Δ = 30 and N = 5000, Δ = 180, but only 298 of 300 at
+#: 0.45 (random sequential adsorption jams at 0.547 in 2D); the worker also checks the count
+NU_PLACEMENT_MAX = 0.40
 
 #: the largest time step allowed, as a fraction of the binary contact duration t_c
 MAX_DT_FRACTION_OF_CONTACT = 0.25
@@ -75,7 +76,7 @@ class Walls:
 @dataclass(frozen=True)
 class Contact:
     kn: float = spec(3.0e3, lo=0, lo_open=True, units="(U₀/σ)²", doc="normal stiffness k_n, Eq. (3)")
-    kt: float = spec(7.5e2, lo=0, units="(U₀/σ)²", doc="tangential stiffness k_t, Eq. (4)")
+    kt: float = spec(7.5e2, lo=0, lo_open=True, units="(U₀/σ)²", doc="tangential stiffness k_t, Eq. (4)")
     eta_n: float = spec(3.0, lo=0, units="U₀/σ", doc="normal damping η_n, Eq. (3)")
     eta_t: float = spec(1.5, lo=0, units="U₀/σ", doc="tangential damping η_t, Eq. (4)")
     mu: float = spec(0.2, lo=0, hi=1, units="1", doc="Coulomb friction μ, Eq. (4)")

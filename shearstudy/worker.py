@@ -85,6 +85,11 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
     sampler = None
     try:
         lmp.commands_string(setup)
+        placed = lmp.get_natoms() - 2 * scene.n_wall
+        if placed != scene.particles.n:
+            raise RunAborted(f"random placement fitted only {placed} of particles.n = {scene.particles.n} disks "
+                             f"at box.nubar = {scene.box.nubar:g}; lower box.nubar (placement reliably reaches "
+                             f"{scene_mod.NU_PLACEMENT_MAX:g})")
         sampler = Sampler(lmp, scene)
         if root and progress:
             from tqdm import tqdm

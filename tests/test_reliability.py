@@ -107,3 +107,12 @@ def test_eq8_walls_stay_near_their_speed_and_are_dragged_back(tmp_path):
     dt_chunk = s.measure.sample_every * s.dt_lammps
     impulse = np.sum(ts["fx_top"]) * dt_chunk / s.walls.mass_ratio
     assert top[-1] - 0.5 == pytest.approx(impulse, rel=0.05)
+
+
+def test_placement_that_cannot_fit_the_disks_says_so(tmp_path):
+    """A valid ν̄ in a channel only three disks high: centres must stay half a disk inside the crests,
+    so placement would need ν = 0.6 in the middle and fails; the run stops before it starts, naming
+    the fields."""
+    s = _quick(**{"box.height": 3.0, "box.nubar": 0.4, "particles.n": 60, "measure.bin": 1.0})
+    with pytest.raises(RunAborted, match=r"random placement fitted only \d+ of particles.n = 60 disks at box.nubar = 0.4"):
+        run_scene(s, tmp_path / "dense", progress=False)
