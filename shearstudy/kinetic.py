@@ -87,6 +87,17 @@ def nu2g(nu, e):
     return _nu2_gc(nu) + (_nu2_gf(nu, e) - _nu2_gc(nu)) * s
 
 
+def nu2g_and_derivative(nu, e):
+    """(ν²g, d(ν²g)/dν) in one pass, analytic (Eq. 24 differentiated; ~10⁵ near ν = 0.81, notes §3).
+
+    With S the logistic, ν²g = ν²g_c (1 − S) + ν²g_f S and S' = S(1 − S)/m₀.
+    """
+    nu = np.asarray(nu, dtype=float)
+    s = _switch(nu)
+    c, f = _nu2_gc(nu), _nu2_gf(nu, e)
+    return c + (f - c) * s, _dnu2_gc(nu) * (1.0 - s) + _dnu2_gf(nu, e) * s + (f - c) * s * (1.0 - s) / M_0
+
+
 def g(nu, e):
     """Radial distribution function at contact g(ν), Eq. (24) (dimensionless).
 
@@ -98,26 +109,51 @@ def g(nu, e):
 
 
 def dnu2g(nu, e):
-    """d(ν² g)/dν, analytic (Eq. 24 differentiated; ~10⁵ near ν = 0.81, notes §3).
-
-    With S the logistic, ν²g = ν²g_c (1 − S) + ν²g_f S and S' = S(1 − S)/m₀.
-    """
-    nu = np.asarray(nu, dtype=float)
-    s = _switch(nu)
-    return (_dnu2_gc(nu) * (1.0 - s) + _dnu2_gf(nu, e) * s
-            + (_nu2_gf(nu, e) - _nu2_gc(nu)) * s * (1.0 - s) / M_0)
+    """d(ν² g)/dν, analytic (see :func:`nu2g_and_derivative`)."""
+    return nu2g_and_derivative(nu, e)[1]
 
 
 # -- Table I (Jenkins & Richman) ---------------------------------------------
+# Each coefficient has a private form taking ν²g (and d(ν²g)/dν) already computed, so that
+# the solvers evaluate Eq. (24) once per node; the public forms take ν.
+def _p(nu, n2g, e):
+    return 0.5 * (nu + (1.0 + e) * n2g)
+
+
+def _xi(n2g, e):
+    return (1.0 + e) * n2g / SQRT_2PI
+
+
+def _eta(nu, n2g, e):
+    a = 7.0 - 3.0 * e
+    return SQRT_PI_2 * (nu * nu / n2g / a + (1.0 + e) * (3.0 * e + 1.0) * nu / (4.0 * a)
+                        + ((1.0 + e) * (3.0 * e - 1.0) / (8.0 * a) + 1.0 / np.pi) * (1.0 + e) * n2g)
+
+
+def _kappa(nu, n2g, e):
+    b = 19.0 - 15.0 * e
+    return SQRT_2PI * (nu * nu / n2g / ((1.0 + e) * b) + 3.0 * (2.0 * e * e + e + 1.0) * nu / (8.0 * b)
+                       + (9.0 * (1.0 + e) * (2.0 * e - 1.0) / (32.0 * b) + 0.5 / np.pi) * (1.0 + e) * n2g)
+
+
+def _lam(nu, n2g, dn2g, e):
+    pre = -SQRT_PI_2 * 3.0 * e * (1.0 - e) / (16.0 * (19.0 - 15.0 * e))
+    return pre * (4.0 * nu * nu / n2g + 3.0 * (1.0 + e) * nu) * dn2g / nu
+
+
+def _dalpha(dn2g, e):
+    return 0.5 + 0.5 * (1.0 + e) * dn2g
+
+
 def p(nu, e):
     """Pressure function p(ν) = ν[1 + (1+e)νg]/2 (Table I); P_yy = p(ν)θ at rest, units ρ_pU²/4."""
     nu = np.asarray(nu, dtype=float)
-    return 0.5 * (nu + (1.0 + e) * nu2g(nu, e))
+    return _p(nu, nu2g(nu, e), e)
 
 
 def xi(nu, e):
     """Bulk viscosity ξ(ν) = (1+e)ν²g/√(2π) (Table I)."""
-    return (1.0 + e) * nu2g(nu, e) / SQRT_2PI
+    return _xi(nu2g(nu, e), e)
 
 
 def eta(nu, e):
@@ -126,10 +162,7 @@ def eta(nu, e):
     η = √(π/2) [ g⁻¹/(7−3e) + (1+e)(3e+1)ν/(4(7−3e)) + ((1+e)(3e−1)/(8(7−3e)) + 1/π)(1+e)ν²g ].
     """
     nu = np.asarray(nu, dtype=float)
-    n2g = nu2g(nu, e)
-    a = 7.0 - 3.0 * e
-    return SQRT_PI_2 * (nu * nu / n2g / a + (1.0 + e) * (3.0 * e + 1.0) * nu / (4.0 * a)
-                        + ((1.0 + e) * (3.0 * e - 1.0) / (8.0 * a) + 1.0 / np.pi) * (1.0 + e) * n2g)
+    return _eta(nu, nu2g(nu, e), e)
 
 
 def kappa(nu, e):
@@ -139,10 +172,7 @@ def kappa(nu, e):
                + (9(1+e)(2e−1)/(32(19−15e)) + 1/(2π))(1+e)ν²g ].
     """
     nu = np.asarray(nu, dtype=float)
-    n2g = nu2g(nu, e)
-    b = 19.0 - 15.0 * e
-    return SQRT_2PI * (nu * nu / n2g / ((1.0 + e) * b) + 3.0 * (2.0 * e * e + e + 1.0) * nu / (8.0 * b)
-                       + (9.0 * (1.0 + e) * (2.0 * e - 1.0) / (32.0 * b) + 0.5 / np.pi) * (1.0 + e) * n2g)
+    return _kappa(nu, nu2g(nu, e), e)
 
 
 def lam(nu, e):
@@ -151,9 +181,7 @@ def lam(nu, e):
     λ = −√(π/2) 3e(1−e)/(16(19−15e)) [4g⁻¹ + 3(1+e)ν] ν⁻¹ d(ν²g)/dν.
     """
     nu = np.asarray(nu, dtype=float)
-    n2g = nu2g(nu, e)
-    pre = -SQRT_PI_2 * 3.0 * e * (1.0 - e) / (16.0 * (19.0 - 15.0 * e))
-    return pre * (4.0 * nu * nu / n2g + 3.0 * (1.0 + e) * nu) * dnu2g(nu, e) / nu
+    return _lam(nu, *nu2g_and_derivative(nu, e), e)
 
 
 def coefficients(nu, e) -> dict:
@@ -179,7 +207,7 @@ def alpha(nu, e):
 
 def dalpha(nu, e):
     """α'(ν) = 1/2 + r d(ν²g)/dν with r = (1+e)/2 (Eq. 51, r undefined in the paper: notes §4, E15)."""
-    return 0.5 + 0.5 * (1.0 + e) * dnu2g(nu, e)
+    return _dalpha(dnu2g(nu, e), e)
 
 
 def renormalised_e(ebar, mu):

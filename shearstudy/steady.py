@@ -43,26 +43,34 @@ MEAN_TOL = 1e-11  # shooting tolerance on the channel mean of ν (the issue asks
 
 
 # -- the steady equations --------------------------------------------------------
-def F(nu, e, with_lambda=True):
-    """F(ν) = α^{−3/2}[α' κ/α − λ] of Eq. (51), α = ν[1+(1+e)νg]/2 (E14), α' = ½ + r d(ν²g)/dν, r = (1+e)/2 (E15).
+def F_and_G(nu, e, eps, with_lambda=True, cooling=1.0):
+    """F(ν) and G(ν) of Eqs. (51)–(52), corrected (notes §4), with Eq. (24) evaluated once per node.
 
-    q_y = p^{3/2} F(ν) dν/dy.  ``with_lambda=False`` drops λ (reduced model, notes §2).
+    F = α^{−3/2}[α' κ/α − λ] with α = ν[1+(1+e)νg]/2 (the printed α is inverted, E14) and
+    α' = ½ + r d(ν²g)/dν, r = (1+e)/2 (E15); q_y = p^{3/2} F dν/dy.
+    G = ε·2α^½/η − (1−e) ξ α^{−3/2}, ε = (τ/p)²: viscous heating minus collisional loss
+    (``cooling`` multiplies the loss as it multiplies χ in :func:`shearstudy.kinetic.chi`, E3).
+    ``with_lambda=False`` drops λ (the reduced model's steady state, notes §2).
     """
-    a = kt.alpha(nu, e)
-    bracket = kt.dalpha(nu, e) * kt.kappa(nu, e) / a
+    nu = np.asarray(nu, dtype=float)
+    n2g, dn2g = kt.nu2g_and_derivative(nu, e)
+    a = kt._p(nu, n2g, e)  # α(ν), E14
+    bracket = kt._dalpha(dn2g, e) * kt._kappa(nu, n2g, e) / a
     if with_lambda:
-        bracket = bracket - kt.lam(nu, e)
-    return bracket / a**1.5
+        bracket = bracket - kt._lam(nu, n2g, dn2g, e)
+    root_a = np.sqrt(a)
+    a32 = a * root_a
+    return bracket / a32, eps * 2.0 * root_a / kt._eta(nu, n2g, e) - cooling * (1.0 - e) * kt._xi(n2g, e) / a32
+
+
+def F(nu, e, with_lambda=True):
+    """F(ν) of Eq. (51) corrected (E14, E15); see :func:`F_and_G`."""
+    return F_and_G(nu, e, 0.0, with_lambda)[0]
 
 
 def G(nu, e, eps, cooling=1.0):
-    """G(ν) = ε·2α^½/η − (1−e) ξ α^{−3/2} of Eq. (52) with α of E14, ε = (τ/p)² (notes §4).
-
-    The first term is viscous heating, the second collisional loss; ``cooling``
-    multiplies the loss like it multiplies χ in :func:`shearstudy.kinetic.chi` (E3).
-    """
-    a = kt.alpha(nu, e)
-    return eps * 2.0 * np.sqrt(a) / kt.eta(nu, e) - cooling * (1.0 - e) * kt.xi(nu, e) / a**1.5
+    """G(ν) of Eq. (52) with α of E14; see :func:`F_and_G`."""
+    return F_and_G(nu, e, eps, True, cooling)[1]
 
 
 def check_height(height) -> float:
@@ -150,7 +158,7 @@ class _Quadrature:
         self.with_lambda, self.cooling = with_lambda, cooling
 
     def FG(self, nu):
-        return F(nu, self.e, self.with_lambda), G(nu, self.e, self.eps, self.cooling)
+        return F_and_G(nu, self.e, self.eps, self.with_lambda, self.cooling)
 
     @staticmethod
     def direction(centre: str) -> int:
@@ -184,17 +192,10 @@ class _Quadrature:
             return _Shot(nu0, False, "sign")  # G(ν₀) of the wrong sign: ν cannot move this way from y = 0
         s_max = self.s_max(nu0, sigma)
         edges = np.linspace(0.0, s_max, 33)
-        for _ in range(_MAX_PASSES):
+        for passes in range(_MAX_PASSES):
             ev = self.evaluate(nu0, sigma, edges)
-            k, K = ev["first_bad"], edges.size - 1
-            refine = np.zeros(K, bool)
-            needed = ev["y_start"] < self.L
-            floor = _noise_floor(ev["nu"][:k])
-            refine[:k] = needed & (_unresolved(ev["dI"][:k], floor) | _unresolved(ev["dy"], floor))
-            if k < K and (k == 0 or ev["y_end"][-1] < self.L):
-                refine[k] = True  # localise where the first integral vanishes
-            refine &= np.diff(edges) > _MIN_WIDTH * s_max  # integrable end-point singularities stop here
-            if not refine.any() or K + refine.sum() > _MAX_PANELS:
+            refine = self._to_refine(ev, edges) & (np.diff(edges) > _MIN_WIDTH * s_max)
+            if not refine.any() or edges.size + refine.sum() > _MAX_PANELS or passes == _MAX_PASSES - 1:
                 break
             edges = _bisect(edges, refine)
         reached = ev["y_end"][-1] if ev["first_bad"] > 0 else 0.0
@@ -202,6 +203,28 @@ class _Quadrature:
             reason = "turns" if ev["first_bad"] < edges.size - 1 else "bound"
             return _Shot(nu0, False, reason, y_reached=float(reached))
         return self._wall(nu0, sigma, edges, ev)
+
+    def _to_refine(self, ev, edges):
+        """Panels to bisect: unresolved ones short of the wall, and the one where the branch ends.
+
+        The branch ends where the first integral vanishes (panel ``first_bad``)
+        or at the end of the s range (ν → 0 or ν_c), both with an integrable
+        1/√ singularity of dy/ds.  Once the rest is resolved, refining stops if
+        even a generous bound on the singular panel's share of y cannot reach Δ/2.
+        """
+        k, K = ev["first_bad"], edges.size - 1
+        refine = np.zeros(K, bool)
+        floor = _noise_floor(ev["nu"][:k])
+        refine[:k] = (ev["y_start"] < self.L) & (_unresolved(ev["dI"][:k], floor) | _unresolved(ev["dy"], floor))
+        y_good = ev["y_end"][-1] if k > 0 else 0.0
+        if y_good >= self.L:
+            return refine
+        if k < K:  # turning point inside panel k: dy/ds ~ (s_t − s)^(−1/2) there, share ≤ 2·dy·width
+            share = 4.0 * ev["dy"][k - 1, -1] * (edges[k + 1] - edges[k]) if k > 0 else np.inf
+            refine[k] = refine[:k].any() or y_good + share >= self.L
+        elif not refine[:-1].any() and y_good + 2.0 * (y_good - ev["y_start"][-1]) < self.L:
+            refine[-1] = False  # the end of the range is out of reach of the wall
+        return refine
 
     def _wall(self, nu0, sigma, edges, ev) -> _Shot:
         """Locate y(s_w) = Δ/2 inside its panel (Legendre interpolation) and integrate ν up to it."""
@@ -445,15 +468,15 @@ def shoot_profile(e, eps, nubar, height, with_lambda=True, centre="auto", coolin
     if not (eps >= 0.0 and math.isfinite(eps)):
         raise InputError(f"eps = (tau/p)^2 = {eps!r} must be a non-negative number")
     quad = _Quadrature(e, eps, 0.5 * height, with_lambda, cooling)
+    heating = eps * 2.0 * math.sqrt(kt.alpha(nubar, e)) / kt.eta(nubar, e)
+    if centre == "auto" and abs(quad.FG(nubar)[1]) <= 1e-9 * heating:  # G(ν̄) = 0: uniform shear
+        return quad, _uniform_profile(quad, nubar), "uniform"
     found = {}
     for kind in _centres(centre, nubar, quad):
         shot, info = _shoot(quad, nubar, kind)
         if shot is not None:
             return quad, quad.profile(shot, kind), kind
         found[kind] = info
-    heating = eps * 2.0 * math.sqrt(kt.alpha(nubar, e)) / kt.eta(nubar, e)
-    if abs(quad.FG(nubar)[1]) <= 1e-9 * heating:  # G(ν̄) = 0: uniform shear, the limit of both kinds
-        return quad, _uniform_profile(quad, nubar), "uniform"
     raise NoSteadyProfile(_no_profile_message(e, eps, nubar, height, found))
 
 
@@ -599,3 +622,176 @@ def solve_steady(e, tau, p, nubar, height, with_lambda=True, centre="auto", cool
         raise InputError(f"shear stress tau = {tau!r} must be a finite number (units rho_p U^2/4)")
     quad, prof, kind = shoot_profile(e, (tau / p) ** 2, nubar, height, with_lambda, centre, cooling)
     return _state_from_profile(quad, prof, kind, p, tau, float(nubar))
+
+
+# -- Johnson–Jackson walls: p and τ solved for (beyond the paper) --------------------------
+def _check_wall(phi, Phi) -> tuple[float, float]:
+    phi, Phi = float(phi), float(Phi)
+    if not (phi > 0.0 and math.isfinite(phi)):
+        raise InputError(f"wall roughness phi = {phi!r} must be positive (the paper uses 0.20)")
+    if not (Phi >= 0.0 and math.isfinite(Phi)):
+        raise InputError(f"wall hardness Phi = {Phi!r} must be non-negative (the paper uses 0.24)")
+    return phi, Phi
+
+
+def _jj_closure(quad: _Quadrature, prof: dict, phi: float, Phi: float) -> dict:
+    """Stresses that satisfy the JJ momentum condition for this ε, and the energy condition's residual.
+
+    With τ = −√ε p, θ = p/α and u_x = 2√(εp)·∫α^½/η dy, the momentum condition
+    −τ = (π/4)φ ν g θ^½ (1 − u_x) at y = Δ/2 (Eqs. 29–30, notes §5) is linear in
+    √p: √p = c/[√ε (1 + c J)], c = (π/4)φ ν_w g_w α_w^{−½}, J = 2∫₀^{Δ/2} α^½/η dy.
+    The energy condition −q_y = (π/4)ν g θ^½[φ(1−u_x)² − Φθ] (Eqs. 31–32) is
+    then one equation for ε; ``residual`` is its imbalance divided by |τ|.
+    """
+    e, eps = quad.e, quad.eps
+    nu_w = float(prof["nu"][-1])
+    a_w = float(kt.alpha(nu_w, e))
+    c = float(kt.jj_shear(nu_w, 1.0 / a_w, 1.0, e, phi))
+    J = 2.0 * float(prof["shear"][-1])
+    root_eps = math.sqrt(eps)
+    sqrt_p = c / (root_eps * (1.0 + c * J))
+    p = sqrt_p * sqrt_p
+    tau = -root_eps * p
+    ux_w = root_eps * sqrt_p * J
+    wall_in = float(kt.jj_energy(nu_w, p / a_w, 1.0 - ux_w, e, phi, Phi))
+    residual = (-(p**1.5) * prof["w_wall"] - wall_in) / abs(tau)
+    return {"p": p, "tau": tau, "residual": residual}
+
+
+def _eps_trials(e, nubar):
+    """Trial ε for the JJ closure, nearest the uniform-shear value ε_u (G(ν̄) = 0) first:
+    a fine grid around ε_u and a wide log grid 1e-8 .. 1."""
+    a = kt.alpha(nubar, e)
+    uniform = float((1.0 - e) * kt.xi(nubar, e) * kt.eta(nubar, e) / (2.0 * a * a))
+    if not uniform > 0.0:  # e = 1: no loss, no uniform state
+        return np.geomspace(1e-8, 1.0, 25)
+    trials = np.unique(np.concatenate([np.geomspace(1e-8, 1.0, 25), uniform * (1.0 + np.linspace(-0.5, 1.0, 31))]))
+    return trials[np.argsort(np.abs(np.log(trials / uniform)))]
+
+
+def _jj_by_shooting(e, phi, Phi, nubar, height, with_lambda, cooling, log_tol=1e-6):
+    """Solve the JJ problem as one equation in ε: returns (quad, prof, kind, closure).
+
+    Each trial ε is a full shooting (the ν profile depends on ε alone) followed
+    by :func:`_jj_closure`; trials go outward from the uniform-shear ε, and the
+    first bracket of a root of the energy residual between neighbouring trials
+    is refined by Brent's method in ln ε (to ``log_tol``; solve_bvp polishes after).
+    """
+
+    cache = {}
+
+    def trial(eps):
+        if eps not in cache:
+            try:
+                quad, prof, kind = shoot_profile(e, eps, nubar, height, with_lambda, "auto", cooling)
+                cache[eps] = quad, prof, kind, _jj_closure(quad, prof, phi, Phi)
+            except NoSteadyProfile:
+                cache[eps] = None
+        return cache[eps]
+
+    def residual(x):
+        result = trial(math.exp(x))
+        return float("nan") if result is None else result[3]["residual"]
+
+    done = {}  # ε -> residual (NaN where no profile exists)
+    for eps in _eps_trials(e, nubar):
+        cur = trial(eps)
+        done[eps] = float("nan") if cur is None else cur[3]["residual"]
+        order = sorted(done)
+        i = order.index(eps)
+        for j in (i - 1, i + 1):
+            if 0 <= j < len(order) and done[eps] * done[order[j]] < 0:
+                lo, hi = sorted((eps, order[j]))
+                x = _brentq(residual, math.log(lo), math.log(hi), done[lo], done[hi], xtol=log_tol)
+                best = trial(math.exp(x))
+                if best is not None:
+                    return best
+    raise NoSteadyProfile(
+        f"no steady profile satisfies the Johnson-Jackson wall conditions for e = {e:g}, phi = {phi:g}, "
+        f"Phi = {Phi:g}, nubar = {nubar:g}, Delta = {height:g}: the energy condition at the wall has no root "
+        f"for eps = (tau/p)^2 in 1e-8 .. 1 among the profiles that exist")
+
+
+def _jj_bvp(quad: _Quadrature, prof: dict, closure: dict, phi: float, Phi: float, nubar: float):
+    """Polish with :func:`scipy.integrate.solve_bvp` on 0 ≤ y ≤ Δ/2, unknowns ν, w = Fν', u_x, ∫ν, ∫χ/p^{3/2}, and ln p, √ε.
+
+    Returns the scipy result (``status`` 0 on success).
+    """
+    from scipy.integrate import solve_bvp
+
+    e, L = quad.e, quad.L
+
+    def rhs(y, z, params):
+        nu, w, ux, mass, loss = z
+        ln_p, root_eps = params
+        a = kt.alpha(nu, e)
+        Fv, Gv = F_and_G(nu, e, root_eps * root_eps, quad.with_lambda, quad.cooling)
+        return np.vstack([w / Fv, Gv,
+                          2.0 * root_eps * np.exp(0.5 * ln_p) * np.sqrt(a) / kt.eta(nu, e),  # −2τ/(η θ^½), τ = −√ε p
+                          nu,
+                          kt.chi(nu, 1.0 / a, 0.0, e, quad.cooling)])
+
+    def bc(z0, zL, params):
+        ln_p, root_eps = params
+        p = math.exp(ln_p)
+        nu_w, w_w, ux_w, mass_w, _ = zL
+        theta_w = p / kt.alpha(nu_w, e)
+        return np.array([z0[1], z0[2], z0[3], z0[4], mass_w - nubar * L,
+                         # momentum (29)-(30): −τ = (π/4) φ ν g θ^½ (1 − u_x), divided by p
+                         root_eps - kt.jj_shear(nu_w, theta_w, 1.0 - ux_w, e, phi) / p,
+                         # energy (31)-(32): −q_y = (π/4) ν g θ^½ [φ(1 − u_x)² − Φθ], divided by p^{3/2}
+                         -w_w - kt.jj_energy(nu_w, theta_w, 1.0 - ux_w, e, phi, Phi) / p**1.5])
+
+    y = prof["y"]
+    keep = np.unique(np.linspace(0, y.size - 1, min(y.size, 400)).astype(int))
+    y0, nu0 = y[keep], prof["nu"][keep]
+    y0, idx = np.unique(y0, return_index=True)
+    nu0 = nu0[idx]
+    w0 = np.gradient(nu0, y0) * F(nu0, quad.e, quad.with_lambda)
+    p, tau = closure["p"], closure["tau"]
+    z0 = np.vstack([nu0, w0, -2.0 * tau / math.sqrt(p) * prof["shear"][keep][idx], prof["mass"][keep][idx],
+                    prof["loss"][keep][idx]])
+    return solve_bvp(rhs, bc, y0, z0, p=[math.log(p), math.sqrt(quad.eps)], tol=1e-8, bc_tol=1e-10,
+                     max_nodes=100000)
+
+
+def solve_jj(e, phi, Phi, nubar, height, with_lambda=True, cooling=1.0) -> SteadyState:
+    """Steady state with Johnson–Jackson walls (Eqs. 29–32, notes §5): ν, θ, u_x and the stresses p, τ solved for.
+
+    Beyond the paper, which fits p and τ.  ``phi`` is the roughness and ``Phi``
+    the hardness of the walls (paper: 0.20, 0.24); the π/4 prefactors of
+    (29) and (32) are kept.  A first solution comes from shooting (the ν
+    profile depends on ε alone, the momentum condition then fixes p, and ε is
+    the root of the energy condition); it is polished as a boundary-value
+    problem with :func:`scipy.integrate.solve_bvp` under the mean-area-fraction
+    constraint.  Returns the solve_bvp solution (``method`` = "bvp"), or the
+    shooting one (``method`` = "shooting") if solve_bvp does not converge.
+    """
+    e = kt.check_e(e)
+    phi, Phi = _check_wall(phi, Phi)
+    nubar, height = check_nubar(nubar), check_height(height)
+    quad, prof, kind, closure = _jj_by_shooting(e, phi, Phi, nubar, height, with_lambda, cooling)
+    sol = _jj_bvp(quad, prof, closure, phi, Phi, nubar)
+    if sol.status != 0:
+        state = _state_from_profile(quad, prof, kind, closure["p"], closure["tau"], nubar)
+        state.method = f"shooting (solve_bvp did not converge: {sol.message})"
+    else:
+        state = _state_from_bvp(quad, sol, kind, nubar)
+    state.phi, state.Phi = phi, Phi
+    return state
+
+
+def _state_from_bvp(quad: _Quadrature, sol, centre: str, nubar: float, n: int = 4001) -> SteadyState:
+    """A :class:`SteadyState` sampled densely from solve_bvp's interpolant."""
+    e, L = quad.e, quad.L
+    p, root_eps = math.exp(sol.p[0]), float(sol.p[1])
+    tau = -root_eps * p
+    y = np.linspace(0.0, L, n)
+    nu, w, ux, _, loss = sol.sol(y)
+    theta = p / kt.alpha(nu, e)
+    return SteadyState(
+        y=_mirror(y, -1), nu=_mirror(nu, 1), theta=_mirror(theta, 1), ux=_mirror(ux, -1),
+        e=e, p=p, tau=tau, eps=root_eps**2, nubar=nubar, height=2.0 * L,
+        nu0=float(nu[0]), nu_wall=float(nu[-1]), theta0=float(theta[0]), theta_wall=float(theta[-1]),
+        ux_wall=float(ux[-1]), q_wall=p**1.5 * float(w[-1]), dissipation=p**1.5 * float(loss[-1]),
+        centre=centre, with_lambda=quad.with_lambda, cooling=quad.cooling, method="bvp")
