@@ -8,7 +8,8 @@ of S = ``measure.sample_every`` steps, sampling after each chunk, closing a
 profile window every ``measure.window``, and writing as it goes:
 
 * ``timeseries.csv``: one row per sample, flushed at once;
-* ``profiles.npz``: rewritten (atomically) at every closed window;
+* ``profiles.npz``: rewritten (atomically) at every closed window, with ``order.json``
+  (the clustering order parameters of ``order.py`` as time series);
 * ``summary.json``: at the end, or when the run stops early;
 * ``restart.<step>``: LAMMPS checkpoints every ``scene.checkpoint_steps`` (the two newest kept).
 
@@ -29,6 +30,7 @@ from pathlib import Path
 from . import __version__, checkpoints, monitors, scene as scene_mod
 from .deck import resume_setup, shear_deck
 from .engine import new_lammps
+from .order import final_values, order_parameters
 from .errors import RunAborted
 from .sampling import Sampler, TimeSeries
 
@@ -152,15 +154,30 @@ def _write_profiles(run_dir: Path, scene, sampler: Sampler, previous=None) -> No
     if previous is not None:
         prof = previous.concat(prof)
     prof.save(run_dir / "profiles.npz")
+    op = order_parameters(prof, nubar=scene.box.nubar)
+    (run_dir / "order.json").write_text(json.dumps(_json_safe(op)) + "\n")
+
+
+def _json_safe(obj):
+    """NaN -> None, recursively, so the JSON files are strict JSON."""
+    if isinstance(obj, float) and obj != obj:
+        return None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_json_safe(v) for v in obj]
+    return obj
 
 
 def _summary(run_dir: Path, scene, sampler, step: int, wall_s: float, row: dict) -> dict:
     from .profiles import Profiles
 
-    mean_nu = None
+    mean_nu, order = None, None
     prof_path = run_dir / "profiles.npz"
     if prof_path.exists():
-        mean_nu = Profiles.load(prof_path).mean_nu(-1)
+        prof = Profiles.load(prof_path)
+        mean_nu = prof.mean_nu(-1)
+        order = _json_safe(final_values(order_parameters(prof, nubar=scene.box.nubar)))
     return {
         "run_dir": str(run_dir),
         "scene": scene.name,
@@ -172,6 +189,7 @@ def _summary(run_dir: Path, scene, sampler, step: int, wall_s: float, row: dict)
         "nubar": scene.box.nubar,
         "mean_nu": mean_nu,
         "E_final": row.get("E") if row else None,
+        "order": order,
         "N": scene.particles.n,
         "L": scene.length,
         "height": scene.box.height,

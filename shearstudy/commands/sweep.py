@@ -1,0 +1,40 @@
+"""``shearstudy sweep SCENE.toml --vary KEY=V1,V2 [--vary ...] [--seeds N] [--jobs J] --out DIR``."""
+
+from __future__ import annotations
+
+import json
+import os
+
+
+def register(sub) -> None:
+    p = sub.add_parser("sweep", help="run the Cartesian product of scene keys x seeds",
+                       description="Each point is a run folder OUT/<hash>/ named by its full parameter set; "
+                                   "finished points are skipped, interrupted ones resumed.")
+    p.add_argument("scene", help="base scene TOML file")
+    p.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...",
+                   help="a dotted scene key and its values (repeatable)")
+    p.add_argument("--seeds", type=int, default=1, help="seeds per parameter set (time.seed = 1..N)")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="points run at once (default: cores)")
+    p.add_argument("--out", required=True, help="sweep folder")
+    p.add_argument("--json", action="store_true", help="print the per-point results as JSON")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from .. import scene as scene_mod
+    from ..sweep import parse_vary, run_sweep
+
+    base = scene_mod.load(args.scene)
+    results = run_sweep(base, parse_vary(args.vary), args.seeds, args.out, jobs=args.jobs,
+                        progress=not args.json)
+    if args.json:
+        print(json.dumps(results))
+    else:
+        ran = sum(1 for r in results if r.get("status") == "finished" and not r.get("skipped"))
+        skipped = sum(1 for r in results if r.get("skipped"))
+        failed = [r for r in results if r.get("status") != "finished"]
+        print(f"{len(results)} points: {ran} run, {skipped} already finished, {len(failed)} stopped early")
+        for r in failed:
+            print(f"  {r['run_dir']}: {r.get('reason', '')[:200]}")
+        print(f"summary: shearstudy sweep-summary {args.out}")
+    return 0 if all(r.get("status") == "finished" for r in results) else 3
