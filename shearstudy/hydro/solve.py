@@ -1,0 +1,268 @@
+"""Implicit time stepping of the hydrodynamic system: sweeps, adaptive steps, guards, outputs.
+
+Each step is backward Euler (FiPy ``TransientTerm``) with nonlinear sweeps:
+the lagged coefficients and the Johnson–Jackson Robin sources are recomputed
+(:meth:`HydroSystem.update`) before every sweep, and the sweeps stop when the
+largest update of any field (|Δν|, |Δu_x|, |Δu_y|, |Δθ|/θ) falls below
+``sweep_tol``.  The step size is chosen from the local error of backward
+Euler, estimated from the distance to a linear extrapolation of the two
+previous states, LTE ≈ dt/(dt + dt_prev) · max|ψ − ψ_pred| (same field
+norms); steps with LTE > ``lte_tol`` are retried smaller.
+
+Guards: ν must stay in (0, ν_c) and θ > 0.  A step that breaks them (or whose
+sweeps do not converge) is retried with a quarter (half) of the step; below
+``dt_min`` the run stops with :class:`RunAborted` naming the time, place and
+field, and the outputs computed so far are kept on the exception (``.run``).
+
+Steady state: after the last requested time the step keeps growing (up to
+``dt_steady_max``); backward Euler's fixed point is the discrete steady state,
+and a state is called steady when max|Δψ|/dt < ``steady_tol`` (per unit time,
+same field norms) after a step of at least ``dt_steady_min``.
+
+The linear solver is set explicitly: scipy's ``LinearLUSolver`` with
+tolerance ``solver_tol`` and criterion "RHS"; ``OMP_NUM_THREADS=1``.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .. import kinetic
+from ..errors import InputError, RunAborted
+from ..profiles import Profiles
+from .equations import FIELDS, HydroSystem
+
+
+@dataclass
+class Settings:
+    """Numerical settings of a run (defaults: the measured ones of the closing note)."""
+
+    h: float = 1.0  # grid spacing, units σ
+    dt0: float = 1e-3  # first step, units 2σ/U
+    dt_max: float = 5.0  # largest step while output times remain
+    dt_min: float = 1e-9  # below this the run is aborted
+    lte_tol: float = 1e-4  # local error of one backward-Euler step (field norms above)
+    sweep_tol: float = 1e-9  # largest field update of the last sweep
+    max_sweeps: int = 20
+    solver_tol: float = 1e-12  # LinearLUSolver tolerance (criterion "RHS")
+    steady_tol: float = 1e-10  # max |Δψ|/dt for a steady state
+    dt_steady_min: float = 1.0
+    dt_steady_max: float = 1e5
+    t_steady_max: float = 1e7
+
+    def check(self):
+        for k, v in asdict(self).items():
+            if not (np.isfinite(v) and v > 0):
+                raise InputError(f"numerical setting {k} must be positive, got {v!r}")
+        return self
+
+
+class StepFailed(Exception):
+    def __init__(self, kind, message):
+        super().__init__(message)
+        self.kind = kind
+
+
+def make_solver(tol):
+    from fipy.solvers.scipy import LinearLUSolver
+
+    return LinearLUSolver(tolerance=tol, criterion="RHS", iterations=10)
+
+
+def _norm_change(a: dict, b: dict) -> float:
+    """max(|Δν|, |Δu_x|, |Δu_y|, |Δθ|/θ) between two states."""
+    th = np.maximum(np.abs(b["theta"]), 1e-300)
+    return float(max(np.max(np.abs(a["nu"] - b["nu"])), np.max(np.abs(a["ux"] - b["ux"])),
+                     np.max(np.abs(a["uy"] - b["uy"])), np.max(np.abs(a["theta"] - b["theta"]) / th)))
+
+
+def _guard(sys: HydroSystem, t: float):
+    """Raise StepFailed("guard") if ν ∉ (0, ν_c) or θ ≤ 0 or a field is not finite."""
+    for name in FIELDS:
+        v = sys.field(name)
+        bad = ~np.isfinite(v)
+        if name == "nu":
+            bad |= (v <= 0) | (v >= kinetic.NU_C)
+            rule = f"0 < nu < nu_c = {kinetic.NU_C}"
+        elif name == "theta":
+            bad |= v <= 0
+            rule = "theta > 0"
+        else:
+            rule = "finite"
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            raise StepFailed("guard", f"{name} = {v[i]:.6g} breaks {rule} at y = {sys.y[i]:+.3f} (t = {t:.6g})")
+
+
+def sweep_step(sys: HydroSystem, dt: float, t_new: float, solver, st: Settings) -> int:
+    """One backward-Euler step of size dt (old values already set); returns the number of sweeps."""
+    prev = sys.state()
+    with np.errstate(all="ignore"):
+        for k in range(1, st.max_sweeps + 1):
+            sys.update()
+            sys.last_residual = float(sys.equation.sweep(var=sys.var, dt=dt, solver=solver))
+            _guard(sys, t_new)
+            cur = sys.state()
+            change = _norm_change(cur, prev)
+            prev = cur
+            if change < st.sweep_tol:
+                sys.update()  # coefficients and wall values of the converged state
+                return k
+    raise StepFailed("sweeps", f"sweeps did not converge in {st.max_sweeps} (last update {change:.2e}) at t = {t_new:.6g}")
+
+
+def energy_balance(sys: HydroSystem) -> dict:
+    """Steady energy balance (notes §4) over the whole channel, from the discrete fluxes.
+
+    wall work = Σ_walls U_w × (x-momentum flux into the gas) = 2|τ|u_w in steady
+    state; bulk loss = Σ χ h (Eq. 23); wall loss = Σ Γ (Eq. 32); slip heating is
+    part of the work.  ``residual`` = work − bulk − wall loss.
+    """
+    sys.update()
+    work = sum(w["shear"].flux_in * (s * sys.wall_speed) for w, s in ((sys.wall["top"], 1.0), (sys.wall["bottom"], -1.0)))
+    bulk = float(np.sum(sys.chi_cells) * sys.h)
+    wall = float(sys.wall["top"]["energy"].loss + sys.wall["bottom"]["energy"].loss)
+    res = work - bulk - wall
+    return {"wall_work": float(work), "bulk_loss": bulk, "wall_loss": wall, "residual": float(res),
+            "relative": float(res / work) if work else float("nan")}
+
+
+def diagnostics(sys: HydroSystem, t: float) -> dict:
+    """The per-output numbers of the CLI's --json: ν(0), θ(0), u_x on the walls, wall p and τ, mass."""
+    ws = sys.wall_stresses()
+    return {"t": float(t), "nu0": sys.at_centre("nu"), "theta0": sys.at_centre("theta"),
+            "ux_wall": ws["ux_wall"], "p": ws["p"], "tau": ws["tau"], "mass": sys.mass()}
+
+
+@dataclass
+class HydroRun:
+    """What a run computed: output states, their diagnostics, solver statistics."""
+
+    system: HydroSystem
+    settings: Settings
+    t0: float
+    outputs: list = field(default_factory=list)  # dicts of diagnostics
+    states: list = field(default_factory=list)  # dicts of field arrays
+    stats: dict = field(default_factory=dict)
+    meta: dict = field(default_factory=dict)
+    steady: dict | None = None  # steady-state time and energy balance, if reached
+
+    def record(self, t: float, label: str):
+        d = diagnostics(self.system, t)
+        d["label"] = label
+        self.outputs.append(d)
+        self.states.append(self.system.state())
+
+    def profiles(self) -> Profiles:
+        """The outputs in the shared profile format (err arrays NaN)."""
+        s = self.system
+        times = [o["t"] for o in self.outputs]
+        meta = {"source": "hydro", "model": s.model.name, "e": s.e, "phi": s.phi, "Phi": s.Phi, "h": s.h,
+                "height": s.height, "wall_speed": s.wall_speed, "t0": self.t0, "labels": [o["label"] for o in self.outputs],
+                "outputs": self.outputs, "solver": self.stats, "settings": asdict(self.settings),
+                "steady": self.steady}
+        meta.update(self.meta)
+        kw = {k: np.array([st[k] for st in self.states]) for k in FIELDS}
+        return Profiles(y_edges=s.y_edges, t_start=times, t_end=times, meta=meta, **kw)
+
+
+def _parse_times(t0, times):
+    out = sorted(float(t) for t in times)
+    if any(t < t0 for t in out):
+        raise InputError(f"output times must not precede the initial time t0 = {t0}, got {out}")
+    return out
+
+
+def integrate(sys: HydroSystem, t0: float, times=(), steady: bool = False, settings: Settings | None = None,
+              record_initial: bool = True) -> HydroRun:
+    """Integrate from the system's current state at t0 through ``times``, then (``steady``) to steady state.
+
+    Returns a :class:`HydroRun`; raises :class:`RunAborted` (with ``.run``,
+    the outputs so far) when a step cannot be made.
+    """
+    st = (settings or Settings()).check()
+    targets = _parse_times(t0, times)
+    solver = make_solver(st.solver_tol)
+    run = HydroRun(system=sys, settings=st, t0=float(t0))
+    stats = {"steps": 0, "rejected_lte": 0, "rejected_guard": 0, "rejected_sweeps": 0, "sweeps": 0,
+             "dt_min": np.inf, "dt_max": 0.0, "solver": "scipy LinearLUSolver", "solver_tolerance": st.solver_tol,
+             "solver_criterion": "RHS", "sweep_tol": st.sweep_tol, "lte_tol": st.lte_tol, "steady_tol": st.steady_tol}
+    run.stats = stats
+    wall0 = _time.perf_counter()
+    t = float(t0)
+    try:
+        _guard(sys, t)
+    except StepFailed as exc:
+        raise InputError(f"initial state is not admissible: {exc}") from None
+    sys.update()
+    if record_initial:
+        run.record(t, "initial")
+    hist = None  # (state at previous step, dt of previous step)
+    dt = st.dt0
+    i_target = 0
+    steady_phase = False
+    while True:
+        if i_target < len(targets):
+            t_goal = targets[i_target]
+            if t_goal - t <= 1e-12 * max(1.0, abs(t)):
+                run.record(t_goal, "t")
+                i_target += 1
+                continue
+            dt_try = min(dt, st.dt_max, t_goal - t)
+        elif steady and not steady_phase:
+            steady_phase = True
+            continue
+        elif steady_phase:
+            if t - t0 > st.t_steady_max:
+                raise RunAborted(f"no steady state by t = {t:.6g} (criterion max|dpsi|/dt < {st.steady_tol:g})")
+            dt_try = min(dt, st.dt_steady_max)
+        else:
+            break
+        old = sys.state()
+        sys.update_old()
+        try:
+            n_sw = sweep_step(sys, dt_try, t + dt_try, solver, st)
+        except StepFailed as exc:
+            sys.restore(old)
+            stats["rejected_" + exc.kind] += 1
+            dt = dt_try * (0.25 if exc.kind == "guard" else 0.5)
+            if dt < st.dt_min:
+                stats["wall_s"] = _time.perf_counter() - wall0
+                err = RunAborted(f"hydro run stopped: {exc}; step size fell below {st.dt_min:g}; "
+                                 f"{len(run.outputs)} output(s) kept")
+                err.run = run
+                raise err from None
+            continue
+        stats["sweeps"] += n_sw
+        new = sys.state()
+        # local error of backward Euler against the linear extrapolation of the last two states
+        if hist is not None:
+            prev_state, dt_prev = hist
+            pred = {k: old[k] + dt_try * (old[k] - prev_state[k]) / dt_prev for k in FIELDS}
+            lte = dt_try / (dt_try + dt_prev) * _norm_change(new, pred)
+        else:
+            lte = 0.0
+        if lte > st.lte_tol and dt_try > st.dt_min * 4:
+            sys.restore(old)
+            stats["rejected_lte"] += 1
+            dt = dt_try * max(0.2, 0.9 * np.sqrt(st.lte_tol / lte))
+            continue
+        # accepted
+        stats["steps"] += 1
+        stats["dt_min"] = min(stats["dt_min"], dt_try)
+        stats["dt_max"] = max(stats["dt_max"], dt_try)
+        rate = _norm_change(new, old) / dt_try
+        t += dt_try
+        hist = (old, dt_try)
+        grow = 2.0 if lte == 0 else min(2.0, 0.9 * np.sqrt(st.lte_tol / lte))
+        dt = max(dt, dt_try * grow) if dt_try < dt else dt_try * grow
+        if steady_phase and dt_try >= st.dt_steady_min and rate < st.steady_tol:
+            run.record(t, "steady")
+            run.steady = {"t": t, "rate": rate, "energy_balance": energy_balance(sys)}
+            break
+    stats["wall_s"] = _time.perf_counter() - wall0
+    stats["dt_min"] = float(stats["dt_min"]) if np.isfinite(stats["dt_min"]) else None
+    return run
