@@ -537,22 +537,29 @@ class SteadyState:
                 "nu_theta": _running_from_bottom(self.y, self.nu * self.theta),
                 "nu_ux": _running_from_bottom(self.y, self.nu * self.ux)}
 
-    def to_profiles(self, h: float = 1.0):
-        """Slab averages on round(Δ/h) equal slabs as a one-window :class:`~shearstudy.profiles.Profiles`.
+    def slab_averages(self, edges) -> dict:
+        """Averages over the slabs between ``edges`` (units σ, within ±Δ/2): dict of arrays nu, theta, ux.
 
         ν is the slab's mean area fraction; θ and u_x are ν-weighted (per
         particle) averages, which is what the DEM slab profiles measure.
         """
+        edges = np.asarray(edges, float)
+        run = {k: np.diff(np.interp(edges, self.y, v)) for k, v in self.running_integrals().items()}
+        return {"nu": run["nu"] / np.diff(edges), "theta": run["nu_theta"] / run["nu"], "ux": run["nu_ux"] / run["nu"]}
+
+    def to_profiles(self, h: float = 1.0):
+        """Slab averages (:meth:`slab_averages`) on round(Δ/h) equal slabs as a one-window
+        :class:`~shearstudy.profiles.Profiles` with ``meta["source"] == "steady"``."""
         from .profiles import Profiles
 
         n = max(1, int(round(self.height / check_height(h))))
         edges = np.linspace(-0.5 * self.height, 0.5 * self.height, n + 1)
-        run = {k: np.diff(np.interp(edges, self.y, v)) for k, v in self.running_integrals().items()}
+        avg = self.slab_averages(edges)
         meta = {"source": "steady", "method": self.method, "e": self.e, "p": self.p, "tau": self.tau,
                 "eps": self.eps, "nubar": self.nubar, "height": self.height, "centre": self.centre,
                 "with_lambda": self.with_lambda, "cooling": self.cooling, "phi": self.phi, "Phi": self.Phi}
-        return Profiles(y_edges=edges, t_start=[0.0], t_end=[0.0], nu=run["nu"] / np.diff(edges),
-                        ux=run["nu_ux"] / run["nu"], uy=np.zeros(n), theta=run["nu_theta"] / run["nu"], meta=meta)
+        return Profiles(y_edges=edges, t_start=[0.0], t_end=[0.0], nu=avg["nu"], ux=avg["ux"], uy=np.zeros(n),
+                        theta=avg["theta"], meta=meta)
 
     def energy_budget(self) -> dict:
         """Steady energy balance over the upper half channel (notes §4), units ρ_pU³/8.
@@ -795,3 +802,159 @@ def _state_from_bvp(quad: _Quadrature, sol, centre: str, nubar: float, n: int = 
         nu0=float(nu[0]), nu_wall=float(nu[-1]), theta0=float(theta[0]), theta_wall=float(theta[-1]),
         ux_wall=float(ux[-1]), q_wall=p**1.5 * float(w[-1]), dissipation=p**1.5 * float(loss[-1]),
         centre=centre, with_lambda=quad.with_lambda, cooling=quad.cooling, method="bvp")
+
+
+# -- fit to measured profiles (Sec. V: ε to ν(y), then p to θ(y) and τ to u_x(y)) ---------------
+@dataclass
+class SteadyFit:
+    """Result of :func:`fit_steady`: fitted ε, p, τ with standard errors, and the best-fit state.
+
+    ``chi2`` holds the reduced χ² of the ν, θ and u_x fits; standard errors are
+    scaled by √χ²_red where that exceeds 1 (or always, when the data carry no
+    errors).  ``eps_from_stresses`` = (τ/p)² is a consistency check on the
+    separately fitted ε.
+    """
+
+    e: float
+    eps: float
+    eps_err: float
+    p: float
+    p_err: float
+    tau: float
+    tau_err: float
+    chi2: dict
+    window: int
+    t_end: float
+    nubar: float
+    height: float
+    state: SteadyState
+
+    @property
+    def eps_from_stresses(self) -> float:
+        return (self.tau / self.p) ** 2
+
+    def summary(self) -> dict:
+        keys = ("e", "eps", "eps_err", "p", "p_err", "tau", "tau_err", "chi2", "window", "t_end", "nubar", "height")
+        out = {k: getattr(self, k) for k in keys}
+        out["eps_from_stresses"] = self.eps_from_stresses
+        return out
+
+
+def _weights(values, errors):
+    """Mask of usable slabs, weights 1/σ², and whether the data carried errors."""
+    ok = np.isfinite(values)
+    good_err = ok & np.isfinite(errors) & (errors > 0)
+    if ok.any() and good_err[ok].all():
+        return ok, np.where(ok, 1.0 / np.where(good_err, errors, 1.0) ** 2, 0.0), True
+    return ok, ok.astype(float), False
+
+
+def _error_scale(chi2_red, has_errors):
+    return math.sqrt(chi2_red) if not has_errors else math.sqrt(max(1.0, chi2_red))
+
+
+def _linear_fit(model, data, ok, w):
+    """Weighted least squares of data ≈ c·model: (c, σ_c unscaled, χ²_red)."""
+    m, d, w = model[ok], data[ok], w[ok]
+    norm = float(np.sum(w * m * m))
+    c = float(np.sum(w * m * d)) / norm
+    dof = max(1, m.size - 1)
+    return c, 1.0 / math.sqrt(norm), float(np.sum(w * (d - c * m) ** 2)) / dof
+
+
+def fit_steady(profiles_or_path, e, window=-1, with_lambda=True, cooling=1.0) -> SteadyFit:
+    """Fit the steady theory to measured profiles, as the paper does (Sec. V).
+
+    ``profiles_or_path``: a :class:`~shearstudy.profiles.Profiles` or a path
+    (file or run directory) for :meth:`Profiles.load`; ``window`` the time
+    window (default the last).  ν̄ and Δ are taken from the data.  First ε is
+    fitted to ν(y) (1D weighted least squares over ln ε, each trial a shooting);
+    with the ν profile fixed, θ = p·(1/α) is linear in p and
+    u_x = (τ/√p)·(−2∫α^½/η) is linear in τ/√p, so p and τ follow by weighted
+    linear least squares.  The ε uncertainty is propagated into p and τ.
+    """
+    from .profiles import Profiles
+
+    prof = profiles_or_path if isinstance(profiles_or_path, Profiles) else Profiles.load(profiles_or_path)
+    e = kt.check_e(e)
+    i = int(window) % prof.n_windows
+    edges = prof.y_edges
+    height = float(edges[-1] - edges[0])
+    if not np.allclose(edges[0], -0.5 * height, atol=1e-9 * height):
+        edges = edges - 0.5 * (edges[0] + edges[-1])  # centre the channel on y = 0
+    nubar = prof.mean_nu(i)
+    data = {k: getattr(prof, k)[i] for k in ("nu", "theta", "ux")}
+    errs = {k: getattr(prof, k + "_err")[i] for k in ("nu", "theta", "ux")}
+    fields = {k: _weights(data[k], errs[k]) for k in data}
+
+    def unit_state(eps, mean=nubar):  # p = 1, τ = −√ε: θ = 1/α and u_x = 2√ε ∫α^½/η
+        return solve_steady(e, -math.sqrt(eps), 1.0, mean, height, with_lambda, "auto", cooling)
+
+    def nu_model(ln_eps):
+        return unit_state(math.exp(ln_eps)).slab_averages(edges)["nu"]
+
+    ok, w, has_err = fields["nu"]
+
+    def chi2_nu(ln_eps):
+        try:
+            r = nu_model(ln_eps) - data["nu"]
+        except NoSteadyProfile:
+            return np.inf
+        return float(np.sum(w[ok] * r[ok] ** 2))
+
+    ln_eps, chi2_min = _minimise_1d(chi2_nu, np.log(np.geomspace(1e-7, 1.0, 15)))
+    if not math.isfinite(chi2_min):
+        raise NoSteadyProfile(f"no steady profile exists for any eps in 1e-7 .. 1 with nubar = {nubar:g}, "
+                              f"Delta = {height:g}, e = {e:g}: nothing to fit")
+    step = 1e-3
+    jac = (nu_model(ln_eps + step) - nu_model(ln_eps - step)) / (2 * step)
+    dof = max(1, int(ok.sum()) - 1)
+    ln_eps_err = _error_scale(chi2_min / dof, has_err) / math.sqrt(float(np.sum(w[ok] * jac[ok] ** 2)))
+
+    def stresses(ln_e, mean=nubar):
+        """p and τ (with their linear-fit errors) for a given ν profile; u_x = (τ/√p)·(−2∫α^½/η)."""
+        avg = unit_state(math.exp(ln_e), mean).slab_averages(edges)
+        p, p_sig, p_chi = _linear_fit(avg["theta"], data["theta"], *fields["theta"][:2])
+        c, c_sig, c_chi = _linear_fit(-avg["ux"] / math.exp(0.5 * ln_e), data["ux"], *fields["ux"][:2])
+        p_sig *= _error_scale(p_chi, fields["theta"][2])
+        c_sig *= _error_scale(c_chi, fields["ux"][2])
+        tau = c * math.sqrt(p)
+        return {"p": p, "tau": tau, "p_sig": p_sig, "tau_sig": abs(tau) * math.hypot(c_sig / c, 0.5 * p_sig / p),
+                "chi2_theta": p_chi, "chi2_ux": c_chi}
+
+    best = stresses(ln_eps)
+    # the uncertainties of ε and of the measured ν̄ move the ν profile, hence p and τ: add them in quadrature
+    nu_sig = _mean_error(prof, i)
+    shifted = [(stresses(ln_eps + ln_eps_err), stresses(ln_eps - ln_eps_err))]
+    if nu_sig > 0:
+        shifted.append((stresses(ln_eps, nubar + nu_sig), stresses(ln_eps, nubar - nu_sig)))
+    p_err, tau_err = best["p_sig"], best["tau_sig"]
+    for hi, lo in shifted:
+        p_err = math.hypot(p_err, 0.5 * (hi["p"] - lo["p"]))
+        tau_err = math.hypot(tau_err, 0.5 * (hi["tau"] - lo["tau"]))
+    eps = math.exp(ln_eps)
+    state = solve_steady(e, best["tau"], best["p"], nubar, height, with_lambda, "auto", cooling)
+    return SteadyFit(e=e, eps=eps, eps_err=eps * ln_eps_err, p=best["p"], p_err=p_err, tau=best["tau"],
+                     tau_err=tau_err, chi2={"nu": chi2_min / dof, "theta": best["chi2_theta"], "ux": best["chi2_ux"]},
+                     window=i, t_end=float(prof.t_end[i]), nubar=nubar, height=height, state=state)
+
+
+def _mean_error(prof, i) -> float:
+    """Standard error of the measured channel mean ν̄ from the slab errors (0 when they are unknown)."""
+    err = prof.nu_err[i]
+    if not np.all(np.isfinite(err)):
+        return 0.0
+    return float(math.sqrt(np.sum((err * prof.h) ** 2)) / np.sum(prof.h))
+
+
+def _minimise_1d(f, grid):
+    """Minimise f over a grid, then refine around the best point with a bounded scalar minimiser."""
+    from scipy.optimize import minimize_scalar
+
+    values = np.array([f(x) for x in grid])
+    k = int(np.argmin(values))
+    if not np.isfinite(values[k]):
+        return float(grid[k]), float("inf")
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    res = minimize_scalar(f, bounds=(lo, hi), method="bounded", options={"xatol": 1e-5})
+    return (float(res.x), float(res.fun)) if res.fun <= values[k] else (float(grid[k]), float(values[k]))
