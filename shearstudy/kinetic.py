@@ -36,7 +36,7 @@ def check_e(e) -> float:
     try:
         value = float(e)
     except (TypeError, ValueError):
-        raise InputError(f"restitution coefficient e must be a number in (0, 1], got {e!r}") from None
+        raise InputError(f"restitution coefficient e = {e!r} is not a number; allowed: 0 < e <= 1") from None
     if not 0.0 < value <= 1.0:
         raise InputError(f"restitution coefficient e = {value!r} is outside the allowed range 0 < e <= 1")
     return value
