@@ -138,7 +138,9 @@ def _verlet_normal(a2: float, w2: float, dt: float, phase):
     d, u = s * dt, np.ones_like(s)
     n = np.zeros(s.shape, dtype=int)
     active = d > 0
-    for _ in range(100000):
+    disc = w2 - a2 * a2 / 4
+    max_steps = int(20 * math.pi / math.sqrt(disc) / dt) + 10 if disc > 0 else 100000
+    for _ in range(max_steps):
         if not active.any():
             break
         u = np.where(active, u - dt * (w2 * d + a2 * u), u)
@@ -162,8 +164,10 @@ def eta_n_for_measured_e(kn: float, target_e: float, dt: float) -> float:
     the measured ē is the phase average of the exact integrator map (checked against
     LAMMPS collisions in tests/test_collide.py).
     """
-    hi = math.sqrt(2 * kn) * 0.999
-    return float(brentq(lambda eta: verlet_restitution(2 * eta, 2 * kn, dt) - target_e, 1e-9, hi, xtol=1e-12))
+    a = -math.log(target_e) / math.pi
+    closed = a * math.sqrt(2 * kn / (1 + a * a))  # the continuous-time solution (scene.py), a close bracket
+    lo, hi = 0.5 * closed, min(2.0 * closed, 0.9 * math.sqrt(2 * kn))
+    return float(brentq(lambda eta: verlet_restitution(2 * eta, 2 * kn, dt) - target_e, lo, hi, xtol=1e-12))
 
 
 def e_verlet(scene: Scene, phase, pair: str = "pp", dt: float | None = None):
