@@ -315,6 +315,9 @@ def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
         problems.append(f"measure.bin = {s.measure.bin}: must not exceed the channel height box.height = {s.box.height}")
     elif abs(s.box.height / s.measure.bin - s.n_bins) > 1e-9 * s.n_bins:
         problems.append(f"measure.bin = {s.measure.bin}: must divide box.height = {s.box.height} into whole slabs")
+    if s.contact.calibrate != "closed-form" and s.contact.target_e is None:
+        problems.append(f"contact.calibrate = {s.contact.calibrate!r}: only applies with contact.target_e, "
+                        "which is not given")
     if "target_e" in raw.get("contact", {}) and "eta_n" in raw.get("contact", {}):
         problems.append("contact.target_e and contact.eta_n are both given: give one (target_e sets eta_n)")
     if 2 * s.contact.kn <= s.eta_n**2:

@@ -104,8 +104,10 @@ def _head_on_restitution(law, dt: float) -> float:
 def test_binary_collision_converges_to_closed_form_restitution():
     """The deck's contact law gives ē → exp(−π η_n/√(2k_n − η_n²)) as δt → 0 (Eq. 3 with m_eff, notes §6).
 
-    At the paper's δt (51 steps per contact) velocity Verlet overshoots by ~3e-3; a quarter of it
-    must be at least three times closer (first-order convergence of the contact end time).
+    A single head-on collision at the paper's δt (51 steps per contact) sits ~3e-3 above the
+    closed form: ē depends on where the first overlapping step falls within a step (a saw-tooth of
+    ±2.5e-3, see collide.py), and a collision starting exactly on a step is its top end.  The
+    saw-tooth shrinks with δt, so at a quarter of it the error must be at least three times smaller.
     """
     s = scene_mod.load("inputs/paper-rotational.toml")
     law = lammps_contact(s)

@@ -71,6 +71,7 @@ BAD = [
     ("time", "checkpoint", 3.0, ["time.checkpoint", "whole number of windows"]),
     ("initial", "theta", 0.0, ["initial.theta", "> 0"]),
     ("monitor", "max_overlap", 2.0, ["monitor.max_overlap", "(0, 1]"]),
+    ("contact", "calibrate", "measured", ["contact.calibrate", "only applies with contact.target_e"]),
     ("particles", "colour", "red", ["particles.colour", "unknown key"]),
     ("box", "nubar", 0.7, ["box.nubar", "(0, 0.4]"]),
     ("contact", "kt", 0.0, ["contact.kt", "> 0"]),
