@@ -809,6 +809,8 @@ def _state_from_bvp(quad: _Quadrature, sol, centre: str, nubar: float, n: int = 
 class SteadyFit:
     """Result of :func:`fit_steady`: fitted ε, p, τ with standard errors, and the best-fit state.
 
+    ``eps_err`` is ε·σ(ln ε) (linearised; the ν profile can depend only weakly
+    on ε, e.g. in the paper's cluster regime, and then it is large).
     ``chi2`` holds the reduced χ² of the ν, θ and u_x fits; standard errors are
     scaled by √χ²_red where that exceeds 1 (or always, when the data carry no
     errors).  ``eps_from_stresses`` = (τ/p)² is a consistency check on the
@@ -909,7 +911,8 @@ def fit_steady(profiles_or_path, e, window=-1, with_lambda=True, cooling=1.0) ->
     step = 1e-3
     jac = (nu_model(ln_eps + step) - nu_model(ln_eps - step)) / (2 * step)
     dof = max(1, int(ok.sum()) - 1)
-    ln_eps_err = _error_scale(chi2_min / dof, has_err) / math.sqrt(float(np.sum(w[ok] * jac[ok] ** 2)))
+    curvature = float(np.sum(w[ok] * jac[ok] ** 2))
+    ln_eps_err = _error_scale(chi2_min / dof, has_err) / math.sqrt(curvature) if curvature > 0 else np.inf
 
     def stresses(ln_e, mean=nubar):
         """p and τ (with their linear-fit errors) for a given ν profile; u_x = (τ/√p)·(−2∫α^½/η)."""
@@ -925,7 +928,8 @@ def fit_steady(profiles_or_path, e, window=-1, with_lambda=True, cooling=1.0) ->
     best = stresses(ln_eps)
     # the uncertainties of ε and of the measured ν̄ move the ν profile, hence p and τ: add them in quadrature
     nu_sig = _mean_error(prof, i)
-    shifted = [(stresses(ln_eps + ln_eps_err), stresses(ln_eps - ln_eps_err))]
+    shift = min(ln_eps_err, 3.0)  # ε barely constrained by ν(y): propagate at most a factor e³ either way
+    shifted = [(stresses(ln_eps + shift), stresses(ln_eps - shift))]
     if nu_sig > 0:
         shifted.append((stresses(ln_eps, nubar + nu_sig), stresses(ln_eps, nubar - nu_sig)))
     p_err, tau_err = best["p_sig"], best["tau_sig"]
