@@ -487,6 +487,14 @@ def _mirror(half_values, parity):
     return np.concatenate([parity * v[:0:-1], v])
 
 
+def _mirror_running(c, parity):
+    """∫_{−Δ/2}^{y} f dy over the whole channel from c = ∫₀^{y} f dy on the half (f even: parity +1, odd: −1)."""
+    end = c[-1]
+    if parity > 0:
+        return np.concatenate([end - c[:0:-1], end + c])
+    return np.concatenate([c[:0:-1] - end, c - end])
+
+
 def _running_from_bottom(y, f):
     """∫_{−Δ/2}^{y} f dy at the nodes y (trapezoid)."""
     return np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(y))])
@@ -597,13 +605,10 @@ def _state_from_profile(quad: _Quadrature, prof: dict, centre: str, p: float, ta
     theta = p / kt.alpha(nu, e)
     ux = -2.0 * tau / math.sqrt(p) * prof["shear"]
     L = quad.L
-    ends = {k: prof[k][-1] for k in ("mass", "inv_alpha", "nu_shear")}
-    even = lambda c, end: np.concatenate([end - c[:0:-1], end + c])  # ∫_{−L}^{y} of an even integrand
-    odd = lambda c, end: np.concatenate([c[:0:-1] - end, c - end])  # ∫_{−L}^{y} of an odd integrand
     ux_scale = -2.0 * tau / math.sqrt(p)
-    running = {"nu": even(prof["mass"], ends["mass"]),
-               "nu_theta": p * even(prof["inv_alpha"], ends["inv_alpha"]),
-               "nu_ux": ux_scale * odd(prof["nu_shear"], ends["nu_shear"])}
+    running = {"nu": _mirror_running(prof["mass"], 1),
+               "nu_theta": p * _mirror_running(prof["inv_alpha"], 1),
+               "nu_ux": ux_scale * _mirror_running(prof["nu_shear"], -1)}
     return SteadyState(
         y=_mirror(y, -1), nu=_mirror(nu, 1), theta=_mirror(theta, 1), ux=_mirror(ux, -1),
         e=e, p=p, tau=tau, eps=quad.eps, nubar=nubar, height=2.0 * L,
