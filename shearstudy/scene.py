@@ -116,6 +116,28 @@ class Measure:
     contacts: bool = spec(True, doc="sample the fraction of disks in contact and in multibody contact")
     wall_forces: bool = spec(True, doc="sample the time-averaged forces on both walls")
     dump_every: int = spec(0, lo=0, units="steps", doc="steps between dump frames (0: no dump)")
+    snapshots: str = spec("", units="2σ/U",
+                          doc="comma-separated times, e.g. \"20, 60, 380\", at which the mobile positions, "
+                              "velocities and spins are written to snapshots.npz (each at the first sample at or "
+                              "after it; a string because scene values are scalars; empty: none)")
+    dissipation: bool = spec(False, doc="measure at every sample the normal-dashpot power of every contact "
+                                        "(dissipation.csv; per-slab profile in dissipation.npz)")
+
+    def __post_init__(self):
+        self.snapshot_times  # parse now, so a bad list is a scene error
+
+    @property
+    def snapshot_times(self) -> tuple[float, ...]:
+        """The times of ``snapshots`` (units 2σ/U), sorted; raises :class:`SceneError` if unparsable."""
+        parts = [x.strip() for x in self.snapshots.replace(";", ",").split(",") if x.strip()]
+        try:
+            times = sorted(float(x) for x in parts)
+        except ValueError:
+            times = None
+        if times is None or not all(math.isfinite(t) and t > 0 for t in times):
+            raise SceneError([f"measure.snapshots = {self.snapshots!r}: must be comma-separated positive times "
+                              "(units 2σ/U), e.g. \"20, 60, 380\""], "scene")
+        return tuple(times)
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,7 @@ from .deck import resume_setup, shear_deck
 from .engine import new_lammps
 from .order import final_values, order_parameters
 from .errors import RunAborted
-from .sampling import Sampler, TimeSeries
+from .sampling import ExtraMeasures, Sampler, TimeSeries
 
 
 def _eq8_wall_update(lmp, scene, vel: list[float], forces: list[float]) -> list[float]:
@@ -85,6 +85,7 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
     bar = None
     row: dict = {}
     sampler = None
+    extras = None
     try:
         lmp.commands_string(setup)
         placed = lmp.get_natoms() - 2 * scene.n_wall
@@ -93,6 +94,8 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
                              f"at box.nubar = {scene.box.nubar:g}; lower box.nubar (placement reliably reaches "
                              f"{scene_mod.NU_PLACEMENT_MAX:g})")
         sampler = Sampler(lmp, scene)
+        if root and (scene.measure.dissipation or scene.measure.snapshots.strip()):
+            extras = ExtraMeasures(run_dir, scene, sampler, keep_until=step if resume else None)
         if root and progress:
             from tqdm import tqdm
             bar = tqdm(total=n_steps, initial=step, unit="step", unit_scale=True,
@@ -116,11 +119,15 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
                 row["max_overlap"] = overlap[0]
             if root:
                 series.write(row)
+                if extras is not None:
+                    extras.record(step)
             monitors.check_sample(scene, row, sampler.positions, overlap)
             if root:
                 if step % W == 0:
                     sampler.accumulator.close_window((step - W) * scene.time.dt, step * scene.time.dt)
                     _write_profiles(run_dir, scene, sampler, previous)
+                    if extras is not None:
+                        extras.close_window((step - W) * scene.time.dt, step * scene.time.dt)
                     checkpoints.prune(run_dir, step)
                 if bar is not None:
                     bar.update(S)
@@ -132,6 +139,8 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
             bar.close()
         if series is not None:
             series.close()
+        if extras is not None:
+            extras.close()
     wall_s = time.perf_counter() - t0
     lmp.close()
     if not root:
