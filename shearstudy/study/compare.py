@@ -1,0 +1,142 @@
+"""Theory and hydrodynamics against the DEM ensemble, each with a numeric agreement measure.
+
+Agreement measure: the RMS difference of a field between DEM and theory over the bulk slabs
+(|y| ≤ Δ/2 − ``WALL_LAYER``, i.e. without the boundary layers next to the walls), with the RMS of the DEM
+error bars beside it (so "agrees within errors" means rms ≲ err_rms).  For θ and u_x, whose scale
+varies, a relative RMS (divided by the RMS of the DEM field) is reported as well.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import kinetic, steady
+from ..errors import NoSteadyProfile, RunAborted, ShearstudyError
+from ..profiles import Profiles
+
+WALL_LAYER = 5.0
+PAPER = {  # the paper's numbers (Sec. V, Figs. 9-10)
+    "nonrotational": {"e": 0.85, "tau": -0.0017, "p": 0.1},
+    "rotational": {"e": 0.798, "tau": -0.0017, "p": 0.06},
+    "contact_frac": 0.01014, "multibody_frac": 0.024, "phi": 0.20, "Phi": 0.24,
+}
+
+
+def _on_slabs(theory: Profiles, dem: Profiles, name: str, i: int = 0) -> np.ndarray:
+    """The theory field interpolated on the DEM slab centres (identical slabs: taken as is)."""
+    v = getattr(theory, name)[i]
+    if theory.y.size == dem.y.size and np.allclose(theory.y, dem.y):
+        return v
+    return np.interp(dem.y, theory.y, v)
+
+
+def agreement(dem: Profiles, theory: Profiles, i_theory: int = 0, names=("nu", "theta", "ux", "uy")) -> dict:
+    """RMS differences DEM − theory over the bulk (module docstring), per field."""
+    half = 0.5 * (dem.y_edges[-1] - dem.y_edges[0])
+    bulk = np.abs(dem.y) <= half - WALL_LAYER
+    out = {}
+    for k in names:
+        d = getattr(dem, k)[0]
+        t = _on_slabs(theory, dem, k, i_theory)
+        e = getattr(dem, k + "_err")[0]
+        ok = bulk & np.isfinite(d) & np.isfinite(t)
+        if not ok.any():
+            continue
+        rms = float(np.sqrt(np.mean((d[ok] - t[ok]) ** 2)))
+        scale = float(np.sqrt(np.mean(d[ok] ** 2)))
+        oke = ok & np.isfinite(e)
+        out[k] = {"rms": rms, "rel": rms / scale if scale > 0 else float("nan"),
+                  "err_rms": float(np.sqrt(np.mean(e[oke] ** 2))) if oke.any() else float("nan")}
+    return out
+
+
+def _attempt(fn, *args, **kw):
+    """Run a theory solve; a failure becomes its message (the study reports it, it does not stop)."""
+    try:
+        return fn(*args, **kw), None
+    except (NoSteadyProfile, ShearstudyError, RunAborted, ValueError, FloatingPointError) as exc:
+        return None, f"{type(exc).__name__}: {exc}"
+
+
+def steady_comparisons(prof: Profiles, e: float, measured: dict, paper: dict, phi: float, Phi: float,
+                       cooling: float = 1.0) -> dict:
+    """The steady theory four ways against one steady DEM profile (Figs. 9-10 and beyond).
+
+    * ``fit``: ε to ν(y), then p to θ(y) and τ to u_x(y), as the paper does (:func:`steady.fit_steady`);
+    * ``measured``: the quadrature with the p, τ measured on the walls (nothing fitted);
+    * ``jj``: the Johnson-Jackson boundary-value problem (φ, Φ of the paper; p, τ solved for, nothing fitted);
+    * ``paper``: the quadrature with the paper's fitted (τ, p) and its e.
+    Each entry: profiles on the DEM slabs, state summary, energy budget, agreement (or ``error``).
+    """
+    height = float(prof.y_edges[-1] - prof.y_edges[0])
+    nubar = prof.mean_nu(0)
+    h = float(prof.h[0])
+    out = {}
+    fit, err = _attempt(steady.fit_steady, prof, e, cooling=cooling)
+    if fit is not None:
+        out["fit"] = {"state": fit.state, "fit": fit.summary()}
+    else:
+        out["fit"] = {"error": err}
+    st, err = _attempt(steady.solve_steady, e, measured["tau"], measured["p"], nubar, height, cooling=cooling)
+    out["measured"] = {"state": st} if st is not None else {"error": err}
+    st, err = _attempt(steady.solve_jj, e, phi, Phi, nubar, height, cooling=cooling)
+    out["jj"] = {"state": st} if st is not None else {"error": err}
+    st, err = _attempt(steady.solve_steady, paper["e"], paper["tau"], paper["p"], nubar, height)
+    out["paper"] = {"state": st} if st is not None else {"error": err}
+    for v in out.values():
+        if "state" in v:
+            v["profiles"] = v["state"].to_profiles(h)
+            v["summary"] = {k: (float(x) if isinstance(x, (int, float, np.floating)) else x)
+                            for k, x in v["state"].summary().items()}
+            v["budget"] = {k: float(x) for k, x in v["state"].energy_budget().items()}
+            v["agreement"] = agreement(prof, v["profiles"], names=("nu", "theta", "ux"))
+    return out
+
+
+def balance_test(tau: float, dissipation: float, dissipation_err: float) -> dict:
+    """A stress tested against the measured steady energy balance: 2|τ|u_w (u_w = 1) against the loss."""
+    put_in = 2.0 * abs(tau)
+    return {"tau": tau, "wall_power": put_in, "measured_loss": dissipation, "measured_loss_err": dissipation_err,
+            "ratio": put_in / dissipation if dissipation else float("nan"),
+            "sigmas": (put_in - dissipation) / dissipation_err if dissipation_err else float("nan")}
+
+
+def theory_chi(prof: Profiles, e: float, cooling: float = 1.0) -> np.ndarray:
+    """χ(y) of Eq. (23) on the DEM steady profile (u_y = 0), units ρ_pU³/(8σ)."""
+    nu = np.clip(prof.nu[0], 1e-6, kinetic.NU_C - 1e-3)
+    th = np.where(np.isfinite(prof.theta[0]), prof.theta[0], 0.0)
+    return kinetic.chi(nu, th, 0.0, e, cooling)
+
+
+def hydro_from_dem(prof: Profiles, e: float, model: str, times, t0: float = 20.0, phi: float = 0.2,
+                   Phi: float = 0.24, h: float = 1.0) -> dict:
+    """The FiPy model (Sec. IV) started from the polynomial fit of the DEM at ``t0`` (Fig. 5), run to ``times``.
+
+    Returns ``{"fit": the Fig. 5 fit, "profiles": Profiles of the outputs, "error": None}`` or an error.
+    """
+    from .. import hydro
+    from ..hydro.initial import evaluate_fit
+
+    fit = hydro.fit_profile(prof, t0)
+    height = fit["height"]
+    sys = hydro.HydroSystem(height, h, e, model=model, phi=phi, Phi=Phi)
+    init, notes = evaluate_fit(fit, sys.y - fit["centre"])
+    sys.set_state(init["nu"], init["ux"], init["uy"], init["theta"])
+    try:
+        run = hydro.integrate(sys, t0, times=[t for t in times if t > t0])
+    except (RunAborted, ShearstudyError) as exc:
+        kept = getattr(exc, "run", None)
+        return {"fit": fit, "notes": notes, "profiles": kept.profiles() if kept and kept.outputs else None,
+                "error": str(exc)}
+    return {"fit": fit, "notes": notes, "profiles": run.profiles(), "error": None, "stats": run.stats}
+
+
+def finite(x) -> float | None:
+    """A float for JSON (NaN/inf -> None)."""
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None

@@ -1,0 +1,291 @@
+"""``run_study(out, quick)``: DEM ensembles -> measurements -> theory and hydro comparisons -> cached results.
+
+The study folder ``out`` receives (all small; no dumps, no restart files):
+
+* ``results.json``: every number (per case: stresses, energy balance, contacts, steadiness, fits,
+  agreement measures, balance tests of the paper's stresses, Bagnold spreads; the U sweep; timings);
+* ``table.md``: the results table beside the paper's numbers;
+* ``profiles/*.npz``: DEM ensemble profiles (``<case>-t=20.npz``, ``<case>-steady.npz``, ...), steady
+  theory (``<case>-theory-<kind>.npz``), hydrodynamics (``<case>-hydro-<model>.npz``), U sweep;
+* ``series/<case>.npz``: E(t) of every seed; ``snapshots/<case>.npz``; ``dissipation/<case>.npz``;
+* ``calibration.json``: the binary-collision calibration (Fig. 11), copied from analysis/calibration;
+* ``figures/*.png``: every figure (:mod:`.figures`).
+
+DEM runs go to ``runs`` (default ``out/runs``), one folder per case and seed; finished runs are reused,
+interrupted ones resumed, so pointing ``runs`` at ``analysis/dem/runs`` analyses the shipped ensemble and
+re-running picks up more seeds.  ``run_dem=False`` analyses only what is there.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import kinetic, scene as scene_mod
+from ..errors import ShearstudyError
+from ..profiles import Profiles
+from ..run import resume_run, run_scene
+from . import compare, dem
+
+ROOT = Path(__file__).resolve().parents[2]
+CALIBRATION = ROOT / "analysis" / "calibration"
+E_BAR = 0.8854  # measured particle-particle ē of the literal constants (analysis/calibration)
+MU = 0.2
+COOLING = {"nonrotational": 1.86, "rotational": 2.21}  # measured homogeneous cooling / Eq. (23)
+
+
+@dataclass
+class Config:
+    """What the study runs; :func:`config` gives the full and the quick one."""
+
+    quick: bool
+    scenes: dict  # case -> scene file
+    overrides: dict  # dotted keys applied to both cases
+    seeds: tuple
+    times: tuple  # profile times (Figs. 4-7)
+    width: float  # window around each time (2σ/U)
+    t_min: float  # steady state sought after this
+    block: float  # steadiness blocks
+    u_values: tuple  # U sweep
+    u_overrides: dict
+    u_window: tuple  # dimensionless interval compared across U
+    jobs: int = 2
+    hydro_h: float = 1.0
+    extra: dict = field(default_factory=dict)
+
+
+def config(quick: bool) -> Config:
+    scenes = {"rotational": str(ROOT / "inputs" / "paper-rotational.toml"),
+              "nonrotational": str(ROOT / "inputs" / "paper-nonrotational.toml")}
+    if quick:
+        small = {"particles.n": 300, "box.height": 30.0, "time.t_end": 40.0, "measure.window": 2.0,
+                 "measure.sample_every": 50, "time.checkpoint": 20.0, "measure.snapshots": "1, 5, 10, 40",
+                 "measure.dissipation": True}
+        return Config(quick=True, scenes=scenes, overrides=small, seeds=(1, 2), times=(5.0, 10.0, 20.0), width=4.0,
+                      t_min=20.0, block=5.0, u_values=(0.5, 1.0, 2.0),
+                      u_overrides={**small, "time.t_end": 20.0, "measure.snapshots": "", "measure.dissipation": False},
+                      u_window=(10.0, 20.0))
+    full = {"time.t_end": 1000.0, "time.checkpoint": 100.0, "measure.snapshots": "2, 20, 60, 380, 1000",
+            "measure.dissipation": True}
+    return Config(quick=False, scenes=scenes, overrides=full, seeds=(1, 2, 3, 4), times=(20.0, 60.0, 380.0), width=8.0,
+                  t_min=380.0, block=100.0, u_values=(0.5, 1.0, 2.0),
+                  u_overrides={"particles.n": 1000, "box.height": 60.0, "time.t_end": 200.0, "time.checkpoint": 100.0,
+                               "measure.window": 4.0},
+                  u_window=(100.0, 200.0))
+
+
+def theory_e(case: str) -> float:
+    """The theory's e for a case: ē measured, renormalised by Eq. (12) with μ = 0.2 when rotating."""
+    return round(kinetic.renormalised_e(E_BAR, MU), 3) if case == "rotational" else round(E_BAR, 3)
+
+
+# -- DEM ----------------------------------------------------------------------------------------------------
+def _run_one(scene, folder: Path, log) -> Path:
+    summary = folder / "summary.json"
+    if summary.exists() and json.loads(summary.read_text()).get("status") == "finished":
+        return folder
+    try:
+        if (folder / "scene.toml").exists() and any(folder.glob("restart.*")):
+            resume_run(folder, progress=False)
+            return folder
+    except ShearstudyError as exc:
+        log(f"  resume of {folder} failed ({exc}); starting again")
+    run_scene(scene, folder, force=True, progress=False,
+              command=[sys.executable, "-m", "shearstudy", "study", f"(run {folder.name})"])
+    return folder
+
+
+def dem_plan(cfg: Config, runs: Path) -> list[tuple]:
+    plan = []
+    for case, path in cfg.scenes.items():
+        base = scene_mod.load(path)
+        for seed in cfg.seeds:
+            plan.append((base.with_values({**cfg.overrides, "time.seed": seed}), runs / f"{case}-seed{seed}"))
+    base = scene_mod.load(cfg.scenes["rotational"])
+    for U in cfg.u_values:
+        plan.append((base.with_values({**cfg.u_overrides, "walls.U": U, "time.seed": 1}), runs / f"usweep-U{U:g}"))
+    return plan
+
+
+def run_dem(cfg: Config, runs: Path, log=print) -> None:
+    plan = dem_plan(cfg, runs)
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(max_workers=cfg.jobs) as pool:
+        for folder in pool.map(lambda p: _run_one(p[0], p[1], log), plan):
+            log(f"  DEM {folder.name}: done ({time.perf_counter() - t0:.0f} s)")
+
+
+# -- analysis -----------------------------------------------------------------------------------------------
+def _case_runs(runs: Path, case: str) -> list:
+    folders = sorted(runs.glob(f"{case}-seed*"), key=lambda p: int(p.name.rsplit("seed", 1)[1]))
+    return dem.load_runs(folders)
+
+
+def _save_profiles(prof: Profiles | None, path: Path) -> str | None:
+    if prof is None:
+        return None
+    path.parent.mkdir(parents=True, exist_ok=True)
+    prof.save(path)
+    return path.name
+
+
+def _clean(obj):
+    """JSON-safe: numpy scalars to floats, NaN/inf to None, arrays and non-data dropped."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items() if not isinstance(v, (np.ndarray, Profiles))
+                and k != "state"}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return compare.finite(obj)
+    return obj
+
+
+def analyse_case(cfg: Config, case: str, runs: list, out: Path, log=print) -> dict:
+    e = theory_e(case)
+    c = dem.analyse_case(case, runs, cfg.times, cfg.width, cfg.t_min, cfg.block)
+    res = {"e_theory": e, "e_paper": compare.PAPER[case]["e"], "seeds": [r.seed for r in runs],
+           "t_end": [r.t_end for r in runs], "steady": c.steady, **c.numbers}
+    pdir = out / "profiles"
+    res["profiles"] = {label: _save_profiles(p, pdir / f"{case}-{label}.npz") for label, p in c.profiles.items()}
+    steady_prof = c.profiles["steady"]
+    st = c.numbers["stress"]
+    t0 = time.perf_counter()
+    comps = compare.steady_comparisons(steady_prof, e, {"tau": st["tau"], "p": st["p"]}, compare.PAPER[case],
+                                       compare.PAPER["phi"], compare.PAPER["Phi"])
+    res["theory_s"] = time.perf_counter() - t0
+    res["theory"] = {}
+    for kind, v in comps.items():
+        res["theory"][kind] = _clean({k: v.get(k) for k in ("error", "fit", "summary", "budget", "agreement")})
+        res["theory"][kind]["profiles"] = _save_profiles(v.get("profiles"), pdir / f"{case}-theory-{kind}.npz")
+    # energy balance: measured, and the stresses of the paper / fit / JJ tested against it
+    en = c.numbers["energy"]
+    tests = {"measured": compare.balance_test(st["tau"], en["dissipation"], en["dissipation_err"]),
+             "paper": compare.balance_test(compare.PAPER[case]["tau"], en["dissipation"], en["dissipation_err"])}
+    for kind in ("fit", "jj"):
+        if "state" in comps[kind]:
+            tests[kind] = compare.balance_test(comps[kind]["state"].tau, en["dissipation"], en["dissipation_err"])
+    res["balance_tests"] = tests
+    b = dem.bagnold(steady_prof, st["tau"])
+    res["bagnold"] = {k: b[k] for k in ("B_spread", "theta_spread", "gdot_range", "bulk")}
+    np.savez(out / "series" / f"{case}-bagnold.npz", y=b["y"], gdot=b["gdot"], B=b["B"],
+             theta=steady_prof.theta[0], theta_over_gdot2=b["theta_over_gdot2"])
+    # dissipation profile, measured (runs with the measurement) and Eq. (23) on the DEM profile
+    chis = [d for d in (dem.dissipation_profile(r, c.steady["t_steady"]) for r in runs) if d is not None]
+    chi_th = compare.theory_chi(steady_prof, e)
+    chi_cool = compare.theory_chi(steady_prof, e, COOLING[case])
+    arrays = {"y": steady_prof.y, "chi_theory": chi_th, "chi_theory_cooling": chi_cool}
+    if chis:
+        a = np.array([d["chi"] for d in chis])
+        arrays["chi"] = a.mean(axis=0)
+        arrays["chi_err"] = (a.std(axis=0, ddof=1) / np.sqrt(len(chis)) if len(chis) > 1 else chis[0]["chi_err"])
+    h = float(steady_prof.h[0])  # totals over the whole channel, per unit wall length (ρ_pU³/8), like D_bulk
+    res["dissipation_profile"] = {"n_runs_measured": len(chis), "theory_total": float(np.sum(chi_th) * h),
+                                  "theory_cooling_total": float(np.sum(chi_cool) * h),
+                                  "measured_total": float(np.sum(arrays["chi"]) * h) if chis else None,
+                                  "cooling": COOLING[case]}
+    np.savez(out / "dissipation" / f"{case}.npz", **arrays)
+    # E(t) of every seed and the snapshots of the first seed that has them
+    np.savez(out / "series" / f"{case}.npz", **{f"t_{r.seed}": r.ts["t"] for r in runs},
+             **{f"E_{r.seed}": r.ts["E"] for r in runs})
+    snap = next((r for r in runs if r.snapshots is not None), None)
+    res["snapshots"] = None
+    if snap is not None:
+        s = snap.snapshots
+        np.savez(out / "snapshots" / f"{case}.npz", t=s["t"], x=s["x"], y=s["y"],
+                 meta=np.array(json.dumps({**s["meta"], "seed": snap.seed})))
+        res["snapshots"] = {"seed": snap.seed, "t": [float(x) for x in s["t"]]}
+    # hydrodynamics from the DEM at the first time (Fig. 5), full and reduced models (Figs. 6-8)
+    res["hydro"] = {}
+    first = c.profiles[f"t={cfg.times[0]:g}"]
+    for model in ("full", "reduced"):
+        t0 = time.perf_counter()
+        try:
+            hy = compare.hydro_from_dem(first, e, model, cfg.times, t0=cfg.times[0], h=cfg.hydro_h)
+        except ShearstudyError as exc:
+            hy = {"error": str(exc), "profiles": None, "fit": None}
+        entry = {"error": hy.get("error"), "wall_s": time.perf_counter() - t0, "fit": hy.get("fit"),
+                 "profiles": _save_profiles(hy.get("profiles"), pdir / f"{case}-hydro-{model}.npz"), "agreement": {}}
+        hp = hy.get("profiles")
+        if hp is not None:
+            for t in cfg.times:
+                i = hp.window_index(t)
+                if abs(hp.t_end[i] - t) < 1e-6:
+                    entry["agreement"][f"t={t:g}"] = compare.agreement(c.profiles[f"t={t:g}"], hp, i)
+        res["hydro"][model] = _clean(entry)
+        log(f"  {case}: hydro {model} {entry['wall_s']:.0f} s{' (' + entry['error'][:80] + ')' if entry['error'] else ''}")
+    return _clean(res)
+
+
+def analyse_usweep(cfg: Config, runs: Path, out: Path) -> dict:
+    """Dimensionless profiles over the same dimensionless interval for every U, against U = 1."""
+    found = {}
+    for U in cfg.u_values:
+        folder = runs / f"usweep-U{U:g}"
+        if (folder / "profiles.npz").exists():
+            r = dem.load_run(folder)
+            try:
+                found[U] = dem.ensemble([r], *cfg.u_window, label=f"U = {U:g}")
+            except ValueError:
+                continue
+            _save_profiles(found[U], out / "profiles" / f"usweep-U{U:g}.npz")
+    res = {"U": sorted(found), "window": list(cfg.u_window), "agreement_vs_U1": {}}
+    if 1.0 in found:
+        for U, p in found.items():
+            if U != 1.0:
+                res["agreement_vs_U1"][f"{U:g}"] = compare.agreement(found[1.0], p, names=("nu", "theta", "ux"))
+    return _clean(res)
+
+
+def run_study(out, quick: bool = False, runs=None, run_dem_runs: bool = True, log=print) -> dict:
+    """Run (or reuse) the DEM ensembles, analyse them, compare with theory and hydro, write ``out``."""
+    from . import figures
+
+    t_start = time.perf_counter()
+    cfg = config(quick)
+    out = Path(out)
+    runs = Path(runs) if runs is not None else out / "runs"
+    for sub in ("profiles", "series", "snapshots", "dissipation", "figures"):
+        (out / sub).mkdir(parents=True, exist_ok=True)
+    timings = {}
+    if run_dem_runs:
+        log(f"DEM: {len(dem_plan(cfg, runs))} runs in {runs} ({cfg.jobs} at a time)")
+        t0 = time.perf_counter()
+        run_dem(cfg, runs, log)
+        timings["dem_s"] = time.perf_counter() - t0
+    results = {"quick": quick, "runs": str(runs), "config": _clean(asdict(cfg)), "paper": compare.PAPER, "cases": {}}
+    t0 = time.perf_counter()
+    for case in cfg.scenes:
+        found = _case_runs(runs, case)
+        if not found:
+            log(f"  {case}: no runs in {runs}")
+            continue
+        log(f"  {case}: analysing {len(found)} seed(s)")
+        results["cases"][case] = analyse_case(cfg, case, found, out, log)
+    results["usweep"] = analyse_usweep(cfg, runs, out)
+    timings["analysis_s"] = time.perf_counter() - t0
+    if (CALIBRATION / "calibration.json").exists():
+        shutil.copy(CALIBRATION / "calibration.json", out / "calibration.json")
+    if (CALIBRATION / "cooling.json").exists():
+        shutil.copy(CALIBRATION / "cooling.json", out / "cooling.json")
+    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    t0 = time.perf_counter()
+    res = figures.Results.load(out)
+    figures.render_all(res, out / "figures")
+    timings["figures_s"] = time.perf_counter() - t0
+    timings["total_s"] = time.perf_counter() - t_start
+    results["timings"] = timings
+    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    (out / "table.md").write_text(figures.results_table(figures.Results.load(out)) + "\n")
+    return results
