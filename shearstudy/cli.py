@@ -12,7 +12,8 @@ import importlib
 import sys
 
 # module names under shearstudy.commands, in the order they appear in --help
-COMMANDS = ["run", "deck", "check", "sweep", "sweep_summary", "theory", "steady", "hydro", "collide", "cool"]
+COMMANDS = ["run", "deck", "check", "sweep", "sweep_summary", "theory", "steady", "hydro", "collide", "cool", "study",
+            "report"]
 
 
 def build_parser() -> argparse.ArgumentParser:

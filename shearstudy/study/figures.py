@@ -466,3 +466,56 @@ def results_table(res: Results) -> str:
     body = [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in table_rows(res)]
     tail = ["", "Timings (s): " + ", ".join(f"{k} = {v:.0f}" for k, v in t.items())] if t else []
     return "\n".join(head + body + tail)
+
+
+def _within(a: dict | None, k: str, factor: float = 2.0) -> str:
+    if not a or k not in a or a[k].get("rms") is None:
+        return "not computed"
+    r, e = a[k]["rms"], a[k].get("err_rms")
+    if e is None:
+        return f"RMS {r:.3g}"
+    return f"RMS {r:.3g} {'≤' if r <= factor * e else '>'} {factor:g}× DEM error {e:.2g} ({'agrees' if r <= factor * e else 'disagrees'})"
+
+
+def verdicts(res: Results) -> list[str]:
+    """Plain statements of where DEM and theory agree or not, computed from the numbers (for the closing note)."""
+    out = []
+    for c in res.cases:
+        d = res.case(c)
+        st, en = d["stress"], d["energy"]
+        dt = abs(st["tau_top"] - st["tau_bot"])
+        et = float(np.hypot(st["tau_top_err"] or 0, st["tau_bot_err"] or 0))
+        out.append(f"{c}: τ on the two walls {st['tau_top']:.3g} and {st['tau_bot']:.3g} differ by {dt / et:.1f} σ"
+                   if et else f"{c}: τ top {st['tau_top']:.3g}, bottom {st['tau_bot']:.3g}")
+        out.append(f"{c}: net x-force of the walls on the gas {st['fx_net']:.2g} ± {st['fx_net_err']:.2g} "
+                   f"(momentum balance: {'holds' if abs(st['fx_net']) <= 2 * (st['fx_net_err'] or 0) else 'violated'})")
+        if en.get("residual") is not None:
+            out.append(f"{c}: energy balance wall power − dE/dt − direct normal dashpot loss = {en['residual']:.3g} ± "
+                       f"{en['residual_err']:.2g} (share of the loss: {en['residual'] / en['dissipation']:.0%}; "
+                       f"{'the tangential/friction part' if c == 'rotational' else 'should be 0'})")
+        bt = d["balance_tests"]["paper"]
+        out.append(f"{c}: the paper's τ = {bt['tau']} puts in 2|τ| = {bt['wall_power']:.3g}, "
+                   f"{bt['ratio']:.3g}× the measured loss {bt['measured_loss']:.3g}")
+        out.append(f"{c}: measured p = {st['p']:.3g} ± {st['p_err']:.2g}, τ = {st['tau']:.3g} ± {st['tau_err']:.2g} "
+                   f"against the paper's fitted p = {res.data['paper'][c]['p']}, τ = {res.data['paper'][c]['tau']}")
+        for kind in ("fit", "measured", "jj", "paper"):
+            th = d["theory"][kind]
+            if th.get("error"):
+                out.append(f"{c}: steady theory with {kind} stresses has no solution ({th['error'][:100]})")
+            else:
+                out.append(f"{c}: steady theory ({kind}) ν {_within(th['agreement'], 'nu')}; θ {_within(th['agreement'], 'theta')}; "
+                           f"u_x {_within(th['agreement'], 'ux')}")
+        for model in ("full", "reduced"):
+            h = d["hydro"].get(model, {})
+            a = h.get("agreement", {}).get(f"t={res.times[-1]:g}")
+            out.append(f"{c}: hydro {model} at t = {res.times[-1]:g}: ν {_within(a, 'nu')}; θ {_within(a, 'theta')}; "
+                       f"u_y {_within(a, 'uy')}" + (f" [stopped: {h['error'][:80]}]" if h.get("error") else ""))
+        b = d["bagnold"]
+        out.append(f"{c}: τ/γ̇² varies by a factor {b['B_spread']:.3g} across the bulk "
+                   f"(Bagnold's τ ∝ γ̇² {'fails' if b['B_spread'] > 10 else 'holds roughly'})")
+        co = d["contacts"]
+        out.append(f"{c}: {co['contact_frac']:.3%} of disks in contact, {co['multibody_frac']:.2%} of them multibody "
+                   f"(paper: 1.014 %, 2.4 %)")
+    for U, a in res.data.get("usweep", {}).get("agreement_vs_U1", {}).items():
+        out.append(f"U sweep: U = {U} against U = 1: ν {_within(a, 'nu')}; θ {_within(a, 'theta')}")
+    return out

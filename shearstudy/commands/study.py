@@ -1,0 +1,30 @@
+"""``shearstudy study [--quick] --out DIR [--runs RUNS] [--no-run] [--json]``: the end-to-end study."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+
+def register(sub) -> None:
+    p = sub.add_parser("study", help="run the paper's study (DEM ensembles, theory, hydro, figures) into a folder",
+                       description="DEM ensembles of both cases (run or reused), measurements, steady theory, "
+                                   "FiPy hydrodynamics, U sweep, figures and the results table, written to --out.")
+    p.add_argument("--out", required=True, help="study folder (results.json, table.md, profiles/, figures/ ...)")
+    p.add_argument("--quick", action="store_true", help="reduced study: N = 300, Δ = 30, t = 40, 2 seeds (about a minute)")
+    p.add_argument("--runs", help="folder of the DEM run folders (default OUT/runs; analysis/dem/runs reuses the shipped ensemble)")
+    p.add_argument("--no-run", action="store_true", help="analyse the runs that exist; start no DEM")
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from ..study.pipeline import run_study
+
+    log = (lambda m: print(m, file=sys.stderr, flush=True)) if args.json else (lambda m: print(m, flush=True))
+    res = run_study(args.out, quick=args.quick, runs=args.runs, run_dem_runs=not args.no_run, log=log)
+    if args.json:
+        print(json.dumps(res))
+    else:
+        print(f"study written to {args.out} in {res['timings']['total_s']:.0f} s; table: {args.out}/table.md")
+    return 0
