@@ -29,6 +29,7 @@ Definitions (Saitoh & Hayakawa 2007, Sec. II C):
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -257,10 +258,11 @@ class ProfileAccumulator:
             blk = [self.fields(s, int(c)) for s, c in zip(sums, counts)]
             for k in FIELDS:
                 b = np.array([x[k] for x in blk])
-                with np.errstate(invalid="ignore"):
-                    nfin = np.sum(np.isfinite(b), axis=0)
-                    sd = np.nanstd(b, axis=0, ddof=1) if b.shape[0] > 1 else np.nan
-                    errs[k] = np.where(nfin >= 2, sd / np.sqrt(np.maximum(nfin, 1)), np.nan)
+                nfin = np.sum(np.isfinite(b), axis=0)
+                with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
+                    warnings.simplefilter("ignore", RuntimeWarning)  # slabs empty in all but one block
+                    sd = np.nanstd(b, axis=0, ddof=1)
+                errs[k] = np.where(nfin >= 2, sd / np.sqrt(np.maximum(nfin, 1)), np.nan)
         return vals, errs
 
     def profiles(self, meta: dict | None = None) -> Profiles:
