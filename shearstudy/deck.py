@@ -87,20 +87,23 @@ def _f(x: float) -> str:
     return f"{x:.10g}"
 
 
-def shear_deck(scene: Scene, dump_path: str = "dump.lammpstrj", restart_path: str | None = None) -> Deck:
+def shear_deck(scene: Scene, dump_path: str = "dump.lammpstrj", restart_path: str | None = None,
+               omp: bool = False) -> Deck:
     """The plane-shear deck of Sec. II B for ``scene``.
 
     ``restart_path`` (a LAMMPS file pattern with ``*``) adds periodic restart
     files every ``scene.checkpoint_steps`` steps (the driver passes it; a
-    standalone deck has none).
+    standalone deck has none).  ``omp``: the deck will run under ``-sf omp``
+    (OpenMP threads); see :func:`_integrator`.
     """
     rows = (_header(scene) + _system(scene) + _interactions(scene) + _initial_velocities(scene)
-            + _fixes(scene, dump_path) + _checkpoints(scene, restart_path))
+            + _fixes(scene, dump_path, omp=omp) + _checkpoints(scene, restart_path))
     return Deck(scene=scene, setup="\n".join(rows), n_steps=scene.n_steps)
 
 
 def resume_setup(scene: Scene, restart_file: str, dump_path: str = "dump.lammpstrj",
-                 restart_path: str | None = None, wall_v: tuple[float, float] | None = None) -> str:
+                 restart_path: str | None = None, wall_v: tuple[float, float] | None = None,
+                 omp: bool = False) -> str:
     """Setup text that continues ``scene`` from a restart file.
 
     The restart holds box, atoms, groups, velocities, the pair style with its
@@ -110,7 +113,7 @@ def resume_setup(scene: Scene, restart_file: str, dump_path: str = "dump.lammpst
     Eq. (8) wall velocities at the checkpoint.
     """
     rows = (["atom_modify     map array", f"read_restart    {restart_file}", "comm_modify     vel yes"]
-            + _neighbours(scene) + _fixes(scene, dump_path, append_dump=True, wall_v=wall_v)
+            + _neighbours(scene) + _fixes(scene, dump_path, append_dump=True, wall_v=wall_v, omp=omp)
             + _checkpoints(scene, restart_path))
     return "\n".join(rows)
 
@@ -193,16 +196,30 @@ def _initial_velocities(s: Scene) -> list[str]:
     ]
 
 
+def _integrator(s: Scene, omp: bool) -> list[str]:
+    """The time integration of the mobile disks.
+
+    With rotation, ``fix nve/sphere disc`` gives the disc inertia I = mσ²/8 of Eq. (6).  Its
+    OpenMP variant ``nve/sphere/omp`` accepts ``disc`` but integrates with the sphere inertia
+    0.4 m r² (checked: an oblique collision spins differently), so under ``-sf omp`` the plain
+    fix is kept by switching the suffix off around it.
+    """
+    if not s.contact.tangential:
+        return ["fix             integrate mobile nve               # no tangential force: no rotation"]
+    line = "fix             integrate mobile nve/sphere disc   # rotation with I = m sigma^2/8 (Eq. 6)"
+    if omp:
+        return ["suffix          off   # nve/sphere/omp ignores 'disc': keep the plain fix", line,
+                "suffix          on"]
+    return [line]
+
+
 def _fixes(s: Scene, dump_path: str, append_dump: bool = False,
-           wall_v: tuple[float, float] | None = None) -> list[str]:
+           wall_v: tuple[float, float] | None = None, omp: bool = False) -> list[str]:
     """Integration, wall motion, measurements, thermo and enforce2d (last)."""
     w, S = s.walls, s.measure.sample_every
     v_wall = w.U / 2
     v_top, v_bot = wall_v or (v_wall, -v_wall)
-    if s.contact.tangential:
-        rows = ["fix             integrate mobile nve/sphere disc   # rotation with I = m sigma^2/8 (Eq. 6)"]
-    else:
-        rows = ["fix             integrate mobile nve               # no tangential force: no rotation"]
+    rows = _integrator(s, omp)
     if w.dynamics == "constant":
         rows += [f"fix             movetop wtop move linear {_f(v_wall)} 0 0   # walls at +-U/2",
                  f"fix             movebot wbot move linear {_f(-v_wall)} 0 0"]

@@ -51,7 +51,7 @@ def prepare(scene: Scene, run_dir: str | Path, force: bool = False, np: int = 1,
     for stale in restart_files(run_dir).values():
         stale.unlink()
     (run_dir / "scene.toml").write_text(scene.to_toml())
-    shear_deck(scene, dump_path=str(run_dir / "dump.lammpstrj")).write(run_dir / "deck.lmp")
+    shear_deck(scene, dump_path=str(run_dir / "dump.lammpstrj"), omp=threads > 1).write(run_dir / "deck.lmp")
     provenance = {
         "command": command if command is not None else sys.argv,
         "command_line": shlex.join(command if command is not None else sys.argv),

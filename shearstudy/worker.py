@@ -77,10 +77,10 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
         if root:
             checkpoints.truncate_dump(Path(dump_path), step)
         lmp.command(f"log {run_dir / 'log.lammps'} append")
-        setup = resume_setup(scene, str(ck.restart), dump_path, restart_path, wall_v=ck.wall_v)
+        setup = resume_setup(scene, str(ck.restart), dump_path, restart_path, wall_v=ck.wall_v, omp=threads > 1)
     else:
         lmp.command(f"log {run_dir / 'log.lammps'}")
-        setup = shear_deck(scene, dump_path, restart_path).setup
+        setup = shear_deck(scene, dump_path, restart_path, omp=threads > 1).setup
     series = TimeSeries(run_dir / "timeseries.csv", keep_until=step if resume else None) if root else None
     bar = None
     row: dict = {}

@@ -130,3 +130,17 @@ def test_two_mpi_ranks_give_the_serial_trajectory(tmp_path):
     assert B["E"].mean() == pytest.approx(A["E"].mean(), rel=0.03)
     pa, pb = Profiles.load(tmp_path / "serial"), Profiles.load(tmp_path / "mpi")
     np.testing.assert_allclose(pb.nu[0], pa.nu[0], atol=1e-12)  # first window still identical
+
+
+def test_openmp_threads_use_the_omp_styles_and_the_same_physics(tmp_path):
+    """--threads 2 runs the OPENMP granular style (-sf omp) and follows the serial trajectory early on.
+
+    This caught nve/sphere/omp ignoring 'disc' (sphere inertia): the deck keeps the plain fix."""
+    s = scene_mod.load("inputs/quick.toml").with_values({"time.t_end": 2.0, "measure.window": 1.0})
+    run_scene(s, tmp_path / "serial", progress=False)
+    run_scene(s, tmp_path / "omp", threads=2, progress=False)
+    log = (tmp_path / "omp" / "log.lammps").read_text()
+    assert "pair gran/hooke/history/omp" in log
+    assert "suffix          off" in (tmp_path / "omp" / "deck.lmp").read_text()
+    A, B = read_timeseries(tmp_path / "serial"), read_timeseries(tmp_path / "omp")
+    np.testing.assert_allclose(B["E"], A["E"], rtol=1e-6)
