@@ -65,13 +65,13 @@ def config(quick: bool) -> Config:
     scenes = {"rotational": str(ROOT / "inputs" / "paper-rotational.toml"),
               "nonrotational": str(ROOT / "inputs" / "paper-nonrotational.toml")}
     if quick:
-        small = {"particles.n": 300, "box.height": 30.0, "time.t_end": 40.0, "measure.window": 2.0,
-                 "measure.sample_every": 50, "time.checkpoint": 20.0, "measure.snapshots": "1, 5, 10, 40",
+        small = {"particles.n": 300, "box.height": 30.0, "time.t_end": 30.0, "measure.window": 2.0,
+                 "measure.sample_every": 50, "time.checkpoint": 10.0, "measure.snapshots": "1, 5, 10, 30",
                  "measure.dissipation": True}
-        return Config(quick=True, scenes=scenes, overrides=small, seeds=(1, 2), times=(5.0, 10.0, 20.0), width=4.0,
-                      t_min=20.0, block=5.0, u_values=(0.5, 1.0, 2.0),
-                      u_overrides={**small, "time.t_end": 20.0, "measure.snapshots": "", "measure.dissipation": False},
-                      u_window=(10.0, 20.0))
+        return Config(quick=True, scenes=scenes, overrides=small, seeds=(1, 2), times=(5.0, 10.0, 15.0), width=4.0,
+                      t_min=15.0, block=5.0, u_values=(0.5, 1.0, 2.0),
+                      u_overrides={**small, "time.t_end": 10.0, "measure.snapshots": "", "measure.dissipation": False},
+                      u_window=(4.0, 10.0), hydro_h=2.0)
     full = {"time.t_end": 1000.0, "time.checkpoint": 100.0, "measure.snapshots": "2, 20, 60, 380, 1000",
             "measure.dissipation": True}
     return Config(quick=False, scenes=scenes, overrides=full, seeds=(1, 2, 3, 4), times=(20.0, 60.0, 380.0), width=8.0,
