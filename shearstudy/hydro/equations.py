@@ -154,6 +154,10 @@ class HydroSystem:
         self._theta_wall = None
         self.chi_cells = np.zeros(N)
         self.last_residual = float("nan")
+        # time discretisation (set by the stepper): ∂_t Q ≈ [a0 (Q − Q°) − hist]/dt;
+        # a0 = 1, hist = 0 is backward Euler, else variable-step BDF2
+        self.a0 = 1.0
+        self.hist = np.zeros((NV, N))
         # Eqs. (25)–(27) (notes §1) / (39)–(42) (notes §2) as one vector equation:
         #   ∂_t(C ψ) + ∂_y(V ψ) = ∂_y(D ∂_y ψ) + S ψ + b
         self.equation = (TransientTerm(coeff=self.C, var=self.var)
@@ -192,6 +196,18 @@ class HydroSystem:
 
     def update_old(self):
         self.var.updateOld()
+
+    def conserved_change(self, new: dict, old: dict) -> np.ndarray:
+        """Q(new) − Q(old) of the transient term of each row (ν; νu or ν Δu in the reduced model; νθ)."""
+        out = np.zeros((NV, self.N))
+        out[0] = new["nu"] - old["nu"]
+        for i, k in ((1, "ux"), (2, "uy")):
+            if self.model.momentum_advection:
+                out[i] = new["nu"] * new[k] - old["nu"] * old[k]
+            else:
+                out[i] = new["nu"] * (new[k] - old[k])
+        out[3] = new["nu"] * new["theta"] - old["nu"] * old["theta"]
+        return out
 
     # -- coefficients, recomputed at every sweep ------------------------------
     def faces(self) -> dict:
@@ -266,20 +282,29 @@ class HydroSystem:
         dnu[1:-1] = np.diff(nu) / h
         duy[0], duy[-1] = uy[0] / (0.5 * h), -uy[-1] / (0.5 * h)
         dnu[0], dnu[-1] = (nu[0] - nf[0]) / (0.5 * h), (nf[-1] - nu[-1]) / (0.5 * h)
-        # u_y = 0 on the walls: viscous normal stress D_w (0 − u_P)/(h/2) through the wall face
-        S[iY, iY, 0] -= 2.0 * Dy[0] / h**2
-        S[iY, iY, -1] -= 2.0 * Dy[-1] / h**2
 
         # Johnson–Jackson walls (29)–(32): Robin sources in the boundary cells (walls.py)
         th_wall = []
         for f, P, n_out in ((0, 0, -1.0), (-1, -1, 1.0)):
             U_w = n_out * self.wall_speed
-            sw = walls.shear_wall(nf[f], tf[f], ux[P], U_w, Dx[f], h, e, self.phi)
+            # the wall θ is implicit in the conditions through g, θ^½: a few scalar fixed-point passes
+            # make θ_f consistent with the current θ_P (the sweeps then converge like the interior)
+            for _ in range(4):
+                Dx[f] = -kinetic.P_xy(nf[f], tf[f], 1.0, e)
+                K[f] = -kinetic.q_y(nf[f], tf[f], 1.0, 0.0, e, with_lambda=False)
+                if mdl.with_lambda:
+                    Lam[f] = -kinetic.q_y(nf[f], tf[f], 0.0, 1.0, e, with_lambda=True)
+                sw = walls.shear_wall(nf[f], tf[f], ux[P], U_w, Dx[f], h, e, self.phi)
+                L_w = Lam[f] * n_out * dnu[f]  # λθ^{3/2} ∂_nν along the outward normal
+                ew = walls.energy_wall(nf[f], tf[f], th[P], U_w - sw.u_face, K[f], L_w, h, e, self.phi, self.Phi)
+                tf[f] = max(ew.theta_face, 1e-12)
+            if mdl.bulk_viscosity:
+                Dy[f] = kinetic.P_yy(nf[f], tf[f], 0.0, e) - kinetic.P_yy(nf[f], tf[f], 1.0, e)
+            else:
+                Dy[f] = Dx[f]
             S[iX, iX, P] -= sw.c_eff / h
             b[iX, P] += sw.c_eff * U_w / h
             dux[f] = n_out * (sw.u_face - ux[P]) / (0.5 * h)
-            L_w = Lam[f] * n_out * dnu[f]  # λθ^{3/2} ∂_nν along the outward normal
-            ew = walls.energy_wall(nf[f], tf[f], th[P], U_w - sw.u_face, K[f], L_w, h, e, self.phi, self.Phi)
             S[iT, iT, P] -= 2.0 * ew.q_imp / h
             b[iT, P] += 2.0 * ew.q_exp / h
             th_wall.append(max(ew.theta_face, 1e-12))
@@ -287,6 +312,10 @@ class HydroSystem:
             # wall pressure Π_P + ½(Π_P − Π_{P∓1}) on the boundary cell: implicit part and lagged correction
             S[iY, iP, P] -= n_out / h
             b[iY, P] -= n_out * 0.5 * (Pi[P] - Pi[P - int(n_out)]) / h
+
+        # u_y = 0 on the walls: viscous normal stress D_w (0 − u_P)/(h/2) through the wall face
+        S[iY, iY, 0] -= 2.0 * Dy[0] / h**2
+        S[iY, iY, -1] -= 2.0 * Dy[-1] / h**2
 
         # viscous heating −P_xy ∂_y u_x − (P_yy − pθ) ∂_y u_y face by face: each face's dual cell is
         # h/2 on either side (wall faces: the half cell), Eq. (27)
@@ -308,7 +337,8 @@ class HydroSystem:
         S[iP, iN] = th * dp
         b[iP] = -th * dp * nu
 
-        self.C.setValue(C)
+        b += self.hist
+        self.C.setValue(self.a0 * C)
         self.V.setValue(V)
         self.D.setValue(D)
         self.S.setValue(S)

@@ -45,15 +45,19 @@ class Settings:
     dt_max: float = 5.0  # largest step while output times remain
     dt_min: float = 1e-9  # below this the run is aborted
     lte_tol: float = 1e-4  # local error of one backward-Euler step (field norms above)
-    sweep_tol: float = 1e-9  # largest field update of the last sweep
+    sweep_tol: float = 1e-6  # largest field update of the last sweep
+    polish_tol: float = 1e-11  # the same for the final step of a steady state
     max_sweeps: int = 20
     solver_tol: float = 1e-12  # LinearLUSolver tolerance (criterion "RHS")
     steady_tol: float = 1e-10  # max |Δψ|/dt for a steady state
+    order: int = 2  # 1: backward Euler, 2: variable-step BDF2 (first step backward Euler)
     dt_steady_min: float = 1.0
     dt_steady_max: float = 1e5
     t_steady_max: float = 1e7
 
     def check(self):
+        if self.order not in (1, 2):
+            raise InputError(f"time order must be 1 or 2, got {self.order!r}")
         for k, v in asdict(self).items():
             if not (np.isfinite(v) and v > 0):
                 raise InputError(f"numerical setting {k} must be positive, got {v!r}")
@@ -97,21 +101,22 @@ def _guard(sys: HydroSystem, t: float):
             raise StepFailed("guard", f"{name} = {v[i]:.6g} breaks {rule} at y = {sys.y[i]:+.3f} (t = {t:.6g})")
 
 
-def sweep_step(sys: HydroSystem, dt: float, t_new: float, solver, st: Settings) -> int:
-    """One backward-Euler step of size dt (old values already set); returns the number of sweeps."""
+def sweep_step(sys: HydroSystem, dt: float, t_new: float, solver, st: Settings, tol=None, max_sweeps=None) -> int:
+    """Sweep one implicit step of size dt (old values already set) until the update is below tol; returns the sweeps."""
     prev = sys.state()
+    tol = st.sweep_tol if tol is None else tol
     with np.errstate(all="ignore"):
-        for k in range(1, st.max_sweeps + 1):
+        for k in range(1, (max_sweeps or st.max_sweeps) + 1):
             sys.update()
             sys.last_residual = float(sys.equation.sweep(var=sys.var, dt=dt, solver=solver))
             _guard(sys, t_new)
             cur = sys.state()
             change = _norm_change(cur, prev)
             prev = cur
-            if change < st.sweep_tol:
+            if change < tol:
                 sys.update()  # coefficients and wall values of the converged state
                 return k
-    raise StepFailed("sweeps", f"sweeps did not converge in {st.max_sweeps} (last update {change:.2e}) at t = {t_new:.6g}")
+    raise StepFailed("sweeps", f"sweeps did not converge in {k} (last update {change:.2e}) at t = {t_new:.6g}")
 
 
 def energy_balance(sys: HydroSystem) -> dict:
@@ -200,7 +205,7 @@ def integrate(sys: HydroSystem, t0: float, times=(), steady: bool = False, setti
     sys.update()
     if record_initial:
         run.record(t, "initial")
-    hist = None  # (state at previous step, dt of previous step)
+    hist = hist2 = None  # (state before the previous step, its dt), and the one before
     dt = st.dt0
     i_target = 0
     steady_phase = False
@@ -223,6 +228,22 @@ def integrate(sys: HydroSystem, t0: float, times=(), steady: bool = False, setti
             break
         old = sys.state()
         sys.update_old()
+        bdf2 = st.order == 2 and hist is not None
+        if bdf2:
+            prev_state, dt_prev = hist
+            w = dt_try / dt_prev
+            sys.a0 = (1 + 2 * w) / (1 + w)
+            sys.hist = (w * w / (1 + w)) / dt_try * sys.conserved_change(old, prev_state)
+            # initial guess: linear extrapolation (kept only if admissible)
+            guess = {k: old[k] + w * (old[k] - prev_state[k]) for k in ("nu", "ux", "uy", "theta", "Pi")}
+            guess["theta_wall"] = old["theta_wall"]
+            sys.restore(guess)
+            try:
+                _guard(sys, t)
+            except StepFailed:
+                sys.restore(old)
+        else:
+            sys.a0, sys.hist = 1.0, 0.0 * sys.hist
         try:
             n_sw = sweep_step(sys, dt_try, t + dt_try, solver, st)
         except StepFailed as exc:
@@ -238,17 +259,27 @@ def integrate(sys: HydroSystem, t0: float, times=(), steady: bool = False, setti
             continue
         stats["sweeps"] += n_sw
         new = sys.state()
-        # local error of backward Euler against the linear extrapolation of the last two states
-        if hist is not None:
+        # local error estimate against polynomial extrapolation of the history
+        if hist is None:
+            lte = 0.0
+        elif bdf2 and hist2 is not None:
+            # quadratic extrapolation through the last three states; BDF2's error ≈ (2/11)·distance (constant steps)
+            (s2, dt2), (s1, dt1) = hist2, hist
+            ta, tb, tc, tn = -(dt1 + dt2), -dt1, 0.0, dt_try
+            la = (tn - tb) * (tn - tc) / ((ta - tb) * (ta - tc))
+            lb = (tn - ta) * (tn - tc) / ((tb - ta) * (tb - tc))
+            lc = (tn - ta) * (tn - tb) / ((tc - ta) * (tc - tb))
+            pred = {k: la * s2[k] + lb * s1[k] + lc * old[k] for k in FIELDS}
+            lte = 2.0 / 11.0 * _norm_change(new, pred)
+        else:
             prev_state, dt_prev = hist
             pred = {k: old[k] + dt_try * (old[k] - prev_state[k]) / dt_prev for k in FIELDS}
             lte = dt_try / (dt_try + dt_prev) * _norm_change(new, pred)
-        else:
-            lte = 0.0
+        expo = 1.0 / 3.0 if bdf2 else 0.5
         if lte > st.lte_tol and dt_try > st.dt_min * 4:
             sys.restore(old)
             stats["rejected_lte"] += 1
-            dt = dt_try * max(0.2, 0.9 * np.sqrt(st.lte_tol / lte))
+            dt = dt_try * max(0.2, 0.9 * (st.lte_tol / lte) ** expo)
             continue
         # accepted
         stats["steps"] += 1
@@ -256,10 +287,14 @@ def integrate(sys: HydroSystem, t0: float, times=(), steady: bool = False, setti
         stats["dt_max"] = max(stats["dt_max"], dt_try)
         rate = _norm_change(new, old) / dt_try
         t += dt_try
-        hist = (old, dt_try)
-        grow = 2.0 if lte == 0 else min(2.0, 0.9 * np.sqrt(st.lte_tol / lte))
+        hist2, hist = hist, (old, dt_try)
+        grow = 2.0 if lte == 0 else min(2.0, 0.9 * (st.lte_tol / lte) ** expo)
         dt = max(dt, dt_try * grow) if dt_try < dt else dt_try * grow
         if steady_phase and dt_try >= st.dt_steady_min and rate < st.steady_tol:
+            try:  # polish the last step's sweeps so that the balances close to solver tolerance
+                stats["sweeps"] += sweep_step(sys, dt_try, t, solver, st, tol=st.polish_tol, max_sweeps=200)
+            except StepFailed as exc:
+                stats["polish"] = str(exc)
             run.record(t, "steady")
             run.steady = {"t": t, "rate": rate, "energy_balance": energy_balance(sys)}
             break

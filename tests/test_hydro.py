@@ -1,0 +1,220 @@
+"""FiPy hydrodynamics (issue 4): conservation, manufactured solution, walls, steady states, energy balance."""
+
+import numpy as np
+import pytest
+
+from shearstudy import kinetic
+from shearstudy.hydro import HydroSystem, energy_balance, integrate, uniform_state
+from shearstudy.hydro.solve import Settings
+
+E = 0.9
+
+
+def _system(height, h, e=E, model="full", nubar=0.2, theta0=0.5, **kw):
+    s = HydroSystem(height, h, e, model, **kw)
+    s.set_state(**uniform_state(s.y, nubar, height, theta0=theta0, wall_speed=s.wall_speed))
+    return s
+
+
+# -- conservation and trivial limits ------------------------------------------------
+def test_mass_conserved_through_a_sheared_transient():
+    s = HydroSystem(20.0, 1.0, E, "full")
+    y = s.y
+    nu = 0.2 + 0.1 * np.cos(np.pi * y / 20.0) + 0.03 * np.sin(np.pi * y / 10.0)  # not symmetric
+    s.set_state(nu=nu, ux=0.1 * y, uy=0.01 * np.cos(np.pi * y / 20.0), theta=0.5)
+    m0 = s.mass()
+    run = integrate(s, 0.0, [5.0], settings=Settings(lte_tol=1e-3))
+    assert run.stats["steps"] > 5
+    assert np.max(np.abs(run.states[-1]["nu"] - nu)) > 1e-3  # the density did move
+    assert abs(run.outputs[-1]["mass"] - m0) < 1e-11 * m0
+
+
+@pytest.mark.parametrize("model", ["full", "reduced"])
+def test_elastic_unsheared_uniform_state_stays_uniform(model):
+    s = _system(10.0, 1.0, e=1.0, model=model, nubar=0.3, theta0=0.7, wall_speed=0.0, Phi=0.0)
+    s.set_state(nu=0.3, ux=0.0, uy=0.0, theta=0.7)
+    run = integrate(s, 0.0, [50.0])
+    st = run.states[-1]
+    assert np.max(np.abs(st["nu"] - 0.3)) < 1e-12
+    assert np.max(np.abs(st["theta"] - 0.7)) < 1e-12
+    assert np.max(np.abs(st["ux"])) < 1e-12 and np.max(np.abs(st["uy"])) < 1e-12
+
+
+# -- Johnson–Jackson walls against analytic 1D solutions -------------------------------
+def test_momentum_wall_gives_the_analytic_couette_slope():
+    """Uniform ν, θ (elastic, slow walls, no wall loss): u_x = a y with D a = c (U_w − a Δ/2).
+
+    D = (η/2)θ^½ and c = (π/4)φνgθ^½ (Eqs. 29–30) — the slope checks the π/4,
+    φ, g and the Robin elimination at the wall face.
+    """
+    U, height, phi = 0.01, 10.0, 0.2
+    s = HydroSystem(height, 0.5, 1.0, "full", phi=phi, Phi=0.0, wall_speed=U)
+    s.set_state(nu=0.1, ux=0.0, uy=0.0, theta=1.0)
+    run = integrate(s, 0.0, [3000.0], settings=Settings(dt_max=200.0, lte_tol=1e-5))
+    st = run.states[-1]
+    nu, th = float(np.mean(st["nu"])), float(np.mean(st["theta"]))
+    assert np.ptp(st["nu"]) < 1e-6 and np.ptp(st["theta"]) < 1e-5 * th
+    D = 0.5 * kinetic.eta(nu, 1.0) * np.sqrt(th)
+    c = float(kinetic.jj_shear(nu, th, 1.0, 1.0, phi))
+    a = c * U / (D + c * height / 2)
+    slope = np.polyfit(s.y, st["ux"], 1)[0]
+    assert abs(slope / a - 1) < 1e-4
+    assert abs(run.outputs[-1]["ux_wall"][1] - a * height / 2) < 1e-4 * U
+    # the slip is what distinguishes the Robin condition from no-slip: a Δ/2 is well below U
+    assert a * height / 2 < 0.9 * U
+
+
+def test_energy_wall_gives_the_lumped_cooling_law():
+    """No shear, elastic, small Biot number: νΔ dθ/dt = −2·(π/4)Φνgθ^{3/2}·2 (Eq. 32 at both walls).
+
+    So θ(t) = θ₀/(1 + πΦgθ₀^½ t/(2Δ))² to O(Bi); a wrong π/4, Φ or g shows.
+    """
+    height, Phi, nu0, th0, T = 8.0, 0.004, 0.05, 1.0, 2000.0
+    s = HydroSystem(height, 1.0, 1.0, "full", phi=0.2, Phi=Phi, wall_speed=0.0)
+    s.set_state(nu=nu0, ux=0.0, uy=0.0, theta=th0)
+    run = integrate(s, 0.0, [T], settings=Settings(dt_max=100.0))
+    st = run.states[-1]
+    g = kinetic.g(nu0, 1.0)
+    analytic = th0 / (1 + np.pi * Phi * g * np.sqrt(th0) * T / (2 * height)) ** 2
+    mean = float(np.sum(st["nu"] * st["theta"]) / np.sum(st["nu"]))
+    assert analytic < 0.75 * th0  # the walls really cooled the gas
+    biot = 0.25 * np.pi * Phi * nu0 * g * (height / 2) / (kinetic.kappa(nu0, 1.0) * nu0 / nu0)
+    assert abs(mean / analytic - 1) < 3 * biot + 1e-3
+
+
+# -- manufactured solution ------------------------------------------------------------
+GAUSS = (np.array([-np.sqrt(0.6), 0.0, np.sqrt(0.6)]), np.array([5, 8, 5]) / 18.0)
+
+
+class Manufactured:
+    """ν, u_x, u_y, θ smooth, u_y = 0 on the walls; the forcing makes them a steady solution."""
+
+    def __init__(self, height, e, model):
+        self.L, self.e, self.full = height, e, model == "full"
+
+    def fields(self, y):
+        k = np.pi / self.L
+        c, s = np.cos(k * y), np.sin(k * y)
+        nu = 0.25 + 0.1 * c + 0.03 * s
+        dnu = k * (-0.1 * s + 0.03 * c)
+        ux = 0.6 * s + 0.1 * np.sin(2 * k * y)
+        dux = 0.6 * k * c + 0.2 * k * np.cos(2 * k * y)
+        uy = 0.02 * c
+        duy = -0.02 * k * s
+        th = 0.5 + 0.2 * c - 0.05 * s
+        dth = k * (-0.2 * s - 0.05 * c)
+        return nu, dnu, ux, dux, uy, duy, th, dth
+
+    def fluxes(self, y):
+        """Fluxes of the notes §1 conservative rows, in the model's form, and the local θ sources."""
+        e = self.e
+        nu, dnu, ux, dux, uy, duy, th, dth = self.fields(y)
+        Pxy = kinetic.P_xy(nu, th, dux, e)
+        if self.full:
+            Pyy = kinetic.P_yy(nu, th, duy, e)
+        else:
+            Pyy = kinetic.p(nu, e) * th + kinetic.P_xy(nu, th, duy, e)
+        adv = 1.0 if self.full else 0.0
+        q = kinetic.q_y(nu, th, dth, dnu, e, with_lambda=self.full)
+        F = {"nu": nu * uy, "ux": adv * nu * ux * uy + Pxy, "uy": adv * nu * uy * uy + Pyy,
+             "theta": 0.5 * nu * uy * th + q}
+        chi = kinetic.chi(nu, th, duy if self.full else 0.0, e)
+        local = {"theta": -Pxy * dux - Pyy * duy - chi}
+        if not self.full:  # ν ∂_t u form: the flux divergence of u·ν u_y is absent, nothing else
+            pass
+        return F, local
+
+    def forcing(self, sys):
+        h, y0 = sys.h, sys.y_edges
+        F0, _ = self.fluxes(y0)
+        out = {k: np.diff(F0[k]) / h for k in F0}
+        # cell averages of the local sources by 3-point Gauss
+        loc = np.zeros(sys.N)
+        for xg, wg in zip(*GAUSS):
+            _, l = self.fluxes(sys.y + 0.5 * h * xg)
+            loc += wg * l["theta"]
+        out["theta"] = out["theta"] - loc
+        # walls: the exact solution does not satisfy Johnson–Jackson; add the mismatch to the boundary cells
+        e = self.e
+        for f, P, n_out in ((0, 0, -1.0), (-1, -1, 1.0)):
+            yw = sys.y_edges[f]
+            nu, _, ux, _, _, _, th, _ = (np.asarray(v) for v in self.fields(yw))
+            U_w = n_out * sys.wall_speed
+            flux_in_x = float(kinetic.jj_shear(nu, th, 1.0, e, sys.phi)) * (U_w - ux)
+            heat_in = float(kinetic.jj_energy(nu, th, U_w - ux, e, sys.phi, sys.Phi))
+            out["ux"][P] += (-flux_in_x - n_out * F0["ux"][f]) / h
+            out["theta"][P] += (-heat_in - n_out * F0["theta"][f]) / h
+        return out
+
+
+def _mms_error(N, model):
+    height = 10.0
+    mms = Manufactured(height, E, model)
+    s = HydroSystem(height, height / N, E, model)
+    nu, _, ux, _, uy, _, th, _ = mms.fields(s.y)
+    s.set_state(nu=nu, ux=ux, uy=uy, theta=th)
+    s.forcing = mms.forcing(s)
+    integrate(s, 0.0, [], steady=True, settings=Settings(dt0=0.1, steady_tol=1e-11))
+    st = s.state()
+    return max(np.max(np.abs(st["nu"] - nu)), np.max(np.abs(st["ux"] - ux)),
+               np.max(np.abs(st["uy"] - uy)), np.max(np.abs(st["theta"] - th) / th))
+
+
+@pytest.mark.parametrize("model", ["full", "reduced"])
+def test_manufactured_solution_converges_at_second_order(model):
+    errs = [_mms_error(N, model) for N in (10, 20, 40)]
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert errs[-1] < 1e-2
+    assert np.all(orders > 1.8), (errs, orders)
+
+
+# -- steady states: energy balance and the quadrature of the theory issue ------------
+@pytest.fixture(scope="module")
+def steady_runs():
+    out = {}
+    for model in ("full", "reduced"):
+        s = _system(20.0, 0.5, model=model, nubar=0.2, theta0=0.3)
+        out[model] = integrate(s, 0.0, [], steady=True)
+    return out
+
+
+@pytest.mark.parametrize("model", ["full", "reduced"])
+def test_steady_state_closes_the_energy_balance(steady_runs, model):
+    run = steady_runs[model]
+    bal = run.steady["energy_balance"]
+    assert bal["wall_work"] > 0 and bal["bulk_loss"] > 0 and bal["wall_loss"] > 0
+    assert abs(bal["residual"]) < 1e-8 * bal["wall_work"], bal
+    assert abs(bal["residual"]) == pytest.approx(abs(energy_balance(run.system)["residual"]), abs=1e-12)
+
+
+@pytest.mark.parametrize("model", ["full", "reduced"])
+def test_steady_state_matches_the_quadrature_with_its_own_stresses(steady_runs, model):
+    from shearstudy.steady import solve_steady
+
+    run = steady_runs[model]
+    s, out = run.system, run.outputs[-1]
+    st = run.states[-1]
+    assert np.max(np.abs(st["uy"])) < 1e-8
+    # P_yy and P_xy uniform: the stresses the solution implies
+    assert np.ptp(st["Pi"]) < 1e-8 * out["p"]
+    ref = solve_steady(s.e, out["tau"], out["p"], s.mass() / s.height, s.height, with_lambda=(model == "full"))
+    nu_ref = np.interp(s.y, ref.y, ref.nu)
+    th_ref = np.interp(s.y, ref.y, ref.theta)
+    ux_ref = np.interp(s.y, ref.y, ref.ux)
+    assert np.max(np.abs(st["nu"] - nu_ref)) < 2e-3
+    assert np.max(np.abs(st["theta"] / th_ref - 1)) < 2e-3
+    assert np.max(np.abs(st["ux"] - ux_ref)) < 2e-3
+    # the profile is not trivially uniform: a wrong λ or wall law would move it by more than the tolerance
+    assert np.ptp(st["nu"]) > 0.05
+
+
+def test_full_and_reduced_steady_states_differ_only_through_lambda(steady_runs):
+    from shearstudy.steady import solve_steady
+
+    full = steady_runs["full"]
+    s, out = full.system, full.outputs[-1]
+    nubar = s.mass() / s.height
+    with_l = solve_steady(s.e, out["tau"], out["p"], nubar, s.height, with_lambda=True)
+    without = solve_steady(s.e, out["tau"], out["p"], nubar, s.height, with_lambda=False)
+    # λ matters at this e (otherwise the two checks above would not distinguish the models)
+    assert np.max(np.abs(np.interp(s.y, with_l.y, with_l.nu) - np.interp(s.y, without.y, without.nu))) > 5e-3
