@@ -1,4 +1,4 @@
-"""``shearstudy study [--quick] --out DIR [--runs RUNS] [--no-run] [--json]``: the end-to-end study."""
+"""``shearstudy study [--quick] --out DIR [--runs RUNS] [--dem all|usweep|none] [--json]``: the end-to-end study."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, help="study folder (results.json, table.md, profiles/, figures/ ...)")
     p.add_argument("--quick", action="store_true", help="reduced study: N = 300, Δ = 30, t = 40, 2 seeds (about a minute)")
     p.add_argument("--runs", help="folder of the DEM run folders (default OUT/runs; analysis/dem/runs reuses the shipped ensemble)")
-    p.add_argument("--no-run", action="store_true", help="analyse the runs that exist; start no DEM")
+    p.add_argument("--dem", choices=("all", "usweep", "none"), default="all",
+                   help="what DEM to run: all (default), only the U sweep (analyse an ensemble produced elsewhere), none")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.set_defaults(func=main)
 
@@ -22,7 +23,7 @@ def main(args) -> int:
     from ..study.pipeline import run_study
 
     log = (lambda m: print(m, file=sys.stderr, flush=True)) if args.json else (lambda m: print(m, flush=True))
-    res = run_study(args.out, quick=args.quick, runs=args.runs, run_dem_runs=not args.no_run, log=log)
+    res = run_study(args.out, quick=args.quick, runs=args.runs, dem_runs=args.dem, log=log)
     if args.json:
         print(json.dumps(res))
     else:

@@ -25,7 +25,9 @@ their mean.  A per-seed quantity is reported as mean ± the larger of the two es
 Steadiness criterion (:func:`steady_start`): after ``t_min`` (380), the late part of the run is cut
 into consecutive blocks of ``block`` time units; the steady state starts at the first block whose ν and
 θ profiles agree with the next block's within their error bars (reduced χ² of the difference ≤ 2 over
-the slabs), and the steady profile is the average of every window from there to the end.
+the slabs), and the steady profile is the average of every window from there to the end.  If no block
+passes, the last two blocks are used and the result says ``steady: False``.  Only seeds that ran at least
+``t_min + 2 block`` enter the steady analysis (shorter, still running seeds count for the early times).
 """
 
 from __future__ import annotations
@@ -283,6 +285,8 @@ def _chi2(a: Profiles, b: Profiles, names=("nu", "theta")) -> float:
 def steady_start(runs: list[Run], t_min: float = 380.0, block: float = 100.0) -> dict:
     """Where the steady state starts (criterion in the module docstring), with the χ² of every comparison."""
     t_end = min(r.t_end for r in runs)
+    if t_end < t_min + block:
+        t_min = max(0.0, t_end - 2 * block)  # too short to start at t_min: test the last two blocks
     edges = np.arange(t_min, t_end + 1e-9, block)
     checks = []
     for a, b in zip(edges[:-2], edges[1:-1]):
@@ -291,7 +295,8 @@ def steady_start(runs: list[Run], t_min: float = 380.0, block: float = 100.0) ->
         if chi <= STEADY_CHI2:
             return {"steady": True, "t_steady": float(a), "t_end": float(t_end), "checks": checks,
                     "criterion": f"successive {block:g}-blocks after t = {t_min:g}: reduced chi2 of nu, theta <= {STEADY_CHI2}"}
-    return {"steady": False, "t_steady": float(edges[-2]) if edges.size >= 2 else float(t_min), "t_end": float(t_end),
+    # not met: the last two blocks stand in for the steady state (flagged "steady": False everywhere)
+    return {"steady": False, "t_steady": float(max(t_min, t_end - 2 * block)), "t_end": float(t_end),
             "checks": checks, "criterion": f"successive {block:g}-blocks after t = {t_min:g}: reduced chi2 of nu, theta <= {STEADY_CHI2}"}
 
 
@@ -348,13 +353,16 @@ def analyse_case(name: str, runs: list[Run], times=(20.0, 60.0, 380.0), width: f
     case = Case(name=name, runs=runs)
     for t in times:
         case.profiles[f"t={t:g}"] = snapshot_profiles(runs, t, width)
-    case.steady = steady_start(runs, t_min, block)
+    # the steady state from the seeds that ran long enough to test it (unfinished seeds still count above)
+    long = [r for r in runs if r.t_end >= t_min + 2 * block - 1e-9] or [max(runs, key=lambda r: r.t_end)]
+    case.steady = steady_start(long, t_min, block)
     t_s = case.steady["t_steady"]
     t_end = case.steady["t_end"]
-    case.profiles["steady"] = ensemble(runs, t_s, t_end, label="steady")
-    case.numbers["stress"] = seed_numbers(runs, wall_stresses, t_s)
-    case.numbers["energy"] = seed_numbers(runs, energy_balance, t_s)
-    case.numbers["contacts"] = seed_numbers(runs, contact_stats, t_s)
+    case.profiles["steady"] = ensemble(long, t_s, t_end, label="steady")
+    case.numbers["stress"] = seed_numbers(long, wall_stresses, t_s)
+    case.numbers["energy"] = seed_numbers(long, energy_balance, t_s)
+    case.numbers["contacts"] = seed_numbers(long, contact_stats, t_s)
     case.numbers["t_steady"] = t_s
-    case.numbers["n_seeds"] = len(runs)
+    case.numbers["n_seeds"] = len(long)
+    case.numbers["steady_seeds"] = [r.seed for r in long]
     return case

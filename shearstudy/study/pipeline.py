@@ -11,9 +11,10 @@ The study folder ``out`` receives (all small; no dumps, no restart files):
 * ``calibration.json``: the binary-collision calibration (Fig. 11), copied from analysis/calibration;
 * ``figures/*.png``: every figure (:mod:`.figures`).
 
-DEM runs go to ``runs`` (default ``out/runs``), one folder per case and seed; finished runs are reused,
-interrupted ones resumed, so pointing ``runs`` at ``analysis/dem/runs`` analyses the shipped ensemble and
-re-running picks up more seeds.  ``run_dem=False`` analyses only what is there.
+DEM runs of the two cases go to ``runs`` (default ``out/runs``), one folder per case and seed; finished runs
+are reused, interrupted ones resumed, so pointing ``runs`` at ``analysis/dem/runs`` analyses the shipped
+ensemble and re-running picks up more seeds.  The U-sweep runs always go to ``out/runs``.  ``dem`` says what
+is run: "all", "usweep" (only the U sweep: analyse an ensemble someone else is producing) or "none".
 """
 
 from __future__ import annotations
@@ -76,9 +77,9 @@ def config(quick: bool) -> Config:
             "measure.dissipation": True}
     return Config(quick=False, scenes=scenes, overrides=full, seeds=(1, 2, 3, 4), times=(20.0, 60.0, 380.0), width=8.0,
                   t_min=380.0, block=100.0, u_values=(0.5, 1.0, 2.0),
-                  u_overrides={"particles.n": 1000, "box.height": 60.0, "time.t_end": 200.0, "time.checkpoint": 100.0,
+                  u_overrides={"particles.n": 500, "box.height": 40.0, "time.t_end": 100.0, "time.checkpoint": 20.0,
                                "measure.window": 4.0},
-                  u_window=(100.0, 200.0))
+                  u_window=(52.0, 100.0))
 
 
 def theory_e(case: str) -> float:
@@ -102,20 +103,23 @@ def _run_one(scene, folder: Path, log) -> Path:
     return folder
 
 
-def dem_plan(cfg: Config, runs: Path) -> list[tuple]:
+def dem_plan(cfg: Config, runs: Path, usweep_runs: Path, what: str = "all") -> list[tuple]:
     plan = []
-    for case, path in cfg.scenes.items():
-        base = scene_mod.load(path)
-        for seed in cfg.seeds:
-            plan.append((base.with_values({**cfg.overrides, "time.seed": seed}), runs / f"{case}-seed{seed}"))
-    base = scene_mod.load(cfg.scenes["rotational"])
-    for U in cfg.u_values:
-        plan.append((base.with_values({**cfg.u_overrides, "walls.U": U, "time.seed": 1}), runs / f"usweep-U{U:g}"))
+    if what == "all":
+        for case, path in cfg.scenes.items():
+            base = scene_mod.load(path)
+            for seed in cfg.seeds:
+                plan.append((base.with_values({**cfg.overrides, "time.seed": seed}), runs / f"{case}-seed{seed}"))
+    if what in ("all", "usweep"):
+        base = scene_mod.load(cfg.scenes["rotational"])
+        for U in cfg.u_values:
+            plan.append((base.with_values({**cfg.u_overrides, "walls.U": U, "time.seed": 1}),
+                         usweep_runs / f"usweep-U{U:g}"))
     return plan
 
 
-def run_dem(cfg: Config, runs: Path, log=print) -> None:
-    plan = dem_plan(cfg, runs)
+def run_dem(cfg: Config, runs: Path, usweep_runs: Path, what: str = "all", log=print) -> None:
+    plan = dem_plan(cfg, runs, usweep_runs, what)
     t0 = time.perf_counter()
     with ThreadPoolExecutor(max_workers=cfg.jobs) as pool:
         for folder in pool.map(lambda p: _run_one(p[0], p[1], log), plan):
@@ -197,8 +201,9 @@ def analyse_case(cfg: Config, case: str, runs: list, out: Path, log=print) -> di
                                   "cooling": COOLING[case]}
     np.savez(out / "dissipation" / f"{case}.npz", **arrays)
     # E(t) of every seed and the snapshots of the first seed that has them
-    np.savez(out / "series" / f"{case}.npz", **{f"t_{r.seed}": r.ts["t"] for r in runs},
-             **{f"E_{r.seed}": r.ts["E"] for r in runs})
+    stride = {r.seed: max(1, r.ts["t"].size // 3000) for r in runs}  # E(t) thinned to ≤ ~3000 points per seed
+    np.savez(out / "series" / f"{case}.npz", **{f"t_{r.seed}": r.ts["t"][::stride[r.seed]] for r in runs},
+             **{f"E_{r.seed}": r.ts["E"][::stride[r.seed]] for r in runs})
     snap = next((r for r in runs if r.snapshots is not None), None)
     res["snapshots"] = None
     if snap is not None:
@@ -248,7 +253,7 @@ def analyse_usweep(cfg: Config, runs: Path, out: Path) -> dict:
     return _clean(res)
 
 
-def run_study(out, quick: bool = False, runs=None, run_dem_runs: bool = True, log=print) -> dict:
+def run_study(out, quick: bool = False, runs=None, dem_runs: str = "all", log=print) -> dict:
     """Run (or reuse) the DEM ensembles, analyse them, compare with theory and hydro, write ``out``."""
     from . import figures
 
@@ -259,10 +264,12 @@ def run_study(out, quick: bool = False, runs=None, run_dem_runs: bool = True, lo
     for sub in ("profiles", "series", "snapshots", "dissipation", "figures"):
         (out / sub).mkdir(parents=True, exist_ok=True)
     timings = {}
-    if run_dem_runs:
-        log(f"DEM: {len(dem_plan(cfg, runs))} runs in {runs} ({cfg.jobs} at a time)")
+    if dem_runs not in ("all", "usweep", "none"):
+        raise ShearstudyError(f"dem must be 'all', 'usweep' or 'none', got {dem_runs!r}")
+    if dem_runs != "none":
+        log(f"DEM: {len(dem_plan(cfg, runs, out / 'runs', dem_runs))} runs ({cfg.jobs} at a time)")
         t0 = time.perf_counter()
-        run_dem(cfg, runs, log)
+        run_dem(cfg, runs, out / "runs", dem_runs, log)
         timings["dem_s"] = time.perf_counter() - t0
     results = {"quick": quick, "runs": str(runs), "config": _clean(asdict(cfg)), "paper": compare.PAPER, "cases": {}}
     t0 = time.perf_counter()
@@ -273,7 +280,7 @@ def run_study(out, quick: bool = False, runs=None, run_dem_runs: bool = True, lo
             continue
         log(f"  {case}: analysing {len(found)} seed(s)")
         results["cases"][case] = analyse_case(cfg, case, found, out, log)
-    results["usweep"] = analyse_usweep(cfg, runs, out)
+    results["usweep"] = analyse_usweep(cfg, out / "runs", out)
     timings["analysis_s"] = time.perf_counter() - t0
     if (CALIBRATION / "calibration.json").exists():
         shutil.copy(CALIBRATION / "calibration.json", out / "calibration.json")
