@@ -159,12 +159,10 @@ def energy_balance(run: Run, t_from: float) -> dict:
     if dis is not None and dis["t"].size == ts["t"].size:
         E = E + dis["E_el"]
     t = ts["t"][k]
-    span = float(t[-1] - t[0]) if t.size > 1 else float("nan")
     out["wall_power"], out["wall_power_err"] = block_mean(P[k])
-    dEdt = float(E[k][-1] - E[k][0]) / span * per_length if t.size > 1 else float("nan")
-    out["dEdt"] = dEdt
-    out["dissipation"] = out["wall_power"] - dEdt
-    out["dissipation_err"] = out["wall_power_err"]
+    out["dEdt"], out["dEdt_err"] = (v * per_length for v in _slope(t, E[k])) if t.size > 2 else (float("nan"),) * 2
+    out["dissipation"] = out["wall_power"] - out["dEdt"]
+    out["dissipation_err"] = float(np.hypot(out["wall_power_err"], out["dEdt_err"]))
     if dis is not None:
         kd = dis["t"] > t_from
         out["D_bulk"], out["D_bulk_err"] = (v * per_length for v in block_mean(dis["D_pp"][kd]))
@@ -172,6 +170,15 @@ def energy_balance(run: Run, t_from: float) -> dict:
         out["residual"] = out["dissipation"] - out["D_bulk"] - out["D_wall"]
         out["residual_err"] = math.sqrt(out["wall_power_err"] ** 2 + out["D_bulk_err"] ** 2 + out["D_wall_err"] ** 2)
     return out
+
+
+def _slope(t, E, n_blocks: int = 5) -> tuple[float, float]:
+    """Least-squares slope dE/dt, and its error from the scatter of the slopes of ``n_blocks`` blocks."""
+    slope = float(np.polyfit(t, E, 1)[0])
+    parts = [np.polyfit(a, b, 1)[0] for a, b in zip(np.array_split(t, n_blocks), np.array_split(E, n_blocks))
+             if a.size > 2]
+    err = float(np.std(parts, ddof=1) / np.sqrt(len(parts))) if len(parts) > 1 else float("nan")
+    return slope, err
 
 
 def contact_stats(run: Run, t_from: float) -> dict:

@@ -290,7 +290,6 @@ def fig_stress_balance(res: Results):
         for k, (v, e, lab) in enumerate(vals):
             if v is not None:
                 axes[0].bar(x + k, abs(v), yerr=e or 0.0, color=COLORS[k], label=lab if j == 0 else None)
-        axes[0].text(x + 1.5, 0, c, ha="center", va="top", fontsize=8)
         parts = [(en["wall_power"], en["wall_power_err"], "wall power 2|τ|u_w"),
                  (en["dissipation"], en["dissipation_err"], "loss = power − dE/dt"),
                  (en.get("D_bulk"), en.get("D_bulk_err"), "direct: bulk normal dashpot"),
@@ -299,7 +298,6 @@ def fig_stress_balance(res: Results):
         for k, (v, e, lab) in enumerate(parts):
             if v is not None:
                 axes[1].bar(x + k, v, yerr=e or 0.0, color=COLORS[k], label=lab if j == 0 else None)
-        axes[1].text(x + 2, 0, c, ha="center", va="top", fontsize=8)
     axes[0].set_ylabel("|τ| (ρ_pU²/4)")
     axes[0].set_yscale("log")
     axes[0].legend(fontsize=7)
@@ -308,8 +306,8 @@ def fig_stress_balance(res: Results):
     axes[1].set_ylabel("power per wall length (ρ_pU³/8)")
     axes[1].legend(fontsize=6)
     axes[1].set_title("steady energy balance", fontsize=9)
-    for ax in axes:
-        ax.set_xticks([])
+    axes[0].set_xticks([j * 5 + 1.5 for j in range(len(res.cases))], res.cases)
+    axes[1].set_xticks([j * 5 + 2 for j in range(len(res.cases))], res.cases)
     fig.tight_layout()
     return fig
 
