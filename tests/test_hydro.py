@@ -47,10 +47,10 @@ def test_momentum_wall_gives_the_analytic_couette_slope():
     D = (η/2)θ^½ and c = (π/4)φνgθ^½ (Eqs. 29–30) — the slope checks the π/4,
     φ, g and the Robin elimination at the wall face.
     """
-    U, height, phi = 0.01, 10.0, 0.2
+    U, height, phi = 0.01, 4.0, 0.2
     s = HydroSystem(height, 0.5, 1.0, "full", phi=phi, Phi=0.0, wall_speed=U)
     s.set_state(nu=0.1, ux=0.0, uy=0.0, theta=1.0)
-    run = integrate(s, 0.0, [3000.0], settings=Settings(dt_max=200.0, lte_tol=1e-5))
+    run = integrate(s, 0.0, [400.0], settings=Settings(dt_max=50.0, lte_tol=1e-4))
     st = run.states[-1]
     nu, th = float(np.mean(st["nu"])), float(np.mean(st["theta"]))
     assert np.ptp(st["nu"]) < 1e-6 and np.ptp(st["theta"]) < 1e-5 * th
@@ -69,10 +69,10 @@ def test_energy_wall_gives_the_lumped_cooling_law():
 
     So θ(t) = θ₀/(1 + πΦgθ₀^½ t/(2Δ))² to O(Bi); a wrong π/4, Φ or g shows.
     """
-    height, Phi, nu0, th0, T = 8.0, 0.004, 0.05, 1.0, 2000.0
+    height, Phi, nu0, th0, T = 4.0, 0.004, 0.05, 1.0, 1000.0
     s = HydroSystem(height, 1.0, 1.0, "full", phi=0.2, Phi=Phi, wall_speed=0.0)
     s.set_state(nu=nu0, ux=0.0, uy=0.0, theta=th0)
-    run = integrate(s, 0.0, [T], settings=Settings(dt_max=100.0))
+    run = integrate(s, 0.0, [T], settings=Settings(dt_max=100.0, lte_tol=1e-3))
     st = run.states[-1]
     g = kinetic.g(nu0, 1.0)
     analytic = th0 / (1 + np.pi * Phi * g * np.sqrt(th0) * T / (2 * height)) ** 2
@@ -162,7 +162,7 @@ def _mms_error(N, model):
 
 @pytest.mark.parametrize("model", ["full", "reduced"])
 def test_manufactured_solution_converges_at_second_order(model):
-    errs = [_mms_error(N, model) for N in (10, 20, 40)]
+    errs = [_mms_error(N, model) for N in (8, 16, 32)]
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert errs[-1] < 1e-2
     assert np.all(orders > 1.8), (errs, orders)
@@ -173,7 +173,7 @@ def test_manufactured_solution_converges_at_second_order(model):
 def steady_runs():
     out = {}
     for model in ("full", "reduced"):
-        s = _system(20.0, 0.5, model=model, nubar=0.2, theta0=0.3)
+        s = _system(10.0, 0.5, model=model, nubar=0.2, theta0=0.3)
         out[model] = integrate(s, 0.0, [], steady=True)
     return out
 
