@@ -119,10 +119,10 @@ def test_block_mean_error_of_white_noise():
 
 def test_bagnold_spread():
     uniform = _synthetic(2, 0.0, 0)
-    assert dem.bagnold(uniform.select([0]), -0.01)["B_spread"] == pytest.approx(1.0)
+    assert dem.bagnold(uniform.select([0]), -0.01)["B_spread"] == pytest.approx(1.0)  # smoothing keeps a line
     cubic = uniform.select([0])
     cubic.ux[0] = (cubic.y / 10) ** 3 + 0.1 * cubic.y / 10
-    b = dem.bagnold(cubic, -0.01, bulk=9.0)
+    b = dem.bagnold(cubic, -0.01, bulk=9.0, smooth=1)
     y = cubic.y[np.abs(cubic.y) <= 9.0]
     gd = 3 * (y / 10) ** 2 / 10 + 0.01  # exact; central differences add h² u‴/6 = 0.001 everywhere
     assert b["B_spread"] == pytest.approx(((gd.max() + 0.001) / (gd.min() + 0.001)) ** 2, rel=1e-6)

@@ -308,14 +308,18 @@ def steady_start(runs: list[Run], t_min: float = 380.0, block: float = 100.0) ->
 
 
 # -- Bagnold (Sec. VI) --------------------------------------------------------------------------------------
-def bagnold(prof: Profiles, tau: float, bulk: float | None = None) -> dict:
-    """Local shear rate γ̇ = du_x/dy (central differences of the steady u_x) against the uniform stress τ.
+def bagnold(prof: Profiles, tau: float, bulk: float | None = None, smooth: int = 5) -> dict:
+    """Local shear rate γ̇ = du_x/dy against the uniform stress τ (Sec. VI).
 
-    Bagnold's scaling τ ∝ γ̇² with a uniform τ requires a uniform γ̇; locally (τ = −(η/2)θ^½γ̇) it
-    means θ ∝ γ̇².  Returns γ̇(y), B(y) = |τ|/γ̇² (constant under Bagnold), θ/γ̇², and the spread
-    max/min of B over the slabs with |y| ≤ ``bulk`` (default: all but 5σ next to each wall).
+    γ̇ is the central difference of u_x after a running mean over ``smooth`` slabs (the slab noise
+    of u_x would otherwise dominate the derivative).  Bagnold's scaling τ ∝ γ̇² with a uniform τ
+    requires a uniform γ̇; locally (τ = −(η/2)θ^½γ̇) it means θ ∝ γ̇².  Returns γ̇(y), B(y) = |τ|/γ̇²
+    (constant under Bagnold), θ/γ̇², and the spread max/min of B over the slabs with |y| ≤ ``bulk``
+    (default: all but 5σ next to each wall), also as the 90th/10th percentile ratio ``B_spread_90_10``.
     """
     y, ux, th = prof.y, prof.ux[0], prof.theta[0]
+    if smooth > 1:
+        ux = np.convolve(np.nan_to_num(ux), np.ones(smooth) / smooth, mode="same")
     gdot = np.gradient(ux, y)
     half = 0.5 * (prof.y_edges[-1] - prof.y_edges[0])
     bulk = half - 5.0 if bulk is None else bulk
@@ -326,7 +330,9 @@ def bagnold(prof: Profiles, tau: float, bulk: float | None = None) -> dict:
     spread = float(np.nanmax(B[ok]) / np.nanmin(B[ok])) if ok.sum() > 1 else float("nan")
     spread_T = float(np.nanmax(T[ok]) / np.nanmin(T[ok])) if ok.sum() > 1 else float("nan")
     gd = np.abs(gdot[ok])
+    q = np.percentile(B[ok], [10, 90]) if ok.sum() > 1 else [np.nan, np.nan]
     return {"y": y, "gdot": gdot, "B": B, "theta_over_gdot2": T, "B_spread": spread, "theta_spread": spread_T,
+            "B_spread_90_10": float(q[1] / q[0]),
             "gdot_range": (float(gd.min()), float(gd.max())) if gd.size else (float("nan"), float("nan")),
             "bulk": float(bulk)}
 

@@ -342,14 +342,15 @@ def fig_bagnold(res: Results):
         sp = res.case(c)["bagnold"]
         axes[0].plot(b["y"], np.abs(b["gdot"]), "o-", ms=2, color=col, lw=0.6, label=f"{c}")
         axes[1].plot(b["y"], b["B"], "o-", ms=2, color=col, lw=0.6,
-                     label=f"{c}: max/min over |y| ≤ {sp['bulk']:g} = {sp['B_spread']:.3g}")
+                     label=f"{c}: over |y| ≤ {sp['bulk']:g}: max/min {sp['B_spread']:.3g}, "
+                           f"P90/P10 {sp.get('B_spread_90_10', float('nan')):.3g}")
     axes[0].set_ylabel("|du_x/dy| (U/(2σ))")
     axes[1].set_ylabel("|τ|/γ̇²")
     for ax in axes:
         ax.set_yscale("log")
         ax.set_xlabel("y (σ)")
         ax.legend(fontsize=7)
-    axes[0].set_title("local shear rate of the steady DEM profile", fontsize=9)
+    axes[0].set_title("local shear rate of the steady DEM profile (u_x smoothed over 5σ)", fontsize=9)
     axes[1].set_title("Bagnold: τ ∝ γ̇² would make this flat", fontsize=9)
     fig.tight_layout()
     return fig
@@ -437,7 +438,8 @@ def table_rows(res: Results) -> list[tuple[str, str, str, str]]:
             ("direct normal-dashpot loss bulk / wall", c, f"{_pm(en.get('D_bulk'), en.get('D_bulk_err'))} / "
              f"{_pm(en.get('D_wall'), en.get('D_wall_err'))}", "—"),
             ("paper's 2|τ| / measured loss", c, _pm(d["balance_tests"]["paper"]["ratio"]), "1 if consistent"),
-            ("Bagnold: max/min of τ/γ̇² in the bulk", c, _pm(d["bagnold"]["B_spread"]), "≫ 1 (claimed)"),
+            ("Bagnold: τ/γ̇² in the bulk, max/min and P90/P10", c,
+             f"{_pm(d['bagnold']['B_spread'])}, {_pm(d['bagnold'].get('B_spread_90_10'))}", "≫ 1 (claimed)"),
         ]
         for kind in ("fit", "measured", "jj", "paper"):
             a = d["theory"][kind].get("agreement")

@@ -182,7 +182,7 @@ def analyse_case(cfg: Config, case: str, runs: list, out: Path, log=print) -> di
             tests[kind] = compare.balance_test(comps[kind]["state"].tau, en["dissipation"], en["dissipation_err"])
     res["balance_tests"] = tests
     b = dem.bagnold(steady_prof, st["tau"])
-    res["bagnold"] = {k: b[k] for k in ("B_spread", "theta_spread", "gdot_range", "bulk")}
+    res["bagnold"] = {k: b[k] for k in ("B_spread", "B_spread_90_10", "theta_spread", "gdot_range", "bulk")}
     np.savez(out / "series" / f"{case}-bagnold.npz", y=b["y"], gdot=b["gdot"], B=b["B"],
              theta=steady_prof.theta[0], theta_over_gdot2=b["theta_over_gdot2"])
     # dissipation profile, measured (runs with the measurement) and Eq. (23) on the DEM profile
