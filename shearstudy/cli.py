@@ -13,7 +13,7 @@ import sys
 
 # module names under shearstudy.commands, in the order they appear in --help
 COMMANDS = ["run", "deck", "check", "sweep", "sweep_summary", "theory", "steady", "hydro", "collide", "cool", "study",
-            "report"]
+            "report", "bench"]
 
 
 def build_parser() -> argparse.ArgumentParser:
