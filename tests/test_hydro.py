@@ -160,6 +160,7 @@ def _mms_error(N, model):
                np.max(np.abs(st["uy"] - uy)), np.max(np.abs(st["theta"] - th) / th))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", ["full", "reduced"])
 def test_manufactured_solution_converges_at_second_order(model):
     errs = [_mms_error(N, model) for N in (8, 16, 32)]
@@ -178,6 +179,7 @@ def steady_runs():
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", ["full", "reduced"])
 def test_steady_state_closes_the_energy_balance(steady_runs, model):
     run = steady_runs[model]
@@ -187,6 +189,7 @@ def test_steady_state_closes_the_energy_balance(steady_runs, model):
     assert abs(bal["residual"]) == pytest.approx(abs(energy_balance(run.system)["residual"]), abs=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", ["full", "reduced"])
 def test_steady_state_matches_the_quadrature_with_its_own_stresses(steady_runs, model):
     from shearstudy.steady import solve_steady
@@ -208,6 +211,7 @@ def test_steady_state_matches_the_quadrature_with_its_own_stresses(steady_runs, 
     assert np.ptp(st["nu"]) > 0.05
 
 
+@pytest.mark.slow
 def test_full_and_reduced_steady_states_differ_only_through_lambda(steady_runs):
     from shearstudy.steady import solve_steady
 
