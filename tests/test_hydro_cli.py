@@ -1,0 +1,46 @@
+"""`shearstudy hydro` from a synthetic DEM run folder (Fig. 5 fit) and from a uniform state."""
+
+import json
+
+import numpy as np
+
+from shearstudy.cli import main
+from shearstudy.hydro.initial import fit_profile
+from shearstudy.profiles import Profiles
+
+
+def _dem_folder(tmp_path, height=8.0):
+    edges = np.linspace(-height / 2, height / 2, 9)
+    y = 0.5 * (edges[1:] + edges[:-1])
+    s = y / (height / 2)
+    nu = 0.2 + 0.05 * s**2 - 0.02 * s**4
+    prof = Profiles(y_edges=edges, t_start=[18.0], t_end=[20.0], nu=nu[None], ux=(0.8 * s + 0.1 * s**3)[None],
+                    uy=(0.01 * s)[None], theta=(0.3 + 0.1 * s**2)[None], meta={"source": "dem", "e_theory": 0.9})
+    run = tmp_path / "run"
+    run.mkdir()
+    prof.save(run / "profiles.npz")
+    (run / "summary.json").write_text(json.dumps({"nubar": float(np.mean(nu))}))
+    return run, nu
+
+
+def test_fit_recovers_even_and_odd_polynomials(tmp_path):
+    run, nu = _dem_folder(tmp_path)
+    fit = fit_profile(Profiles.load(run), 20.0)
+    c = fit["coeffs"]
+    assert abs(c["nu"]["y^0"] - 0.2) < 1e-10 and abs(c["nu"]["y^2"] - 0.05 / 16) < 1e-10
+    assert abs(c["ux"]["y^1"] - 0.8 / 4) < 1e-10 and abs(c["ux"]["y^3"] - 0.1 / 64) < 1e-10
+    assert abs(c["theta"]["y^6"]) < 1e-10 and fit["rms"]["nu"] < 1e-12
+
+
+def test_cli_from_run_folder_writes_profiles_and_json(tmp_path, capsys):
+    run, nu = _dem_folder(tmp_path)
+    out = tmp_path / "hydro"
+    rc = main(["hydro", "--from", str(run), "--times", "21", "--out", str(out), "--json"])
+    assert rc == 0
+    res = json.loads(capsys.readouterr().out)
+    ts = [o["t"] for o in res["outputs"]]
+    assert ts == [20.0, 21.0]
+    assert abs(res["outputs"][-1]["mass"] - np.mean(nu) * 8.0) < 1e-10
+    prof = Profiles.load(out)
+    assert prof.meta["source"] == "hydro" and prof.meta["e"] == 0.9 and prof.nu.shape == (2, 8)
+    assert np.all(np.isnan(prof.nu_err))
