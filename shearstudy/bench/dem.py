@@ -220,7 +220,7 @@ def sampling_error_table(n: int = 300, t_end: float = 60.0, t_warm: float = 10.0
     sampling.  The error is the RMS over slabs and windows of (window profile −
     reference); the cost of sampling is ∝ 1/interval (see the sampling-cost table).
     """
-    scene = bench_scene(n, t_end, window=5.0, extra={"measure.contacts": False, "measure.wall_forces": False})
+    scene = bench_scene(n, t_end, window=t_end, extra={"measure.contacts": False, "measure.wall_forces": False})
     t = Table("dem_sampling_error", f"DEM profile error against sampling interval and window (N = {n}, "
               f"period t = {t_warm:g}–{t_end:g})",
               [("every", "sample every (steps)", "d"), ("window", "window (2σ/U)", "g"), ("frames", "frames/window", "d"),
