@@ -284,7 +284,7 @@ def parallel_table(work: Path, sizes=(300, 1200), t_end: float = 4.0) -> Table:
                ("steps_per_s", "steps/s (per run)", ".0f"), ("throughput", "steps/s (total)", ".0f"),
                ("speedup", "vs 1 rank", ".2f"), ("wall_s", "wall s", ".1f")])
     for n in sizes:
-        scene = bench_scene(n, t_end, window=t_end / 2)
+        scene = bench_scene(n, t_end, window=t_end)
         res = {}
         for label, np_, th in (("1 rank", 1, 1), ("2 MPI ranks", 2, 1), ("1 rank × 2 OpenMP threads", 1, 2)):
             s = run_quiet(scene, work / f"parallel-n{n}-np{np_}-th{th}", np=np_, threads=th)

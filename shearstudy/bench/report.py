@@ -171,6 +171,11 @@ def pareto_plot(path: str | Path, title: str, series: dict, xlabel: str = "run t
                     label=default_label if k == 0 else None)
     ax.set_xscale("log")
     ax.set_yscale("log")
+    from matplotlib.ticker import NullFormatter
+
+    lo, hi = ax.get_xlim()
+    if hi / lo > 10:  # beyond a decade the automatic minor labels overlap
+        ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)
