@@ -99,6 +99,7 @@ class CouplingTerm(ImplicitSourceTerm):
                 "b vector": numerix.zeros(var.shape, "d"), "new value": numerix.zeros(var.shape, "d")}
 
 
+WALL_PASSES = 60  # fixed-point passes of the scalar wall conditions (converged to 1e-14)
 IDX = {"nu": 0, "ux": 1, "uy": 2, "theta": 3, "Pi": 4}
 NV = 5
 
@@ -210,9 +211,11 @@ class HydroSystem:
         return out
 
     # -- coefficients, recomputed at every sweep ------------------------------
-    def faces(self) -> dict:
-        """Face values of ν, θ, u_y (wall ν extrapolated, wall θ from the Robin condition); the ones the fluxes use."""
-        nu, th, uy = self.field("nu"), self.field("theta"), self.field("uy")
+    def faces(self, val=None) -> dict:
+        """Face values of ν, θ, u_y at the state ``val`` (default: current): interior means, wall ν extrapolated,
+        wall θ = the boundary-cell θ (the starting guess that :meth:`assemble` iterates to the Robin condition)."""
+        val = np.asarray(self.var.value if val is None else val, float)
+        nu, th, uy = val[IDX["nu"]], val[IDX["theta"]], val[IDX["uy"]]
         nf = np.empty(self.N + 1)
         tf = np.empty(self.N + 1)
         nf[1:-1] = 0.5 * (nu[1:] + nu[:-1])
@@ -220,18 +223,37 @@ class HydroSystem:
         # wall ν by second-order extrapolation, kept inside (0, ν_c) (notes §3)
         for f, P, Q in ((0, 0, 1), (-1, -1, -2)):
             nf[f] = walls.extrapolate_face(nu[Q], nu[P], 0.5 * nu[P], nu[P] + 0.5 * (kinetic.NU_C - nu[P]))
-        tw = self._theta_wall if self._theta_wall is not None else (th[0], th[-1])
-        tf[0], tf[-1] = tw
+        tf[0], tf[-1] = th[0], th[-1]
         uyf = np.zeros(self.N + 1)  # u_y = 0 on the walls (Eq. 38)
         uyf[1:-1] = 0.5 * (uy[1:] + uy[:-1])
         return {"nu": nf, "theta": tf, "uy": uyf}
 
     def update(self):
         """Recompute every lagged coefficient and the Johnson–Jackson Robin sources from the current fields."""
+        a = self.assemble()
+        self.C.setValue(a["C"])
+        self.V.setValue(a["V"])
+        self.D.setValue(a["D"])
+        self.S.setValue(a["S"])
+        self.b.setValue(a["b"])
+        self.wall = a["wall"]
+        self.chi_cells = a["chi"]
+        self._theta_wall = a["theta_wall"]
+        self._Dy = a["Dy"]
+
+    def assemble(self, val=None, transient=True) -> dict:
+        """Coefficients of ∂_t(Cψ) + ∂_y(Vψ) = ∂_y(D∂_yψ) + Sψ + b at the state ``val`` (NV × N; default: current).
+
+        Pure numpy and a function of ``val`` alone (plus the old level and the
+        BDF2 history when ``transient``): :meth:`update` hands the arrays to
+        FiPy, :meth:`residual` assembles the same finite-volume equations in
+        numpy for Newton's method.
+        """
         e, h, mdl, N = self.e, self.h, self.model, self.N
         iN, iX, iY, iT, iP = (IDX[k] for k in ("nu", "ux", "uy", "theta", "Pi"))
-        nu, ux, uy, th, Pi = (self.field(k) for k in ("nu", "ux", "uy", "theta", "Pi"))
-        fv = self.faces()
+        val = np.asarray(self.var.value if val is None else val, float)
+        nu, ux, uy, th, Pi = val
+        fv = self.faces(val)
         nf, tf, uyf = fv["nu"], fv["theta"], fv["uy"]
         inner = np.ones(N + 1)
         inner[[0, -1]] = 0.0
@@ -245,11 +267,12 @@ class HydroSystem:
         b[iT] *= 2.0  # the θ row is the temperature equation ×2
 
         # transient ∂_t(Cψ): with ν at the new level, ν(u − u°) + u°(ν − ν°) = νu − ν°u° exactly
-        C[iN, iN] = 1.0
-        for i, name in ((iX, "ux"), (iY, "uy"), (iT, "theta")):
-            C[i, i] = nu
-            if mdl.momentum_advection or i == iT:  # reduced model: ν ∂_t u (notes §2)
-                C[i, iN] = self.old(name)
+        if transient:
+            C[iN, iN] = 1.0
+            for i, name in ((iX, "ux"), (iY, "uy"), (iT, "theta")):
+                C[i, i] = nu
+                if mdl.momentum_advection or i == iT:  # reduced model: ν ∂_t u (notes §2)
+                    C[i, iN] = self.old(name)
 
         # Eq. (25): mass flux F = ν̄ ū_y, Newton-linearised ν̄* ū + ū* ν̄ − ν̄* ū*
         F = nf * uyf * inner
@@ -284,12 +307,12 @@ class HydroSystem:
         dnu[0], dnu[-1] = (nu[0] - nf[0]) / (0.5 * h), (nf[-1] - nu[-1]) / (0.5 * h)
 
         # Johnson–Jackson walls (29)–(32): Robin sources in the boundary cells (walls.py)
-        th_wall = []
+        th_wall, wall = [], {}
         for f, P, n_out in ((0, 0, -1.0), (-1, -1, 1.0)):
             U_w = n_out * self.wall_speed
-            # the wall θ is implicit in the conditions through g, θ^½: a few scalar fixed-point passes
-            # make θ_f consistent with the current θ_P (the sweeps then converge like the interior)
-            for _ in range(4):
+            # the wall θ is implicit in the conditions through g, θ^½ (and κ, λ): iterate the scalar
+            # condition to convergence, so that the wall values are a function of the cell values alone
+            for _ in range(WALL_PASSES):
                 Dx[f] = -kinetic.P_xy(nf[f], tf[f], 1.0, e)
                 K[f] = -kinetic.q_y(nf[f], tf[f], 1.0, 0.0, e, with_lambda=False)
                 if mdl.with_lambda:
@@ -297,7 +320,11 @@ class HydroSystem:
                 sw = walls.shear_wall(nf[f], tf[f], ux[P], U_w, Dx[f], h, e, self.phi)
                 L_w = Lam[f] * n_out * dnu[f]  # λθ^{3/2} ∂_nν along the outward normal
                 ew = walls.energy_wall(nf[f], tf[f], th[P], U_w - sw.u_face, K[f], L_w, h, e, self.phi, self.Phi)
-                tf[f] = max(ew.theta_face, 1e-12)
+                t_new = max(ew.theta_face, 1e-12)
+                done = abs(t_new - tf[f]) <= 1e-14 * t_new
+                tf[f] = t_new
+                if done:
+                    break
             if mdl.bulk_viscosity:
                 Dy[f] = kinetic.P_yy(nf[f], tf[f], 0.0, e) - kinetic.P_yy(nf[f], tf[f], 1.0, e)
             else:
@@ -308,7 +335,7 @@ class HydroSystem:
             S[iT, iT, P] -= 2.0 * ew.q_imp / h
             b[iT, P] += 2.0 * ew.q_exp / h
             th_wall.append(max(ew.theta_face, 1e-12))
-            self.wall["bottom" if n_out < 0 else "top"] = {"shear": sw, "energy": ew, "nu": nf[f], "theta": tf[f]}
+            wall["bottom" if n_out < 0 else "top"] = {"shear": sw, "energy": ew, "nu": nf[f], "theta": tf[f]}
             # wall pressure Π_P + ½(Π_P − Π_{P∓1}) on the boundary cell: implicit part and lagged correction
             S[iY, iP, P] -= n_out / h
             b[iY, P] -= n_out * 0.5 * (Pi[P] - Pi[P - int(n_out)]) / h
@@ -328,7 +355,6 @@ class HydroSystem:
         pc = kinetic.p(nu, e)
         chi = kinetic.chi(nu, th, divu if mdl.chi_compression else 0.0, e)
         S[iT, iT] += -2.0 * pc * divu - 2.0 * chi / th
-        self.chi_cells = chi
 
         # Π = p(ν)θ (Table I, Eq. 21), Newton: 0 = −Π + p*θ + θ*p'*(ν − ν*), p' = α' (notes §4)
         dp = kinetic.dalpha(nu, e)
@@ -337,14 +363,33 @@ class HydroSystem:
         S[iP, iN] = th * dp
         b[iP] = -th * dp * nu
 
-        b += self.hist
-        self.C.setValue(self.a0 * C)
-        self.V.setValue(V)
-        self.D.setValue(D)
-        self.S.setValue(S)
-        self.b.setValue(b)
-        self._theta_wall = th_wall
-        self._Dy = Dy
+        if transient:
+            b += self.hist
+            C *= self.a0
+        return {"C": C, "V": V, "D": D, "S": S, "b": b, "wall": wall, "chi": chi, "theta_wall": th_wall, "Dy": Dy}
+
+    def residual(self, val=None, dt=None) -> np.ndarray:
+        """Finite-volume residual (NV × N, per cell, units of the rows × h) of the equations at ``val``.
+
+        The same assembly as FiPy's (central convection and diffusion fluxes at
+        the faces, sources × cell volume) from the :meth:`assemble` coefficients
+        *evaluated at val*, so its zero is the fixed point of the sweeps.
+        ``dt`` None: the steady equations (no transient, no BDF2 history);
+        else the implicit step of size dt from the old level.
+        """
+        val = np.asarray(self.var.value if val is None else val, float)
+        a = self.assemble(val, transient=dt is not None)
+        h = self.h
+        mid = 0.5 * (val[:, 1:] + val[:, :-1])  # central face values, interior faces
+        grad = np.diff(val, axis=1) / h
+        flux = np.zeros((NV, self.N + 1))
+        flux[:, 1:-1] = (np.einsum("ijf,jf->if", a["V"][0][:, :, 1:-1], mid)
+                         - np.einsum("ijf,jf->if", a["D"][:, :, 1:-1], grad))
+        r = np.diff(flux, axis=1) - h * (np.einsum("ijc,jc->ic", a["S"], val) + a["b"])
+        if dt is not None:
+            old = np.asarray(self.var.old.value, float)
+            r += h * np.einsum("ijc,jc->ic", a["C"], val - old) / dt
+        return r
 
     # -- diagnostics ----------------------------------------------------------
     def mass(self) -> float:
@@ -370,3 +415,67 @@ class HydroSystem:
         top, bot = self.wall["top"], self.wall["bottom"]
         return {"p": float(P_top), "tau": float(-top["shear"].flux_in),
                 "ux_wall": [float(bot["shear"].u_face), float(top["shear"].u_face)]}
+
+
+STENCIL = 5  # cells c−2 … c+2 enter the residual of cell c (wall extrapolation, λ term, wall pressure)
+
+
+def steady_jacobian(sys: HydroSystem, val, r0=None, rel: float = 1e-7):
+    """d(steady residual)/dψ at ``val`` by coloured finite differences (sparse CSC, unknowns ordered field-major).
+
+    The residual of a cell depends on cells at most ``STENCIL // 2`` away, so
+    NV × STENCIL residual evaluations give every column.
+    """
+    from scipy import sparse
+
+    val = np.asarray(val, float)
+    N = sys.N
+    r0 = sys.residual(val) if r0 is None else r0
+    rows, cols, data = [], [], []
+    half = STENCIL // 2
+    cells = np.arange(N)
+    scale = np.maximum(np.abs(val), 1e-3)
+    scale[IDX["ux"]] = np.maximum(np.abs(val[IDX["ux"]]), 1e-2)
+    scale[IDX["uy"]] = 1e-2
+    for j in range(NV):
+        for c0 in range(STENCIL):
+            pert = cells[c0::STENCIL]
+            if pert.size == 0:
+                continue
+            d = rel * scale[j, pert]
+            v = val.copy()
+            v[j, pert] += d
+            dr = (sys.residual(v) - r0)
+            for k, c in enumerate(pert):
+                lo, hi = max(0, c - half), min(N, c + half + 1)
+                blk = dr[:, lo:hi] / d[k]
+                ii, cc = np.nonzero(blk)
+                rows.append(ii * N + lo + cc)
+                cols.append(np.full(ii.size, j * N + c))
+                data.append(blk[ii, cc])
+    return sparse.csc_matrix((np.concatenate(data), (np.concatenate(rows), np.concatenate(cols))), shape=(NV * N, NV * N))
+
+
+def transient_jacobian(sys: HydroSystem, val, dt: float):
+    """d/dψ of h·a0·[Q(ψ) − Q(ψ°)]/dt, the transient part of :meth:`HydroSystem.residual` (sparse, diagonal blocks)."""
+    from scipy import sparse
+
+    val = np.asarray(val, float)
+    N, f = sys.N, sys.h * sys.a0 / dt
+    old = np.asarray(sys.var.old.value, float)
+    nu = val[IDX["nu"]]
+    rows, cols, data = [], [], []
+
+    def put(i, j, v):
+        rows.append(i * N + np.arange(N))
+        cols.append(j * N + np.arange(N))
+        data.append(np.broadcast_to(f * v, (N,)))
+
+    put(0, 0, 1.0)
+    for i, k in ((1, "ux"), (2, "uy"), (3, "theta")):
+        put(i, i, nu)
+        if sys.model.momentum_advection or k == "theta":
+            put(i, 0, val[i])
+        else:  # ν (u − u°)
+            put(i, 0, val[i] - old[i])
+    return sparse.csc_matrix((np.concatenate(data), (np.concatenate(rows), np.concatenate(cols))), shape=(NV * N, NV * N))

@@ -54,11 +54,16 @@ class Settings:
     dt_steady_min: float = 1.0
     dt_steady_max: float = 1e5
     t_steady_max: float = 1e7
+    nonlinear: str = "newton"  # "newton" (coloured finite-difference Jacobian) or "picard" (FiPy sweeps)
 
     def check(self):
         if self.order not in (1, 2):
             raise InputError(f"time order must be 1 or 2, got {self.order!r}")
+        if self.nonlinear not in ("newton", "picard"):
+            raise InputError(f"nonlinear solver must be 'newton' or 'picard', got {self.nonlinear!r}")
         for k, v in asdict(self).items():
+            if isinstance(v, str):
+                continue
             if not (np.isfinite(v) and v > 0):
                 raise InputError(f"numerical setting {k} must be positive, got {v!r}")
         return self
@@ -117,6 +122,118 @@ def sweep_step(sys: HydroSystem, dt: float, t_new: float, solver, st: Settings, 
                 sys.update()  # coefficients and wall values of the converged state
                 return k
     raise StepFailed("sweeps", f"sweeps did not converge in {k} (last update {change:.2e}) at t = {t_new:.6g}")
+
+
+def newton_step(sys: HydroSystem, dt, t_new: float, st: Settings, tol=None, max_iter: int = 12,
+                refresh: int = 3) -> int:
+    """Solve one implicit step (``dt``; None: the steady equations) by Newton's method on :meth:`HydroSystem.residual`.
+
+    The residual is FiPy's own finite-volume assembly of the same coefficients
+    (checked against FiPy's matrix in the tests), so its zero is the fixed
+    point of the Picard sweeps; the Jacobian is a coloured finite difference
+    (:func:`~.equations.steady_jacobian`) plus the analytic transient part,
+    refreshed every ``refresh`` iterations.  The steady equations leave the
+    total mass free (the mass rows sum to zero), so for ``dt=None`` the last
+    mass row is replaced by Σνh = the current mass.  Updates that leave
+    (0, ν_c) or θ > 0 are halved (up to 8 times).  Stops when the update is
+    below ``tol`` (the sweep norm); returns the iterations.
+    """
+    from scipy.sparse.linalg import splu
+
+    from .equations import steady_jacobian, transient_jacobian
+
+    tol = st.sweep_tol if tol is None else tol
+    N, h = sys.N, sys.h
+    val = np.array(sys.var.value, float)
+    mass = float(np.sum(val[0]) * h)
+    lu = None
+    change = np.inf
+    with np.errstate(all="ignore"):
+        for k in range(1, max_iter + 1):
+            r = sys.residual(val, dt)
+            if dt is None:
+                r[0, -1] = np.sum(val[0]) * h - mass
+            if not np.all(np.isfinite(r)):
+                raise StepFailed("guard", f"non-finite residual at t = {t_new:.6g}")
+            if lu is None or (k - 1) % refresh == 0:
+                J = steady_jacobian(sys, val)
+                if dt is not None:
+                    J = J + transient_jacobian(sys, val, dt)
+                else:
+                    J = J.tolil()
+                    J[N - 1, :] = 0.0
+                    J[N - 1, :N] = h
+                try:
+                    lu = splu(J.tocsc())
+                except RuntimeError as exc:
+                    raise StepFailed("sweeps", f"singular Jacobian at t = {t_new:.6g}: {exc}") from None
+            dx = lu.solve(-r.ravel()).reshape(val.shape)
+            if not np.all(np.isfinite(dx)):
+                raise StepFailed("sweeps", f"Newton update not finite at t = {t_new:.6g}")
+            lam = 1.0
+            for _ in range(9):
+                new = val + lam * dx
+                if np.all(new[0] > 0) and np.all(new[0] < kinetic.NU_C) and np.all(new[3] > 0):
+                    break
+                lam *= 0.5
+            else:
+                raise StepFailed("guard", f"Newton update leaves 0 < nu < nu_c, theta > 0 at t = {t_new:.6g}")
+            th = np.maximum(np.abs(new[3]), 1e-300)
+            change = float(max(np.max(np.abs(new[:3] - val[:3])), np.max(np.abs(new[3] - val[3]) / th)))
+            val = new
+            if change < tol and lam == 1.0:
+                sys.var.setValue(val)
+                _guard(sys, t_new)
+                sys.update()
+                sys.last_residual = float(np.max(np.abs(sys.residual(val, dt))))
+                return k
+    sys.var.setValue(val)
+    raise StepFailed("sweeps", f"Newton did not converge in {max_iter} iterations (last update {change:.2e}) "
+                               f"at t = {t_new:.6g}")
+
+
+def nonlinear_step(sys: HydroSystem, dt, t_new: float, solver, st: Settings, tol=None) -> int:
+    """One implicit step with the configured nonlinear solver (:func:`newton_step` or :func:`sweep_step`)."""
+    if st.nonlinear == "newton":
+        return newton_step(sys, dt, t_new, st, tol=tol)
+    return sweep_step(sys, dt, t_new, solver, st, tol=tol)
+
+
+def steady_solve(sys: HydroSystem, st: Settings, dt0: float = 1.0, dt_final: float = 1e8, t0: float = 0.0) -> dict:
+    """The discrete steady state by pseudo-transient continuation, then Newton on the steady equations.
+
+    Backward-Euler steps of the same discrete equations (mass conserved
+    exactly) with a step that grows ×4 after an easy step (≤ 4 iterations),
+    ×1.5 otherwise, and shrinks ×4 after a failure, until dt ≥ ``dt_final``;
+    then Newton on the steady residual with the mass fixed, to ``polish_tol``.
+    Returns statistics (pseudo-time reached, steps, iterations, final residual).
+    """
+    dt, t = dt0, t0
+    stats = {"steps": 0, "rejected": 0, "iterations": 0}
+    sys.a0, sys.hist = 1.0, 0.0 * sys.hist
+    while dt < dt_final:
+        old = sys.state()
+        sys.update_old()
+        try:
+            k = newton_step(sys, dt, t + dt, st)
+        except StepFailed:
+            sys.restore(old)
+            stats["rejected"] += 1
+            dt *= 0.25
+            if dt < st.dt_min:
+                raise RunAborted(f"pseudo-transient continuation to a steady state failed at t = {t:.6g}") from None
+            continue
+        stats["steps"] += 1
+        stats["iterations"] += k
+        t += dt
+        dt *= 4.0 if k <= 4 else 1.5
+    try:
+        stats["iterations"] += newton_step(sys, None, t, st, tol=st.polish_tol, max_iter=30, refresh=1)
+    except StepFailed as exc:
+        raise RunAborted(f"Newton on the steady equations failed after continuation to t = {t:.6g}: {exc}") from None
+    stats["t"] = t
+    stats["residual"] = sys.last_residual
+    return stats
 
 
 def energy_balance(sys: HydroSystem) -> dict:
@@ -218,6 +335,14 @@ def integrate(sys: HydroSystem, t0: float, times=(), steady: bool = False, setti
                 continue
             dt_try = min(dt, st.dt_max, t_goal - t)
         elif steady and not steady_phase:
+            if st.nonlinear == "newton":
+                ss = steady_solve(sys, st, dt0=max(dt, st.dt_steady_min), t0=t)
+                stats["steady_solver"] = ss
+                stats["sweeps"] += ss["iterations"]
+                run.record(ss["t"], "steady")
+                run.steady = {"t": ss["t"], "rate": 0.0, "method": "pseudo-transient continuation + Newton",
+                              "residual": ss["residual"], "energy_balance": energy_balance(sys)}
+                break
             steady_phase = True
             continue
         elif steady_phase:
@@ -245,7 +370,7 @@ def integrate(sys: HydroSystem, t0: float, times=(), steady: bool = False, setti
         else:
             sys.a0, sys.hist = 1.0, 0.0 * sys.hist
         try:
-            n_sw = sweep_step(sys, dt_try, t + dt_try, solver, st)
+            n_sw = nonlinear_step(sys, dt_try, t + dt_try, solver, st)
         except StepFailed as exc:
             sys.restore(old)
             stats["rejected_" + exc.kind] += 1
