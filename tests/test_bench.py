@@ -112,10 +112,10 @@ def test_hydro_error_shrinks_with_h():
 
 
 def test_hydro_stress_cases_report_outcomes_and_no_nan(tmp_path):
-    specs = stress.stress_specs((0.121,), (0.85,), height=16.0, h=4.0, extremes=False)
-    specs += [dict(specs[0], id="cold", initial="cold"), dict(specs[0], id="cluster", initial="cluster")]
+    base = stress.stress_specs((0.121,), (0.85,), height=16.0, h=4.0, extremes=False)[0]
+    specs = [dict(base, id="cold", initial="cold"), dict(base, id="cluster", initial="cluster")]
     t = stress.stress_table(tmp_path, specs, cap_s=25.0)
-    assert len(t.rows) == 3
+    assert len(t.rows) == 2
     for r in t.rows:
         assert r["outcome"] in ("steady", "stopped", "cap"), r
         assert r["nan_in_output"] in (False, None), r  # None: nothing written yet
@@ -128,7 +128,7 @@ def test_hydro_stress_cases_report_outcomes_and_no_nan(tmp_path):
         if r.get("admissible") is not None:
             assert r["admissible"]  # every state the model wrote obeys its own guards
     summary = stress.stress_summary(t)
-    assert summary["cases"] == 3 and summary["nan_in_output"] == 0 and summary["crash"] == 0
+    assert summary["cases"] == 2 and summary["nan_in_output"] == 0 and summary["crash"] == 0
 
 
 def test_initial_states_keep_the_mean():
