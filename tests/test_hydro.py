@@ -50,7 +50,8 @@ def test_momentum_wall_gives_the_analytic_couette_slope():
     U, height, phi = 0.01, 4.0, 0.2
     s = HydroSystem(height, 0.5, 1.0, "full", phi=phi, Phi=0.0, wall_speed=U)
     s.set_state(nu=0.1, ux=0.0, uy=0.0, theta=1.0)
-    run = integrate(s, 0.0, [400.0], settings=Settings(dt_max=50.0, lte_tol=1e-4))
+    # no loss at all (e = 1, Φ = 0): θ creeps up, there is no steady state; the slope relaxes in t ~ 1
+    run = integrate(s, 0.0, [60.0], settings=Settings(dt_max=10.0, lte_tol=1e-4))
     st = run.states[-1]
     nu, th = float(np.mean(st["nu"])), float(np.mean(st["theta"]))
     assert np.ptp(st["nu"]) < 1e-6 and np.ptp(st["theta"]) < 1e-5 * th
@@ -69,15 +70,16 @@ def test_energy_wall_gives_the_lumped_cooling_law():
 
     So θ(t) = θ₀/(1 + πΦgθ₀^½ t/(2Δ))² to O(Bi); a wrong π/4, Φ or g shows.
     """
-    height, Phi, nu0, th0, T = 4.0, 0.004, 0.05, 1.0, 1000.0
+    height, Phi, nu0, th0, T = 4.0, 0.004, 0.05, 1.0, 200.0
     s = HydroSystem(height, 1.0, 1.0, "full", phi=0.2, Phi=Phi, wall_speed=0.0)
     s.set_state(nu=nu0, ux=0.0, uy=0.0, theta=th0)
-    run = integrate(s, 0.0, [T], settings=Settings(dt_max=100.0, lte_tol=1e-3))
+    # lte_tol 1e-4: at 1e-3 the accumulated BDF2 time error alone is ~1 % at T = 1000
+    run = integrate(s, 0.0, [T], settings=Settings(dt_max=100.0, lte_tol=1e-4))
     st = run.states[-1]
     g = kinetic.g(nu0, 1.0)
     analytic = th0 / (1 + np.pi * Phi * g * np.sqrt(th0) * T / (2 * height)) ** 2
     mean = float(np.sum(st["nu"] * st["theta"]) / np.sum(st["nu"]))
-    assert analytic < 0.75 * th0  # the walls really cooled the gas
+    assert analytic < 0.8 * th0  # the walls really cooled the gas
     biot = 0.25 * np.pi * Phi * nu0 * g * (height / 2) / (kinetic.kappa(nu0, 1.0) * nu0 / nu0)
     assert abs(mean / analytic - 1) < 3 * biot + 1e-3
 
@@ -134,17 +136,20 @@ class Manufactured:
             _, l = self.fluxes(sys.y + 0.5 * h * xg)
             loc += wg * l["theta"]
         out["theta"] = out["theta"] - loc
-        # walls: the exact solution does not satisfy Johnson–Jackson; add the mismatch to the boundary cells
+        # walls: the exact solution does not satisfy Johnson–Jackson; its mismatch is an extra flux into the gas in
+        # the wall conditions themselves (added to the boundary cell instead, the Robin elimination would spread
+        # it over the wall gradient and cost an order)
         e = self.e
-        for f, P, n_out in ((0, 0, -1.0), (-1, -1, 1.0)):
+        wall = {"ux": [0.0, 0.0], "theta": [0.0, 0.0]}
+        for w, (f, n_out) in enumerate(((0, -1.0), (-1, 1.0))):
             yw = sys.y_edges[f]
             nu, _, ux, _, _, _, th, _ = (np.asarray(v) for v in self.fields(yw))
             U_w = n_out * sys.wall_speed
             flux_in_x = float(kinetic.jj_shear(nu, th, 1.0, e, sys.phi)) * (U_w - ux)
             heat_in = float(kinetic.jj_energy(nu, th, U_w - ux, e, sys.phi, sys.Phi))
-            out["ux"][P] += (-flux_in_x - n_out * F0["ux"][f]) / h
-            out["theta"][P] += (-heat_in - n_out * F0["theta"][f]) / h
-        return out
+            wall["ux"][w] = float(-n_out * F0["ux"][f] - flux_in_x)
+            wall["theta"][w] = float(-n_out * F0["theta"][f] - heat_in)
+        return out, wall
 
 
 def _mms_error(N, model):
@@ -153,72 +158,133 @@ def _mms_error(N, model):
     s = HydroSystem(height, height / N, E, model)
     nu, _, ux, _, uy, _, th, _ = mms.fields(s.y)
     s.set_state(nu=nu, ux=ux, uy=uy, theta=th)
-    s.forcing = mms.forcing(s)
+    s.forcing, s.wall_forcing = mms.forcing(s)
     integrate(s, 0.0, [], steady=True, settings=Settings(dt0=0.1, steady_tol=1e-11))
     st = s.state()
     return max(np.max(np.abs(st["nu"] - nu)), np.max(np.abs(st["ux"] - ux)),
                np.max(np.abs(st["uy"] - uy)), np.max(np.abs(st["theta"] - th) / th))
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("model", ["full", "reduced"])
 def test_manufactured_solution_converges_at_second_order(model):
-    errs = [_mms_error(N, model) for N in (8, 16, 32)]
+    """Every term of the discrete equations (interior, walls, forcing-free parts) is consistent to O(h²).
+
+    Max-norm errors of the steady forced problem on 16, 32, 64 cells; the
+    boundary cells' one-sided wall gradients are O(h) locally, so the observed
+    orders approach 2 from below (1.87, 1.93).
+    """
+    errs = [_mms_error(N, model) for N in (16, 32, 64)]
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
-    assert errs[-1] < 1e-2
+    assert errs[-1] < 1e-3
     assert np.all(orders > 1.8), (errs, orders)
+    assert orders[-1] > orders[0]  # approaching 2 from below
 
 
-# -- steady states: energy balance and the quadrature of the theory issue ------------
+def test_numpy_residual_is_fipys_assembly():
+    """The Newton residual is FiPy's own matrix equation A x − b for the same coefficients (both models)."""
+    for model in ("full", "reduced"):
+        s = HydroSystem(12.0, 1.0, 0.9, model)
+        y = s.y
+        s.set_state(nu=0.2 + 0.1 * np.cos(np.pi * y / 12) + 0.03 * np.sin(np.pi * y / 6), ux=0.1 * y,
+                    uy=0.01 * np.cos(np.pi * y / 12), theta=0.5 + 0.1 * np.sin(y / 5))
+        s.update_old()
+        v = np.array(s.var.value)
+        v[0] += 0.003 * np.sin(y)
+        v[3] *= 1.01
+        v[4] *= 1.002
+        s.var.setValue(v)
+        s.a0, s.hist = 1.5, 1e-3 * np.cos(y)[None, :] * np.ones((5, 1))
+        dt = 0.37
+        s.update()
+        from fipy.solvers.scipy import LinearLUSolver
+
+        s.equation.cacheMatrix()
+        s.equation.cacheRHSvector()
+        s.equation.justResidualVector(var=s.var, dt=dt, solver=LinearLUSolver())
+        A = s.equation.matrix.matrix.toarray()
+        fipy_res = A @ np.asarray(s.var.value).ravel() - np.asarray(s.equation.RHSvector)
+        ours = s.residual(dt=dt).ravel()
+        assert np.max(np.abs(ours)) > 1e-2  # a state far from solving the step
+        assert np.max(np.abs(fipy_res - ours)) < 1e-13
+
+
+# -- steady states: the JJ case of the theory issue (wall-dense, e = 0.85, Δ = 180) -------------
+CASE = dict(e=0.85, nubar=0.121, height=180.0, phi=0.2, Phi=0.24)
+
+
+def _steady(model, h):
+    s = HydroSystem(CASE["height"], h, CASE["e"], model, phi=CASE["phi"], Phi=CASE["Phi"])
+    s.set_state(**uniform_state(s.y, CASE["nubar"], CASE["height"], theta0=1.0))
+    return integrate(s, 0.0, [], steady=True)
+
+
 @pytest.fixture(scope="module")
 def steady_runs():
-    out = {}
-    for model in ("full", "reduced"):
-        s = _system(10.0, 0.5, model=model, nubar=0.2, theta0=0.3)
-        out[model] = integrate(s, 0.0, [], steady=True)
-    return out
+    return {(model, h): _steady(model, h) for model in ("full", "reduced") for h in (2.0, 1.0)}
 
 
-@pytest.mark.slow
+def _against_quadrature(run, with_lambda):
+    from shearstudy.steady import solve_steady
+
+    s, out, st = run.system, run.outputs[-1], run.states[-1]
+    ref = solve_steady(s.e, out["tau"], out["p"], s.mass() / s.height, s.height, with_lambda=with_lambda)
+    return ({"nu": np.max(np.abs(st["nu"] - np.interp(s.y, ref.y, ref.nu))),
+             "theta": np.max(np.abs(st["theta"] / np.interp(s.y, ref.y, ref.theta) - 1)),
+             "ux": np.max(np.abs(st["ux"] - np.interp(s.y, ref.y, ref.ux)))}, ref)
+
+
 @pytest.mark.parametrize("model", ["full", "reduced"])
 def test_steady_state_closes_the_energy_balance(steady_runs, model):
-    run = steady_runs[model]
+    """Wall shear work = bulk loss ∫χ + wall loss Γ (notes §4), from the discrete fluxes, to solver tolerance."""
+    run = steady_runs[(model, 1.0)]
     bal = run.steady["energy_balance"]
     assert bal["wall_work"] > 0 and bal["bulk_loss"] > 0 and bal["wall_loss"] > 0
-    assert abs(bal["residual"]) < 1e-8 * bal["wall_work"], bal
-    assert abs(bal["residual"]) == pytest.approx(abs(energy_balance(run.system)["residual"]), abs=1e-12)
+    assert bal["wall_loss"] > 0.05 * bal["wall_work"]  # both loss channels matter in this case
+    assert abs(bal["residual"]) < 1e-10 * bal["wall_work"], bal
+    assert abs(bal["residual"]) == pytest.approx(abs(energy_balance(run.system)["residual"]), abs=1e-15)
+    # mass kept through the continuation
+    assert run.system.mass() == pytest.approx(CASE["nubar"] * CASE["height"], rel=1e-12)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("model", ["full", "reduced"])
 def test_steady_state_matches_the_quadrature_with_its_own_stresses(steady_runs, model):
-    from shearstudy.steady import solve_steady
-
-    run = steady_runs[model]
-    s, out = run.system, run.outputs[-1]
-    st = run.states[-1]
-    assert np.max(np.abs(st["uy"])) < 1e-8
-    # P_yy and P_xy uniform: the stresses the solution implies
-    assert np.ptp(st["Pi"]) < 1e-8 * out["p"]
-    ref = solve_steady(s.e, out["tau"], out["p"], s.mass() / s.height, s.height, with_lambda=(model == "full"))
-    nu_ref = np.interp(s.y, ref.y, ref.nu)
-    th_ref = np.interp(s.y, ref.y, ref.theta)
-    ux_ref = np.interp(s.y, ref.y, ref.ux)
-    assert np.max(np.abs(st["nu"] - nu_ref)) < 2e-3
-    assert np.max(np.abs(st["theta"] / th_ref - 1)) < 2e-3
-    assert np.max(np.abs(st["ux"] - ux_ref)) < 2e-3
-    # the profile is not trivially uniform: a wrong λ or wall law would move it by more than the tolerance
-    assert np.ptp(st["nu"]) > 0.05
+    """ν, θ, u_x of the FiPy steady state against steady.solve_steady with the p, τ the solution implies:
+    second-order agreement in h (the reduced model against the quadrature without λ)."""
+    errs = {}
+    for h in (2.0, 1.0):
+        run = steady_runs[(model, h)]
+        st, out = run.states[-1], run.outputs[-1]
+        assert np.max(np.abs(st["uy"])) < 1e-12
+        assert np.ptp(st["Pi"]) < 1e-10 * out["p"]  # P_yy uniform
+        errs[h], ref = _against_quadrature(run, with_lambda=(model == "full"))
+        # a wall-dense state: ν rises from ≈ 0.10 at the centre to ≈ 0.22 next to the walls
+        assert np.ptp(st["nu"]) > 0.1 and ref.centre == "min"
+    assert errs[1.0]["nu"] < 3e-4 and errs[1.0]["theta"] < 2e-3 and errs[1.0]["ux"] < 1e-4, errs
+    for k in ("nu", "theta", "ux"):
+        assert 3.0 < errs[2.0][k] / errs[1.0][k] < 5.0, (k, errs)  # ≈ 4: second order
 
 
-@pytest.mark.slow
+@pytest.mark.parametrize("model", ["full", "reduced"])
+def test_steady_stresses_match_the_jj_boundary_value_problem(steady_runs, model):
+    """p, τ and ν(0) of the FiPy steady state against steady.solve_jj (same walls, solved for p, τ), O(h²)."""
+    from shearstudy.steady import solve_jj
+
+    jj = solve_jj(CASE["e"], CASE["phi"], CASE["Phi"], CASE["nubar"], CASE["height"], with_lambda=(model == "full"))
+    rel = {}
+    for h in (2.0, 1.0):
+        out = steady_runs[(model, h)].outputs[-1]
+        rel[h] = (abs(out["p"] / jj.p - 1), abs(out["tau"] / jj.tau - 1), abs(out["nu0"] - jj.nu0))
+    assert max(rel[1.0][:2]) < 3e-3 and rel[1.0][2] < 1e-3, rel
+    assert all(2.5 < a / b < 5.5 for a, b in zip(rel[2.0], rel[1.0])), rel
+
+
 def test_full_and_reduced_steady_states_differ_only_through_lambda(steady_runs):
-    from shearstudy.steady import solve_steady
-
-    full = steady_runs["full"]
-    s, out = full.system, full.outputs[-1]
-    nubar = s.mass() / s.height
-    with_l = solve_steady(s.e, out["tau"], out["p"], nubar, s.height, with_lambda=True)
-    without = solve_steady(s.e, out["tau"], out["p"], nubar, s.height, with_lambda=False)
-    # λ matters at this e (otherwise the two checks above would not distinguish the models)
-    assert np.max(np.abs(np.interp(s.y, with_l.y, with_l.nu) - np.interp(s.y, without.y, without.nu))) > 5e-3
+    """The reduced model's steady state is the quadrature without λ; λ matters here, so the models differ."""
+    full, red = steady_runs[("full", 1.0)], steady_runs[("reduced", 1.0)]
+    err_red_vs_nolam, _ = _against_quadrature(red, with_lambda=False)
+    err_red_vs_lam, _ = _against_quadrature(red, with_lambda=True)
+    assert err_red_vs_nolam["nu"] < 3e-4
+    assert err_red_vs_lam["nu"] > 10 * err_red_vs_nolam["nu"]  # the wrong quadrature is clearly worse
+    diff = np.max(np.abs(full.states[-1]["nu"] - red.states[-1]["nu"]))
+    err_full, _ = _against_quadrature(full, with_lambda=True)
+    assert diff > 10 * max(err_full["nu"], err_red_vs_nolam["nu"]), (diff, err_full, err_red_vs_nolam)

@@ -151,6 +151,8 @@ class HydroSystem:
         self.b = CellVariable(mesh=m, elementshape=(NV,), value=0.0)  # explicit sources
         #: extra explicit sources (one array per equation, in the notes §1 form) — manufactured solutions
         self.forcing = {k: np.zeros(N) for k in FIELDS}
+        #: extra momentum / heat flux into the gas at the (bottom, top) walls, added to Eqs. (29), (31) (manufactured solutions)
+        self.wall_forcing = {"ux": [0.0, 0.0], "theta": [0.0, 0.0]}
         self.wall = {}  # last ShearWall / EnergyWall per wall, and face values
         self._theta_wall = None
         self.chi_cells = np.zeros(N)
@@ -274,11 +276,13 @@ class HydroSystem:
                 if mdl.momentum_advection or i == iT:  # reduced model: ν ∂_t u (notes §2)
                     C[i, iN] = self.old(name)
 
-        # Eq. (25): mass flux F = ν̄ ū_y, Newton-linearised ν̄* ū + ū* ν̄ − ν̄* ū*
+        # Eq. (25): mass flux F = ν̄ ū_y, Newton-linearised ν̄* ū + ū* ν̄ − ν̄* ū*; the convection term is on
+        # the left, so the −ν̄* ū* part enters the right-hand side b as +∂_y F* (before the fix it had the
+        # wrong sign, i.e. a mass flux 3νu_y in transients; the manufactured solution found it)
         F = nf * uyf * inner
         V[0, iN, iN] = uyf * inner
         V[0, iN, iY] = nf * inner
-        b[iN] -= np.diff(F) / h
+        b[iN] += np.diff(F) / h
         # advection of u (full model only) and θ with the mass flux (notes §1)
         for i in ((iX, iY, iT) if mdl.momentum_advection else (iT,)):
             V[0, i, i] = F
@@ -317,9 +321,11 @@ class HydroSystem:
                 K[f] = -kinetic.q_y(nf[f], tf[f], 1.0, 0.0, e, with_lambda=False)
                 if mdl.with_lambda:
                     Lam[f] = -kinetic.q_y(nf[f], tf[f], 0.0, 1.0, e, with_lambda=True)
-                sw = walls.shear_wall(nf[f], tf[f], ux[P], U_w, Dx[f], h, e, self.phi)
+                w = 0 if n_out < 0 else 1
+                sw = walls.shear_wall(nf[f], tf[f], ux[P], U_w, Dx[f], h, e, self.phi, self.wall_forcing["ux"][w])
                 L_w = Lam[f] * n_out * dnu[f]  # λθ^{3/2} ∂_nν along the outward normal
-                ew = walls.energy_wall(nf[f], tf[f], th[P], U_w - sw.u_face, K[f], L_w, h, e, self.phi, self.Phi)
+                ew = walls.energy_wall(nf[f], tf[f], th[P], U_w - sw.u_face, K[f], L_w, h, e, self.phi, self.Phi,
+                                       self.wall_forcing["theta"][w])
                 t_new = max(ew.theta_face, 1e-12)
                 done = abs(t_new - tf[f]) <= 1e-14 * t_new
                 tf[f] = t_new
@@ -330,7 +336,7 @@ class HydroSystem:
             else:
                 Dy[f] = Dx[f]
             S[iX, iX, P] -= sw.c_eff / h
-            b[iX, P] += sw.c_eff * U_w / h
+            b[iX, P] += (sw.c_eff * U_w + sw.f_exp) / h
             dux[f] = n_out * (sw.u_face - ux[P]) / (0.5 * h)
             S[iT, iT, P] -= 2.0 * ew.q_imp / h
             b[iT, P] += 2.0 * ew.q_exp / h

@@ -212,6 +212,9 @@ def steady_solve(sys: HydroSystem, st: Settings, dt0: float = 1.0, dt_final: flo
     stats = {"steps": 0, "rejected": 0, "iterations": 0}
     sys.a0, sys.hist = 1.0, 0.0 * sys.hist
     while dt < dt_final:
+        if stats["steps"] + stats["rejected"] >= 400:
+            raise RunAborted(f"pseudo-transient continuation: no steady state after {stats['steps']} steps "
+                             f"(t = {t:.6g}, dt = {dt:.3g})")
         old = sys.state()
         sys.update_old()
         try:

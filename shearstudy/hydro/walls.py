@@ -39,9 +39,10 @@ class ShearWall:
     c_eff: float
     u_face: float
     flux_in: float  # x-momentum entering the gas through the wall (units ρ_pU²/4)
+    f_exp: float = 0.0  # flux part independent of u_P beyond c_eff·U_w (from ``extra``)
 
 
-def shear_wall(nu_w, theta_w, u_P, U_w, D_w, h, e, phi) -> ShearWall:
+def shear_wall(nu_w, theta_w, u_P, U_w, D_w, h, e, phi, extra=0.0) -> ShearWall:
     """Robin form of Eq. (29) at a wall face.
 
     At the top wall (notes §5, E7): (η/2)θ^½ ∂_y u_x = (π/4)φνgθ^½ (1 − u_x).
@@ -50,12 +51,15 @@ def shear_wall(nu_w, theta_w, u_P, U_w, D_w, h, e, phi) -> ShearWall:
     u_f = (2D u_P/h + c U_w)/(2D/h + c) and the flux into the gas is
     c_eff (U_w − u_P), c_eff = c (2D/h)/(2D/h + c).  The same algebra holds at
     the bottom wall with U_w = −1 (the outward normal flips both sides).
+    ``extra`` is an additional traction into the gas (0 for Eq. 29; a
+    manufactured solution's mismatch in the tests): then D(u_f − u_P)·2/h =
+    c (U_w − u_f) + extra, and the flux gains extra·k/(k + c) (``f_exp``).
     """
     c = float(kinetic.jj_shear(nu_w, theta_w, 1.0, e, phi))
     k = 2.0 * D_w / h
-    u_f = (k * u_P + c * U_w) / (k + c)
+    u_f = (k * u_P + c * U_w + extra) / (k + c)
     c_eff = c * k / (k + c)
-    return ShearWall(c=c, c_eff=c_eff, u_face=u_f, flux_in=c * (U_w - u_f))
+    return ShearWall(c=c, c_eff=c_eff, u_face=u_f, flux_in=c * (U_w - u_f) + extra, f_exp=extra * k / (k + c))
 
 
 @dataclass
@@ -79,7 +83,7 @@ class EnergyWall:
         return self.B * self.theta_face
 
 
-def energy_wall(nu_w, theta_w, theta_P, slip, K_w, L_w, h, e, phi, Phi) -> EnergyWall:
+def energy_wall(nu_w, theta_w, theta_P, slip, K_w, L_w, h, e, phi, Phi, extra=0.0) -> EnergyWall:
     """Robin form of Eq. (31) at a wall face.
 
     −n·q = jj_energy (notes §5, E8–E11): at the top wall
@@ -88,8 +92,10 @@ def energy_wall(nu_w, theta_w, theta_P, slip, K_w, L_w, h, e, phi, Phi) -> Energ
     K = κθ^½/(h/2), ``L_w`` = λθ^{3/2} ∂_nν (already a flux; 0 without λ),
     A = (π/4)φνgθ^½ u_sl², B = (π/4)Φνgθ^½ (θ^½ from the previous sweep), so
     θ_f = (A − L + K θ_P)/(K + B) and Q = A − Bθ_f = [A K + B L − B K θ_P]/(K + B).
+    ``extra`` is an additional heat flux into the gas (0 for Eq. 31; a manufactured
+    solution's mismatch in the tests), added to A.
     """
-    A = float(kinetic.jj_energy(nu_w, theta_w, slip, e, phi, 0.0))
+    A = float(kinetic.jj_energy(nu_w, theta_w, slip, e, phi, 0.0)) + extra
     B = float(-kinetic.jj_energy(nu_w, theta_w, 0.0, e, phi, Phi) / theta_w)
     K = 2.0 * K_w / h
     theta_f = (A - L_w + K * theta_P) / (K + B)
