@@ -36,7 +36,9 @@ Discretisation (finite volumes, cell centres, uniform h):
   (:mod:`.walls`), recomputed by :meth:`HydroSystem.update` at every sweep;
 * nonlinear coefficients are lagged between sweeps (Picard), except the mass
   flux ν u_y and the pressure p(ν)θ, which are Newton-linearised so that large
-  implicit steps stay stable.
+  implicit steps stay stable; :meth:`HydroSystem.residual` evaluates the same
+  equations with the coefficients at the state itself, for Newton's method
+  (:mod:`.solve`), whose zero is the sweeps' fixed point.
 
 Units: the paper's (Eq. 19–20): lengths σ, time 2σ/U, velocity U/2,
 temperature U²/8, stresses ρ_pU²/4.

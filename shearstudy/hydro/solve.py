@@ -1,4 +1,13 @@
-"""Implicit time stepping of the hydrodynamic system: sweeps, adaptive steps, guards, outputs.
+"""Implicit time stepping of the hydrodynamic system: Newton or sweeps, adaptive steps, guards, outputs.
+
+Nonlinear solver (``Settings.nonlinear``): by default each implicit step is
+solved by Newton's method on :meth:`HydroSystem.residual` — FiPy's own
+finite-volume assembly of the same coefficients, done in numpy (the tests
+check it against FiPy's matrix) — with a coloured finite-difference Jacobian;
+2–3 iterations per step instead of 8–9 Picard sweeps that converged slowest at
+the walls.  The steady state is found by :func:`steady_solve` (pseudo-transient
+continuation, then Newton on the steady equations with the mass fixed).
+``nonlinear="picard"`` keeps the FiPy sweep loop described next.
 
 Each step is backward Euler (FiPy ``TransientTerm``) with nonlinear sweeps:
 the lagged coefficients and the Johnson–Jackson Robin sources are recomputed
