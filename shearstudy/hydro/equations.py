@@ -159,6 +159,7 @@ class HydroSystem:
         self._theta_wall = None
         self.chi_cells = np.zeros(N)
         self.last_residual = float("nan")
+        self._jacobian = None  # steady Jacobian of the last Newton step (reused by the next, solve.py)
         # time discretisation (set by the stepper): ∂_t Q ≈ [a0 (Q − Q°) − hist]/dt;
         # a0 = 1, hist = 0 is backward Euler, else variable-step BDF2
         self.a0 = 1.0

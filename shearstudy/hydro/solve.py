@@ -156,7 +156,12 @@ def newton_step(sys: HydroSystem, dt, t_new: float, st: Settings, tol=None, max_
     val = np.array(sys.var.value, float)
     mass = float(np.sum(val[0]) * h)
     lu = None
-    change = np.inf
+    change = prev = np.inf
+    # the steady Jacobian of the previous step is reused while Newton contracts well (≥ ×5 per iteration);
+    # otherwise it is recomputed at the current iterate (and then every ``refresh`` iterations)
+    Js = getattr(sys, "_jacobian", None) if dt is not None else None
+    fresh_at = None if Js is not None else 1
+    stale = False
     with np.errstate(all="ignore"):
         for k in range(1, max_iter + 1):
             r = sys.residual(val, dt)
@@ -164,12 +169,16 @@ def newton_step(sys: HydroSystem, dt, t_new: float, st: Settings, tol=None, max_
                 r[0, -1] = np.sum(val[0]) * h - mass
             if not np.all(np.isfinite(r)):
                 raise StepFailed("guard", f"non-finite residual at t = {t_new:.6g}")
-            if lu is None or (k - 1) % refresh == 0:
-                J = steady_jacobian(sys, val)
+            if stale or fresh_at == k or (fresh_at is not None and (k - fresh_at) % refresh == 0) or lu is None:
+                if stale or fresh_at is not None or Js is None:
+                    Js = steady_jacobian(sys, val)
+                    if fresh_at is None:
+                        fresh_at = k
+                    stale = False
                 if dt is not None:
-                    J = J + transient_jacobian(sys, val, dt)
+                    J = Js + transient_jacobian(sys, val, dt)
                 else:
-                    J = J.tolil()
+                    J = Js.tolil()
                     J[N - 1, :] = 0.0
                     J[N - 1, :N] = h
                 try:
@@ -190,13 +199,19 @@ def newton_step(sys: HydroSystem, dt, t_new: float, st: Settings, tol=None, max_
             th = np.maximum(np.abs(new[3]), 1e-300)
             change = float(max(np.max(np.abs(new[:3] - val[:3])), np.max(np.abs(new[3] - val[3]) / th)))
             val = new
+            if fresh_at is None and (change > 0.2 * prev or k >= 3):
+                stale = True  # the reused Jacobian contracts too slowly
+            prev = change
             if change < tol and lam == 1.0:
+                if dt is not None:
+                    sys._jacobian = Js
                 sys.var.setValue(val)
                 _guard(sys, t_new)
                 sys.update()
                 sys.last_residual = float(np.max(np.abs(sys.residual(val, dt))))
                 return k
     sys.var.setValue(val)
+    sys._jacobian = None
     raise StepFailed("sweeps", f"Newton did not converge in {max_iter} iterations (last update {change:.2e}) "
                                f"at t = {t_new:.6g}")
 
