@@ -112,7 +112,9 @@ def hydro_table(height: float = 30.0, hs=(2.0, 1.0, 0.5), models=("full", "reduc
                 f"order = {base.order} (BDF2), steady_tol = {base.steady_tol:g}",
                 "errors: max over cells of |ν − ν_ref| and |θ/θ_ref − 1| after averaging onto the coarser mesh; "
                 "the h rows at the smallest h measure the time-stepping error alone",
-                "energy residual: (wall work − bulk loss − wall loss) / wall work of the steady state"]
+                "energy residual: (wall work − bulk loss − wall loss) / wall work of the steady state",
+                "the steady state is the fixed point of the discrete equations: it depends on h, not on the "
+                "time-stepping tolerances (at the reference's h the steady difference is round-off)"]
     return t.close()
 
 

@@ -21,7 +21,7 @@ QUICK = {
     "sampling_error": dict(n=300, t_end=30.0, t_warm=10.0, base_every=20, intervals=(20, 100, 500), windows=(2.0, 5.0)),
     "parallel": dict(sizes=(300,), t_end=0.4),
     "dem_stress": dict(n=300, t_end=4.0),
-    "hydro": dict(height=16.0, hs=(4.0, 2.0, 1.0), t_out=1.0, steady=False, variants={}),
+    "hydro": dict(height=16.0, hs=(4.0, 2.0, 1.0), t_out=1.0, steady=True, variants={}),
     "steady": dict(height=180.0, repeats=1),
     "hydro_stress": dict(grid=dict(nubars=(0.05, 0.3), es=(0.6, 0.95), height=16.0, h=4.0, extremes=False),
                          cap_s=20.0),
@@ -34,11 +34,12 @@ FULL = {
                            windows=(1.0, 2.0, 5.0, 10.0)),
     "parallel": dict(sizes=(5000, 20000), t_end=20.0),
     "dem_stress": dict(n=1200, t_end=10.0),
-    "hydro": dict(height=30.0, hs=(2.0, 1.0, 0.5, 0.25), t_out=380.0, steady=False,
+    "hydro": dict(height=30.0, hs=(2.0, 1.0, 0.5, 0.25), t_out=380.0, steady=True,
                   variants={"lte_tol 1e-3": {"lte_tol": 1e-3}, "order 1 (backward Euler)": {"order": 1}}),
     "steady": dict(height=180.0, repeats=3),
-    "hydro_stress": dict(grid=dict(nubars=(0.02, 0.121, 0.3, 0.5), es=(0.5, 0.85, 0.99), height=30.0, h=2.0),
-                         walls=((0.0, 0.24), (1.0, 0.24), (0.2, 0.0), (0.2, 1.0)), cap_s=60.0),
+    "hydro_stress": dict(grid=dict(nubars=(0.02, 0.05, 0.121, 0.25, 0.4, 0.5), es=(0.5, 0.7, 0.85, 0.95, 0.99),
+                                   height=30.0, h=1.0),
+                         walls=((0.0, 0.24), (1.0, 0.24), (0.2, 0.0), (0.2, 1.0)), cap_s=120.0),
 }
 
 
