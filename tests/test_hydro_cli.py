@@ -44,3 +44,17 @@ def test_cli_from_run_folder_writes_profiles_and_json(tmp_path, capsys):
     prof = Profiles.load(out)
     assert prof.meta["source"] == "hydro" and prof.meta["e"] == 0.9 and prof.nu.shape == (2, 8)
     assert np.all(np.isnan(prof.nu_err))
+
+
+def test_cli_uniform_to_steady_state_closes_the_energy_balance(tmp_path, capsys):
+    out = tmp_path / "steady"
+    rc = main(["hydro", "--uniform", "0.15", "--e", "0.85", "--height", "20", "--h", "2", "--t0", "0",
+               "--times", "5", "--steady", "--out", str(out), "--json"])
+    assert rc == 0
+    res = json.loads(capsys.readouterr().out)
+    assert [o["label"] for o in res["outputs"]] == ["initial", "t", "steady"]
+    bal = res["steady"]["energy_balance"]
+    assert bal["wall_work"] > 0 and abs(bal["relative"]) < 1e-10
+    assert abs(res["outputs"][-1]["mass"] - 0.15 * 20) < 1e-12
+    # sheared by the top wall moving at +1: positive pressure, negative shear stress
+    assert res["outputs"][-1]["p"] > 0 and res["outputs"][-1]["tau"] < 0

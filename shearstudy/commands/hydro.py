@@ -29,6 +29,9 @@ def register(subparsers):
     p.add_argument("--height", type=float, default=180.0, help="channel width for --uniform (default 180)")
     p.add_argument("--theta0", type=float, default=1.0, help="temperature of the uniform state (default 1)")
     p.add_argument("--lte-tol", type=float, default=None, help="local time-step error tolerance")
+    p.add_argument("--nonlinear", choices=["newton", "picard"], default="newton",
+                   help="nonlinear solver of each implicit step: Newton on the discrete residual (default) "
+                        "or FiPy's Picard sweeps")
     p.add_argument("--out", required=True, help="output folder (profiles.npz, summary.json)")
     p.add_argument("--json", action="store_true", help="print the per-output numbers as JSON")
     p.set_defaults(func=run)
@@ -78,7 +81,7 @@ def run(args) -> int:
         t0 = args.t0
         meta.update(initial={"source": "uniform", "nubar": args.uniform, "theta0": args.theta0})
     system.set_state(**fields)
-    settings = Settings(h=system.h)
+    settings = Settings(h=system.h, nonlinear=args.nonlinear)
     if args.lte_tol is not None:
         settings.lte_tol = args.lte_tol
     out = Path(args.out)
