@@ -27,7 +27,8 @@ into consecutive blocks of ``block`` time units; the steady state starts at the 
 θ profiles agree with the next block's within their error bars (reduced χ² of the difference ≤ 2 over
 the slabs), and the steady profile is the average of every window from there to the end.  If no block
 passes, the last two blocks are used and the result says ``steady: False``.  Only seeds that ran at least
-``t_min + 2 block`` enter the steady analysis (shorter, still running seeds count for the early times).
+``t_min + 2 block`` and to within one block of the longest seed enter the steady analysis (shorter, still
+running seeds count for the early times only).
 """
 
 from __future__ import annotations
@@ -367,7 +368,9 @@ def analyse_case(name: str, runs: list[Run], times=(20.0, 60.0, 380.0), width: f
     for t in times:
         case.profiles[f"t={t:g}"] = snapshot_profiles(runs, t, width)
     # the steady state from the seeds that ran long enough to test it (unfinished seeds still count above)
-    long = [r for r in runs if r.t_end >= t_min + 2 * block - 1e-9] or [max(runs, key=lambda r: r.t_end)]
+    longest = max(r.t_end for r in runs)
+    need = max(t_min + 2 * block, longest - block) - 1e-9  # within one block of the longest run
+    long = [r for r in runs if r.t_end >= need] or [max(runs, key=lambda r: r.t_end)]
     case.steady = steady_start(long, t_min, block)
     t_s = case.steady["t_steady"]
     t_end = case.steady["t_end"]
