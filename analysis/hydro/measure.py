@@ -66,11 +66,20 @@ def run(h, t_end=CASE["t_end"], e=CASE["e"], nubar=CASE["nubar"], steady=False, 
     return out
 
 
-def coarse_average(fine, k):
-    return np.asarray(fine).reshape(-1, k).mean(axis=1)
+def centres(N):
+    h = CASE["height"] / N
+    return -0.5 * CASE["height"] + h * (np.arange(N) + 0.5)
 
 
-def accuracy(hs=(1.0, 2.0), ltes=(1e-3, 1e-4)):
+def error_against(r, ref):
+    """max |ν − ν_ref| at the coarse cell centres (the fine centres interpolated linearly: O(h_ref²/8) apart)."""
+    nu, nf = np.asarray(r["nu"]), np.asarray(ref["nu"])
+    return float(np.max(np.abs(nu - np.interp(centres(nu.size), centres(nf.size), nf))))
+
+
+def accuracy(hs=(1.0, 2.0), ltes=(1e-3, 1e-4), extra=((0.5, 1e-4),)):
+    """Each h against h/4 with tight tolerances; ``extra`` rows (h, lte_tol) against the h = 0.25 reference
+    (i.e. h/2: the error against the exact solution is then ≈ 4/3 of the measured one, reported as such)."""
     tight = dict(lte_tol=1e-6, sweep_tol=1e-10)
     rows, refs = [], {}
     for h in hs:
@@ -79,28 +88,35 @@ def accuracy(hs=(1.0, 2.0), ltes=(1e-3, 1e-4)):
         for lte in ltes:
             r = run(h, lte_tol=lte)
             if "nu" in r and "nu" in refs[h]:
-                ref = coarse_average(refs[h]["nu"], 4)
-                r["err_nu"] = float(np.max(np.abs(np.asarray(r["nu"]) - ref)))
+                r["err_nu"] = error_against(r, refs[h])
+                r["reference_h"] = h / 4
             print(f"h = {h}, lte_tol = {lte:g}: {r['wall_s']:.1f} s, err {r.get('err_nu')}, load "
                   f"{r['loadavg_after'][0]:.2f}", flush=True)
             rows.append(r)
+    for h, lte in extra:
+        ref = refs[min(hs)]
+        r = run(h, lte_tol=lte)
+        r["err_nu"] = error_against(r, ref) * (4.0 / 3.0)  # Richardson: the reference has 1/4 of this error
+        r["reference_h"] = ref["h"]
+        r["note"] = "against h/2, error ×4/3 (Richardson)"
+        print(f"h = {h}, lte_tol = {lte:g}: {r['wall_s']:.1f} s, err {r.get('err_nu')}, load "
+              f"{r['loadavg_after'][0]:.2f}", flush=True)
+        rows.append(r)
     res = {"case": CASE, "rows": [{k: v for k, v in r.items() if k not in ("nu", "theta")} for r in rows],
            "references": {str(h): {k: v for k, v in r.items() if k not in ("nu", "theta")} for h, r in refs.items()}}
     (HERE / "accuracy.json").write_text(json.dumps(res, indent=1))
 
 
-def stability(nubars=(0.2, 0.3, 0.4, 0.5, 0.6, 0.7), es=(0.7, 0.5, 0.3, 0.1)):
-    rows = []
-    for nb in nubars:
-        r = run(1.0, nubar=nb)
-        rows.append({k: v for k, v in r.items() if k not in ("nu", "theta")})
-        print("nubar", nb, r["outcome"], f"{r['wall_s']:.1f} s", r["message"], flush=True)
-        (HERE / "stability.json").write_text(json.dumps({"case": CASE, "rows": rows}, indent=1))
-    for e in es:
-        r = run(1.0, e=e)
-        rows.append({k: v for k, v in r.items() if k not in ("nu", "theta")})
-        print("e", e, r["outcome"], f"{r['wall_s']:.1f} s", r["message"], flush=True)
-        (HERE / "stability.json").write_text(json.dumps({"case": CASE, "rows": rows}, indent=1))
+def stability(nubars=(0.2, 0.3, 0.4, 0.5, 0.6, 0.7), es=(0.7, 0.5, 0.3, 0.1), append=False):
+    """Default settings (h = 1, lte_tol 1e-4) to t = 380 for each ν̄ (at e = 0.85) and each e (at ν̄ = 0.121)."""
+    path = HERE / "stability.json"
+    rows = json.loads(path.read_text())["rows"] if append and path.exists() else []
+    for key, values in (("nubar", nubars), ("e", es)):
+        for v in values:
+            r = run(1.0, **{key: v})
+            rows.append({k: x for k, x in r.items() if k not in ("nu", "theta")})
+            print(key, v, r["outcome"], f"{r['wall_s']:.1f} s", r["message"], flush=True)
+            path.write_text(json.dumps({"case": CASE, "rows": rows}, indent=1))
 
 
 def cluster():
@@ -131,10 +147,12 @@ def report():
         return a
 
     a = table("accuracy", "## Run time and error at t = 380",
-              ["h (σ)", "lte_tol", "steps", "Newton its", "wall s", "CPU s", "load (1 min)", "max abs ν error vs h/4"],
+              ["h (σ)", "lte_tol", "steps", "Newton its", "wall s", "CPU s", "load (1 min)", "max abs ν error",
+               "reference h"],
               lambda r: [f"{r['h']:g}", f"{r['settings'].get('lte_tol', 1e-4):g}", str(r.get("steps")),
                          str(r.get("iterations")), f"{r['wall_s']:.1f}", f"{r['cpu_s']:.1f}",
-                         f"{r['loadavg_after'][0]:.2f}", f"{r.get('err_nu', float('nan')):.2e}"])
+                         f"{r['loadavg_after'][0]:.2f}", f"{r.get('err_nu', float('nan')):.2e}",
+                         f"{r.get('reference_h', float('nan')):g}" + (f" ({r['note']})" if r.get("note") else "")])
     if a:
         for h, r in a["references"].items():
             lines.append(f"\nReference for h = {h}: h = {r['h']:g}, lte_tol 1e-6, sweep_tol 1e-10: {r['wall_s']:.1f} s "
@@ -160,4 +178,8 @@ def report():
 
 
 if __name__ == "__main__":
-    {"accuracy": accuracy, "stability": stability, "cluster": cluster, "report": report}[sys.argv[1]]()
+    if sys.argv[1] == "stability" and len(sys.argv) > 2:  # stability NUBARS ES: comma lists ("-" for none), appended
+        lists = [tuple(float(x) for x in a.split(",") if x not in ("", "-")) for a in sys.argv[2:4]]
+        stability(*lists, append=True)
+    else:
+        {"accuracy": accuracy, "stability": stability, "cluster": cluster, "report": report}[sys.argv[1]]()
