@@ -204,6 +204,8 @@ def sampling_cost_table(work: Path, n: int = 300, t_end: float = 10.0, repeats: 
               n_samples=best["n_samples"])
     t.notes += ["overhead = wall / wall(bare loop) − 1, same N, steps and deck; both include the setup "
                 "(placement, first neighbour list); the worker's time is its own (Python start-up excluded)",
+                "the worker also writes its restart checkpoints (default: about every tenth of the run) and the "
+                "profiles file at every window; the bare loop writes nothing",
                 "profiles gather x and v of every atom at each sample (collective); contacts = compute contact/atom "
                 "+ reduce; wall forces = compute reduce + fix ave/time every step",
                 "a negative overhead is timing noise on a shared machine (see the load averages)"]
