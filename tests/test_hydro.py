@@ -40,6 +40,23 @@ def test_elastic_unsheared_uniform_state_stays_uniform(model):
     assert np.max(np.abs(st["ux"])) < 1e-12 and np.max(np.abs(st["uy"])) < 1e-12
 
 
+def test_newton_and_picard_sweeps_solve_the_same_steps():
+    """Newton on the numpy residual and FiPy's own sweep loop land on the same implicit steps (same equations)."""
+    runs = {}
+    for nl in ("newton", "picard"):
+        s = HydroSystem(10.0, 1.0, E, "full")
+        y = s.y
+        s.set_state(nu=0.2 + 0.05 * np.cos(np.pi * y / 10.0) + 0.02 * np.sin(np.pi * y / 5.0), ux=0.1 * y,
+                    uy=0.01 * np.cos(np.pi * y / 10.0), theta=0.5)
+        # one fixed step size (no adaptivity: dt0 = dt_max and a loose lte), tight nonlinear tolerance
+        st = Settings(dt0=0.25, dt_max=0.25, lte_tol=1.0, sweep_tol=1e-11, max_sweeps=200, nonlinear=nl)
+        runs[nl] = integrate(s, 0.0, [2.0], settings=st)
+    a, b = runs["newton"].states[-1], runs["picard"].states[-1]
+    assert runs["newton"].stats["steps"] == runs["picard"].stats["steps"] == 8
+    assert max(np.max(np.abs(a[k] - b[k])) for k in ("nu", "ux", "uy", "theta")) < 1e-9
+    assert np.max(np.abs(a["uy"] - runs["newton"].states[0]["uy"])) > 1e-4  # the state did change
+
+
 # -- Johnson–Jackson walls against analytic 1D solutions -------------------------------
 def test_momentum_wall_gives_the_analytic_couette_slope():
     """Uniform ν, θ (elastic, slow walls, no wall loss): u_x = a y with D a = c (U_w − a Δ/2).

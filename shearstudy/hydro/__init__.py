@@ -7,7 +7,7 @@ notes §5) as Robin conditions recomputed at every sweep.
 
 * :mod:`.equations` — the FiPy terms (:class:`HydroSystem`, :class:`Model`);
 * :mod:`.walls` — the Johnson–Jackson Robin coefficients;
-* :mod:`.solve` — implicit time stepping with sweeps, adaptive steps, guards,
+* :mod:`.solve` — implicit time stepping (Newton or FiPy sweeps), adaptive steps, guards, the steady solver,
   outputs in the shared :class:`~shearstudy.profiles.Profiles` format;
 * :mod:`.initial` — initial states (polynomial fit of a DEM profile, Fig. 5; uniform).
 
@@ -24,6 +24,7 @@ os.environ.setdefault("FIPY_SOLVERS", "scipy")
 
 from .equations import HydroSystem, Model  # noqa: E402
 from .initial import fit_profile, uniform_state  # noqa: E402
-from .solve import HydroRun, integrate, energy_balance  # noqa: E402
+from .solve import HydroRun, energy_balance, integrate, steady_solve  # noqa: E402
 
-__all__ = ["HydroSystem", "Model", "HydroRun", "integrate", "energy_balance", "fit_profile", "uniform_state"]
+__all__ = ["HydroSystem", "Model", "HydroRun", "integrate", "steady_solve", "energy_balance", "fit_profile",
+           "uniform_state"]
