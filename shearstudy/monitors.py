@@ -48,7 +48,9 @@ def max_overlap(scene: Scene, positions: np.ndarray) -> tuple[float, float, floa
     """Largest overlap d − r of two mobile disks (units σ) and the (x, y) where it is."""
     d = scene.particles.diameter
     L = scene.length
-    pts = np.column_stack([np.mod(positions[:, 0], L), positions[:, 1] - positions[:, 1].min()])
+    x = np.mod(positions[:, 0], L)
+    x[x >= L] = 0.0  # np.mod of a tiny negative x rounds to L itself, outside cKDTree's periodic box
+    pts = np.column_stack([x, positions[:, 1] - positions[:, 1].min()])
     tree = cKDTree(pts, boxsize=[L, 1e9])
     dist, _ = tree.query(pts, k=2)
     j = int(np.argmin(dist[:, 1]))

@@ -69,10 +69,12 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
     t0 = time.perf_counter()
     status, reason, step = "finished", "", 0
     previous = None  # profile windows kept from before a resume
+    resumed_from = None
     wall_v = [scene.walls.U / 2, -scene.walls.U / 2]
     if resume:
         ck = checkpoints.latest(run_dir, scene)
         step, previous = ck.step, ck.profiles
+        resumed_from = step
         wall_v = ck.wall_v or wall_v
         if root:
             checkpoints.truncate_dump(Path(dump_path), step)
@@ -146,7 +148,7 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
     if not root:
         return {}
     summary = _summary(run_dir, scene, sampler, step, wall_s, row)
-    summary.update(status=status, reason=reason, threads=threads, resumed=resume)
+    summary.update(status=status, reason=reason, threads=threads, resumed=resume, resumed_from_step=resumed_from)
     if resume and (run_dir / "summary.json").exists():
         summary["wall_s_before_resume"] = json.loads((run_dir / "summary.json").read_text()).get("wall_s")
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")

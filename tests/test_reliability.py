@@ -46,11 +46,15 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
     A, B = read_timeseries(tmp_path / "ref"), read_timeseries(run_dir)
     S = s.measure.sample_every
     np.testing.assert_array_equal(B["step"], np.arange(S, s.n_steps + 1, S))  # none lost, none twice
-    resumed_from = 16.0  # newest checkpoint (every 8) covered by the samples when killed after t = 22
+    # the newest checkpoint (every 8) covered by the samples when killed: 16, or 24 if the worker got there
+    resumed_from = done["resumed_from_step"] * s.time.dt
+    assert resumed_from in (16.0, 24.0) and resumed_from < killed_at
     before = A["t"] <= resumed_from
     np.testing.assert_array_equal(B["E"][before], A["E"][before])
+    # the restart re-runs LAMMPS's setup (forces recomputed, neighbour lists rebuilt in a new order),
+    # a perturbation of ~1e-7..1e-5 in E one sample later; an independent trajectory differs by ~1e-2
     first_after = np.flatnonzero(~before)[0]
-    assert B["E"][first_after] == pytest.approx(A["E"][first_after], rel=1e-5)
+    assert B["E"][first_after] == pytest.approx(A["E"][first_after], rel=1e-3)
     pa, pb = Profiles.load(tmp_path / "ref"), Profiles.load(run_dir)
     np.testing.assert_array_equal(pb.t_end, pa.t_end)
     early = pa.t_end <= resumed_from
@@ -116,3 +120,14 @@ def test_placement_that_cannot_fit_the_disks_says_so(tmp_path):
     s = _quick(**{"box.height": 3.0, "box.nubar": 0.4, "particles.n": 60, "measure.bin": 1.0})
     with pytest.raises(RunAborted, match=r"random placement fitted only \d+ of particles.n = 60 disks at box.nubar = 0.4"):
         run_scene(s, tmp_path / "dense", progress=False)
+
+
+def test_overlap_monitor_handles_disks_on_the_periodic_seam():
+    """A disk at x = −1e-17 wraps to exactly L under np.mod; the KD-tree must still accept it."""
+    from shearstudy.monitors import max_overlap
+
+    s = _quick()
+    L = s.length
+    pos = np.array([[-1e-17, 0.0], [L - 0.95, 0.0], [10.0, 5.0]])
+    ov, x, y = max_overlap(s, pos)
+    assert ov == pytest.approx(1.0 - 0.95, abs=1e-9)  # the pair across the seam overlaps by 0.05 σ
