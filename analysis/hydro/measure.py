@@ -159,9 +159,11 @@ def report():
                          f"(CPU {r['cpu_s']:.1f} s, load {r['loadavg_after'][0]:.2f}), {r.get('steps')} steps.")
         lines.append("")
     if table("stability", "## Stability with the default settings (h = 1, lte_tol 1e-4, t = 380)",
-             ["ν̄", "e", "outcome", "wall s", "load", "ν(0) at t = 380", "ν(wall cell)", "note"],
-             lambda r: [f"{r['nubar']:g}", f"{r['e']:g}", r["outcome"], f"{r['wall_s']:.1f}",
-                        f"{r['loadavg_after'][0]:.2f}", f"{r.get('nu0', float('nan')):.4f}",
+             ["ν̄", "e", "outcome", "steps (rejected)", "wall s", "CPU s", "load", "ν(0) at t = 380", "ν(wall cell)",
+              "note"],
+             lambda r: [f"{r['nubar']:g}", f"{r['e']:g}", r["outcome"], f"{r.get('steps')} ({r.get('rejected')})",
+                        f"{r['wall_s']:.1f}", f"{r['cpu_s']:.1f}", f"{r['loadavg_after'][0]:.2f}",
+                        f"{r.get('nu0', float('nan')):.4f}",
                         f"{r.get('nu_wall', float('nan')):.4f}", r["message"][:90]]):
         lines.append("")
     p = HERE / "cluster.json"
