@@ -40,6 +40,32 @@ def test_elastic_unsheared_uniform_state_stays_uniform(model):
     assert np.max(np.abs(st["ux"])) < 1e-12 and np.max(np.abs(st["uy"])) < 1e-12
 
 
+@pytest.mark.parametrize("model", ["full", "reduced"])
+def test_standing_sound_wave_has_the_adiabatic_period(model):
+    """Elastic gas at rest between resting, lossless walls, lowest standing mode ν ∝ cos(k(y + Δ/2)), k = π/Δ.
+
+    Linearised (notes §1, §2): ν_t = −ν₀u′, ν₀u_t = −Π′, θ_t = −(2p₀θ₀/ν₀)u′ (compression work), so
+    c² = θ₀[p′(ν₀) + 2p₀²/ν₀²] and T = 2Δ/c.  Checks the transient mass flux, the pressure coupling and
+    the compression work together (a factor in any of them moves T by ≳ 10 %); damping by viscosity and
+    conduction lengthens T by < 1 % here.
+    """
+    H, h, nu0, th0, eps = 400.0, 20.0, 0.05, 1.0, 1e-3
+    s = HydroSystem(H, h, 1.0, model, Phi=0.0, wall_speed=0.0)
+    k = np.pi / H
+    p0, dp0 = float(kinetic.p(nu0, 1.0)), float(kinetic.dalpha(nu0, 1.0))
+    dnu = eps * np.cos(k * (s.y + H / 2))
+    s.set_state(nu=nu0 + dnu, ux=0.0, uy=0.0, theta=th0 * (1 + 2 * p0 / nu0**2 * dnu))  # adiabatic partner
+    T = 2 * np.pi / (np.sqrt(th0 * (dp0 + 2 * p0**2 / nu0**2)) * k)
+    run = integrate(s, 0.0, np.linspace(0, 1.2 * T, 241)[1:], settings=Settings(lte_tol=1e-6))
+    sig = np.array([st["nu"][-1] - nu0 for st in run.states])
+    t = np.array([o["t"] for o in run.outputs])
+    i = np.flatnonzero(sig[:-1] * sig[1:] < 0)
+    zeros = t[i] - sig[i] * (t[i + 1] - t[i]) / (sig[i + 1] - sig[i])
+    assert len(zeros) >= 2
+    assert abs(2 * (zeros[1] - zeros[0]) / T - 1) < 0.015
+    assert abs(run.outputs[-1]["mass"] - nu0 * H) < 1e-12 * nu0 * H
+
+
 def test_newton_and_picard_sweeps_solve_the_same_steps():
     """Newton on the numpy residual and FiPy's own sweep loop land on the same implicit steps (same equations)."""
     runs = {}
