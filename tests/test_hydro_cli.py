@@ -42,7 +42,13 @@ def test_cli_from_run_folder_writes_profiles_and_json(tmp_path, capsys):
     assert ts == [20.0, 21.0]
     assert abs(res["outputs"][-1]["mass"] - np.mean(nu) * 8.0) < 1e-10
     prof = Profiles.load(out)
-    assert prof.meta["source"] == "hydro" and prof.meta["e"] == 0.9 and prof.nu.shape == (2, 8)
+    from shearstudy.hydro.solve import Settings
+
+    dem = Profiles.load(run)
+    assert prof.meta["source"] == "hydro" and prof.meta["e"] == 0.9
+    # the hydro cells (default h) tile the same channel as the DEM slabs
+    assert prof.nu.shape == (2, round(8 / Settings().h))
+    assert prof.y_edges[0] == dem.y_edges[0] and prof.y_edges[-1] == dem.y_edges[-1]
     assert np.all(np.isnan(prof.nu_err))
 
 

@@ -11,6 +11,13 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # scipy LU (design.md pain points)
 
 
+
+def _h(args) -> float:
+    """The grid spacing: --h, or the model's default (``hydro.solve.Settings.h``)."""
+    from ..hydro.solve import Settings
+
+    return Settings().h if args.h is None else args.h
+
 def register(subparsers):
     p = subparsers.add_parser("hydro", help="FiPy 1D hydrodynamics (full or reduced model, Johnson-Jackson walls)",
                               description="Integrate Eqs. (25)-(27) or the corrected reduced set (39)-(42) with "
@@ -25,7 +32,8 @@ def register(subparsers):
     p.add_argument("--steady", action="store_true", help="continue to a steady state")
     p.add_argument("--phi", type=float, default=0.2, help="wall roughness (default 0.20)")
     p.add_argument("--Phi", type=float, default=0.24, help="wall hardness (default 0.24)")
-    p.add_argument("--h", type=float, default=1.0, help="grid spacing in sigma (default 1)")
+    p.add_argument("--h", type=float, default=None,
+                   help="grid spacing in sigma (default 0.5; 1 is the paper's mesh, h/Delta = 1/180)")
     p.add_argument("--height", type=float, default=180.0, help="channel width for --uniform (default 180)")
     p.add_argument("--theta0", type=float, default=1.0, help="temperature of the uniform state (default 1)")
     p.add_argument("--lte-tol", type=float, default=None, help="local time-step error tolerance")
@@ -69,14 +77,14 @@ def run(args) -> int:
             nubar = json.loads(summ.read_text()).get("nubar")
         fit = fit_profile(prof, args.t0)
         height = fit["height"]
-        system = HydroSystem(height, args.h, e, args.model, phi=args.phi, Phi=args.Phi)
+        system = HydroSystem(height, _h(args), e, args.model, phi=args.phi, Phi=args.Phi)
         fields, notes = evaluate_fit(fit, system.y + 0.5 * (system.y_edges[0] + system.y_edges[-1]) * 0, nubar)
         t0 = fit["t"]
         meta.update(initial={"source": str(run_dir), "fit": fit, "notes": notes, "nubar_summary": nubar})
     else:
         if args.e is None:
             raise InputError("--uniform needs --e")
-        system = HydroSystem(args.height, args.h, args.e, args.model, phi=args.phi, Phi=args.Phi)
+        system = HydroSystem(args.height, _h(args), args.e, args.model, phi=args.phi, Phi=args.Phi)
         fields = uniform_state(system.y, args.uniform, system.height, theta0=args.theta0)
         t0 = args.t0
         meta.update(initial={"source": "uniform", "nubar": args.uniform, "theta0": args.theta0})

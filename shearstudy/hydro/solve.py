@@ -49,7 +49,9 @@ from .equations import FIELDS, HydroSystem
 class Settings:
     """Numerical settings of a run (defaults: the measured ones of the closing note)."""
 
-    h: float = 1.0  # grid spacing, units σ
+    # grid spacing, units σ: σ/2, because the paper's h = σ (h/Δ = 1/180) misses the 1e-3 target in ν
+    # at t = 380 (1.4e-3, in the wall layer), while σ/2 gives 4.4e-4 in ~3 s CPU (analysis/hydro/results.md)
+    h: float = 0.5
     dt0: float = 1e-3  # first step, units 2σ/U
     dt_max: float = 5.0  # largest step while output times remain
     dt_min: float = 1e-9  # below this the run is aborted

@@ -111,7 +111,7 @@ def theory_chi(prof: Profiles, e: float, cooling: float = 1.0) -> np.ndarray:
 
 
 def hydro_from_dem(prof: Profiles, e: float, model: str, times, t0: float = 20.0, phi: float = 0.2,
-                   Phi: float = 0.24, h: float = 1.0) -> dict:
+                   Phi: float = 0.24, h: float = 0.5) -> dict:
     """The FiPy model (Sec. IV) started from the polynomial fit of the DEM at ``t0`` (Fig. 5), run to ``times``.
 
     Returns ``{"fit": the Fig. 5 fit, "profiles": Profiles of the outputs, "error": None}`` or an error.

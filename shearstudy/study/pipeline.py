@@ -58,7 +58,7 @@ class Config:
     u_overrides: dict
     u_window: tuple  # dimensionless interval compared across U
     jobs: int = 2
-    hydro_h: float = 1.0
+    hydro_h: float = 0.5  # the hydro model's default mesh (hydro.solve.Settings.h)
     extra: dict = field(default_factory=dict)
 
 
