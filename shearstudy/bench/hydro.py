@@ -150,11 +150,17 @@ def steady_solver_table(height: float = 180.0, nubar: float = 0.121, repeats: in
 
 
 def pareto_series(table: Table, key: str = "nu_err_t", cost: str = "t_s") -> dict:
-    """Pareto-plot series (one per model) from a hydro accuracy table."""
+    """Pareto-plot series (one per model) from a hydro accuracy table.
+
+    ``cost`` is a column or a "+"-joined sum of columns (e.g. "t_s+steady_s"); errors below 1e-12
+    (a row on the reference's own mesh, whose steady difference is round-off) are left out.
+    """
+    parts = cost.split("+")
     series = {}
     for model in dict.fromkeys(r["model"] for r in table.rows):
-        rows = [r for r in table.rows if r["model"] == model and r.get(key) is not None and r.get(cost)]
-        series[f"{model} model"] = {"cost": [r[cost] for r in rows], "error": [r[key] for r in rows],
+        rows = [r for r in table.rows if r["model"] == model and r.get(key) is not None and r[key] > 1e-12
+                and all(r.get(c) for c in parts)]
+        series[f"{model} model"] = {"cost": [sum(r[c] for c in parts) for r in rows], "error": [r[key] for r in rows],
                                     "labels": [r["setting"] for r in rows],
                                     "default": next((i for i, r in enumerate(rows) if r.get("default")), None)}
     return series

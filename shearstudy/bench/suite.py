@@ -35,7 +35,7 @@ FULL = {
     "parallel": dict(sizes=(5000, 20000), t_end=20.0),
     "dem_stress": dict(n=1200, t_end=10.0),
     "hydro": dict(height=30.0, hs=(2.0, 1.0, 0.5, 0.25), t_out=380.0, steady=True,
-                  variants={"lte_tol 1e-3": {"lte_tol": 1e-3}, "order 1 (backward Euler)": {"order": 1}}),
+                  variants={"lte 1e-3": {"lte_tol": 1e-3}, "BDF1": {"order": 1}}),
     "steady": dict(height=180.0, repeats=3),
     "hydro_stress": dict(grid=dict(nubars=(0.02, 0.05, 0.121, 0.25, 0.4, 0.5), es=(0.5, 0.7, 0.85, 0.95, 0.99),
                                    height=30.0, h=1.0),
@@ -93,7 +93,7 @@ def run_suite(out: str | Path, quick: bool = True, parts=PARTS, keep_work: bool 
         t = done(hydro.hydro_table(**cfg["hydro"]))
         legs = [("nu_err_t", "t_s", f"t = {cfg['hydro']['t_out']:g}", "pareto_hydro_t.png")]
         if cfg["hydro"]["steady"]:
-            legs.append(("nu_err_steady", "steady_s", "steady state", "pareto_hydro_steady.png"))
+            legs.append(("nu_err_steady", "t_s+steady_s", "steady state", "pareto_hydro_steady.png"))
         for key, cost, what, name in legs:
             plots.append(report.pareto_plot(out / name, f"Hydrodynamics: max |Δν| at {what} vs run time",
                                             hydro.pareto_series(t, key, cost), ylabel="max |ν − ν_ref|"))
