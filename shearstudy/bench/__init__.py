@@ -8,3 +8,7 @@
 
 Benchmarks measure and record the load they ran under; none fails on a wall-clock number.
 """
+
+#: the parts of the suite, in the order they run (here, not in ``suite``, so the CLI can list them
+#: without importing LAMMPS, scipy.optimize and FiPy at start-up)
+PARTS = ("timestep", "sampling", "parallel", "dem_stress", "hydro", "steady", "hydro_stress")

@@ -11,9 +11,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from . import dem, hydro, report, stress
-
-PARTS = ("timestep", "sampling", "parallel", "dem_stress", "hydro", "steady", "hydro_stress")
+from . import PARTS, dem, hydro, report, stress  # noqa: F401  (PARTS re-exported as suite.PARTS)
 
 QUICK = {
     "timestep": dict(factors=(1, 4), n=300, t_end=20.0, t_warm=5.0, window=5.0, n_phase=2),

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 
 def register(sub) -> None:
-    from ..bench.suite import PARTS
+    from ..bench import PARTS  # light: the suite itself is imported only when the command runs
 
     p = sub.add_parser("bench", help="run the benchmark suite (run time against error, stress tests, parallel speed)",
                        description="Run the benchmarks and write their tables as JSON and Markdown, with Pareto "
