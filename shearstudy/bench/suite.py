@@ -63,7 +63,7 @@ def run_suite(out: str | Path, quick: bool = True, parts=PARTS, keep_work: bool 
         t = done(dem.timestep_table(work, **cfg["timestep"]))
         rows = [r for r in t.rows if r.get("theta_rms")]
         plots.append(report.pareto_plot(
-            out / "pareto_dem_timestep.png", "DEM time step: error vs cost (θ difference against the shipped δt, which is the reference)",
+            out / "pareto_dem_timestep.png", "DEM time step: error vs run time (θ: difference from the shipped δt)",
             {"θ rms diff": {"cost": [r["wall_s"] for r in rows], "error": [r["theta_rms"] for r in rows],
                             "labels": [f"δt×{r['dt_factor']:g}" for r in rows], "default": None},
              "|β(10°) error|": {"cost": [r["wall_s"] for r in t.rows], "error": [abs(r["beta10_error"]) for r in t.rows],
