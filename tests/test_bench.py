@@ -107,7 +107,9 @@ def test_hydro_error_shrinks_with_h():
     err = [r["theta_err_t"] for r in rows]
     assert err[0] > err[1] > err[2] > 0
     assert rows[2]["nu_err_t"] < min(r["nu_err_t"] for r in rows[:2])
-    assert rows[2]["default"] and not rows[0]["default"]
+    from shearstudy.hydro.solve import Settings
+
+    assert all(r["default"] == (r["h"] == Settings().h) for r in rows)  # the package's default mesh is marked
     assert t.rows[-1]["status"] == "reference"
 
 

@@ -70,8 +70,9 @@ def field_errors(state: dict, ref: dict) -> tuple[float, float]:
 
 
 def hydro_table(height: float = 30.0, hs=(2.0, 1.0, 0.5), models=("full", "reduced"), t_out: float = 20.0,
-                steady: bool = False, variants=None, default_h: float = 1.0) -> Table:
-    """Error against run time for meshes ``hs`` (at default settings) and setting ``variants`` (at ``default_h``).
+                steady: bool = False, variants=None, default_h: float | None = None) -> Table:
+    """Error against run time for meshes ``hs`` (at default settings) and setting ``variants`` (at ``default_h``,
+    by default the package's ``Settings.h``).
 
     ``variants``: {label: {Settings field: value}}; the reference is min(hs) with
     lte_tol and sweep_tol ten times tighter than the defaults.
@@ -88,6 +89,7 @@ def hydro_table(height: float = 30.0, hs=(2.0, 1.0, 0.5), models=("full", "reduc
                ("theta_err_steady", "θ err (steady)", ".1e"), ("t_steady", "t steady", ".3g"),
                ("balance", "energy residual", ".1e"), ("status", "status", "")])
     base = Settings()
+    default_h = base.h if default_h is None else default_h  # the package's default mesh (Settings.h)
     for model in models:
         ref_settings = replace(base, lte_tol=base.lte_tol / 10, sweep_tol=base.sweep_tol / 10)
         ref = hydro_run(height, min(hs), model, ref_settings, t_out, steady)

@@ -19,7 +19,7 @@ QUICK = {
     "sampling_error": dict(n=300, t_end=30.0, t_warm=10.0, base_every=20, intervals=(20, 100, 500), windows=(2.0, 5.0)),
     "parallel": dict(sizes=(300,), t_end=0.4),
     "dem_stress": dict(n=300, t_end=4.0),
-    "hydro": dict(height=16.0, hs=(4.0, 2.0, 1.0), t_out=1.0, steady=True, variants={}),
+    "hydro": dict(height=16.0, hs=(2.0, 1.0, 0.5), t_out=1.0, steady=True, variants={}),
     "steady": dict(height=180.0, repeats=1),
     "hydro_stress": dict(grid=dict(nubars=(0.05, 0.3), es=(0.6, 0.95), height=16.0, h=4.0, extremes=False),
                          cap_s=20.0),
