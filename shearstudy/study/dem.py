@@ -351,13 +351,19 @@ class Case:
 
 
 def seed_numbers(runs: list[Run], fn, t_from: float) -> dict:
-    """Apply a per-run measurement (dict of x and x_err) to every seed and combine (:func:`combine`)."""
+    """Apply a per-run measurement (dict of x and x_err) to every seed and combine (:func:`combine`).
+
+    A quantity only some seeds measure (e.g. the direct dissipation, switched on for later seeds) is
+    combined over the seeds that have it; ``n_<key>`` says how many."""
     per = [fn(r, t_from) for r in runs]
-    keys = [k for k in per[0] if not k.endswith("_err") and isinstance(per[0][k], float)]
+    keys = list(dict.fromkeys(k for p in per for k in p if not k.endswith("_err") and isinstance(p[k], float)))
     out = {}
+    nan = float("nan")
     for k in keys:
-        out[k], out[k + "_err"] = combine([p[k] for p in per], [p.get(k + "_err", float("nan")) for p in per])
-    out["per_seed"] = [{k: p[k] for k in keys} for p in per]
+        out[k], out[k + "_err"] = combine([p.get(k, nan) for p in per], [p.get(k + "_err", nan) for p in per])
+        if any(k not in p for p in per):
+            out["n_" + k] = sum(1 for p in per if k in p)
+    out["per_seed"] = [{k: p.get(k, nan) for k in keys} for p in per]
     return out
 
 
