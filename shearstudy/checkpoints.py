@@ -57,6 +57,7 @@ def latest(run_dir: Path, scene: Scene) -> Checkpoint:
         covered = int(round(prof.t_end[-1] / dt))
     series_last = 0
     wall = None
+    ts = None
     if (run_dir / "timeseries.csv").exists():
         ts = read_timeseries(run_dir)
         if ts["step"].size:
@@ -70,7 +71,6 @@ def latest(run_dir: Path, scene: Scene) -> Checkpoint:
         keep = np.round(prof.t_end / dt).astype(int) <= step
         prof = prof.select(keep) if keep.any() else None
     if scene.walls.dynamics == "eq8":
-        ts = read_timeseries(run_dir)
         i = int(np.flatnonzero(ts["step"] == step)[0])
         wall = [float(ts["vwall_top"][i]), float(ts["vwall_bot"][i])]
     return Checkpoint(step=step, restart=files[step], profiles=prof, wall_v=wall)

@@ -357,7 +357,6 @@ def _measure(st, ia, ib, c, scene, pm, law, dt, pair) -> Collision:
     n_contact = int(overlap.sum())
     if n_contact == 0 or overlap[-1]:
         raise InputError("a collision did not start or did not end within the run (check speed and angle)")
-    k_first, k_last = int(np.argmax(overlap)), int(len(overlap) - 1 - np.argmax(overlap[::-1]))
     g0, g1 = v[0, ia] - v[0, ib], v[-1, ia] - v[-1, ib]
     n_in = _touch_normal(r[0], g0, sep, -1.0)
     n_out = _touch_normal(r[-1], g1, sep, +1.0)  # flight back in time from the end: the later root of −g

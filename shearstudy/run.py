@@ -16,7 +16,6 @@ environment's own ``mpiexec -n N`` when ``np > 1``.
 from __future__ import annotations
 
 import json
-import os
 import platform
 import shlex
 import subprocess
