@@ -274,7 +274,7 @@ def collision_setup(scene: Scene, layout: list[dict], side: int, spacing: float,
     rows += [f"set type {MOBILE} diameter {p.diameter:.10g}", f"set type {MOBILE} mass {p.mass:.10g}",
              f"set type {WALL} diameter {wd:.10g}", f"set type {WALL} mass {p.mass:.10g}",
              f"group mobile type {MOBILE}", f"group wall type {WALL}",
-             law.pair_style, "pair_coeff * *",
+             *law.pair_lines(),
              "neighbor 0.2 bin", "neigh_modify delay 0 every 1 check yes",
              f"timestep {dt:.17g}"]
     for i, c in enumerate(layout):

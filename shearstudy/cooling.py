@@ -64,7 +64,7 @@ def cooling_setup(scene: Scene, n: int, nu: float, theta0: float, seed: int) -> 
             f"region box block 0 {L:.10g} 0 {L:.10g} -0.5 0.5 units box", "create_box 1 box",
             f"create_atoms 1 random {n} {seed} NULL overlap {p.diameter:.10g} maxtry 10000",
             f"set type 1 diameter {p.diameter:.10g}", f"set type 1 mass {p.mass:.10g}",
-            law.pair_style, "pair_coeff * *",
+            *law.pair_lines(),
             "neighbor 0.2 bin", "neigh_modify delay 0 every 1 check yes",
             f"timestep {scene.dt_lammps:.17g}",
             f"velocity all create {T0:.10g} {seed} dist gaussian mom yes rot no loop geom",

@@ -32,7 +32,12 @@ MOBILE, WALL = 1, 2  # atom types
 
 @dataclass(frozen=True)
 class LammpsContact:
-    """gran/hooke(/history) parameters for a scene (LAMMPS units)."""
+    """gran/hooke(/history) parameters for a scene (LAMMPS units).
+
+    ``wall_mu`` is the Coulomb coefficient of mobile–wall contacts: equal to ``mu`` unless
+    ``walls.friction = false``, when the wall pairs get their own gran/hooke/history with μ = 0
+    (``pair_style hybrid``), so the tangential force F_t, capped at μ|F_n|, vanishes there.
+    """
 
     Kn: float
     Kt: float
@@ -40,21 +45,34 @@ class LammpsContact:
     gamma_t: float
     mu: float
     history: bool
+    wall_mu: float | None = None
+
+    def _style(self, mu: float) -> str:
+        if self.history:
+            return (f"gran/hooke/history {self.Kn:.10g} {self.Kt:.10g} "
+                    f"{self.gamma_n:.10g} {self.gamma_t:.10g} {mu:.10g} 1")
+        # no tangential interaction: gran/hooke with zero tangential damping and friction
+        return f"gran/hooke {self.Kn:.10g} 0 {self.gamma_n:.10g} 0 0 0"
 
     @property
-    def pair_style(self) -> str:
-        if self.history:
-            return (f"pair_style      gran/hooke/history {self.Kn:.10g} {self.Kt:.10g} "
-                    f"{self.gamma_n:.10g} {self.gamma_t:.10g} {self.mu:.10g} 1")
-        # no tangential interaction: gran/hooke with zero tangential damping and friction
-        return f"pair_style      gran/hooke {self.Kn:.10g} 0 {self.gamma_n:.10g} 0 0 0"
+    def wall_frictionless(self) -> bool:
+        return self.history and self.wall_mu is not None and self.wall_mu != self.mu
+
+    def pair_lines(self) -> list[str]:
+        """``pair_style`` and ``pair_coeff`` lines for atom types MOBILE (1) and WALL (2)."""
+        if not self.wall_frictionless:
+            return [f"pair_style      {self._style(self.mu)}", "pair_coeff      * *"]
+        return [f"pair_style      hybrid {self._style(self.mu)} {self._style(self.wall_mu)}",
+                f"pair_coeff      {MOBILE} {MOBILE} gran/hooke/history 1   # mobile-mobile: mu",
+                f"pair_coeff      {MOBILE} {WALL} gran/hooke/history 2   # mobile-wall: mu = 0 (walls.friction = false)",
+                f"pair_coeff      {WALL} {WALL} gran/hooke/history 2   # never used (wall-wall pairs excluded)"]
 
 
 def lammps_contact(scene: Scene) -> LammpsContact:
     """Eqs. (3)–(4) -> LAMMPS parameters through m_eff = m/2 (see module docstring)."""
     c, m = scene.contact, scene.particles.mass
     return LammpsContact(Kn=m * c.kn, Kt=m * c.kt, gamma_n=2 * scene.eta_n, gamma_t=2 * c.eta_t,
-                         mu=c.mu, history=c.tangential)
+                         mu=c.mu, history=c.tangential, wall_mu=c.mu if scene.walls.friction else 0.0)
 
 
 @dataclass(frozen=True)
@@ -180,8 +198,7 @@ def _neighbours(s: Scene) -> list[str]:
 
 def _interactions(s: Scene) -> list[str]:
     return (["# contact law, Eqs. (3)-(4): K = m k, gamma = 2 eta because LAMMPS damps with m_eff = m/2",
-             lammps_contact(s).pair_style,
-             "pair_coeff      * *"] + _neighbours(s) + [""])
+             *lammps_contact(s).pair_lines()] + _neighbours(s) + [""])
 
 
 def _initial_velocities(s: Scene) -> list[str]:

@@ -67,6 +67,8 @@ class Walls:
                           doc="centre-to-centre distance of wall disks (rounded so L/spacing is whole)")
     U: float = spec(1.0, lo=0, lo_open=True, units="U₀",
                     doc="relative wall speed U: the top wall moves at +U/2, the bottom at −U/2")
+    friction: bool = spec(True, doc="tangential force (spring, dashpot, Coulomb μ) between mobile and wall disks; "
+                               "false: wall contacts are frictionless (only matters with contact.tangential)")
     dynamics: str = spec("constant", choices=("constant", "eq8"),
                          doc="'constant': walls at ±U/2; 'eq8': the paper's Eq. (8) relaxing wall")
     mass_ratio: float = spec(5.0e6, lo=0, lo_open=True, units="m", doc="Eq. (8) wall mass M_w / m")
@@ -252,6 +254,8 @@ class Scene:
             out["description"] = self.description
         for sec in SECTIONS:
             out[sec] = {k: v for k, v in dataclasses.asdict(getattr(self, sec)).items() if v is not None}
+        if self.contact.target_e is not None:  # η_n is then derived from target_e, not given
+            del out["contact"]["eta_n"]
         return out
 
     def with_values(self, overrides: dict) -> "Scene":
@@ -259,6 +263,10 @@ class Scene:
         raw = self.to_dict()
         for key, value in overrides.items():
             sec, _, k = key.partition(".")
+            # target_e and eta_n are alternatives: giving one replaces the other
+            rival = {("contact", "target_e"): "eta_n", ("contact", "eta_n"): "target_e"}.get((sec, k))
+            if rival and key.replace(k, rival) not in overrides:
+                raw.get(sec, {}).pop(rival, None)
             if not k:
                 raw[sec] = value
             else:

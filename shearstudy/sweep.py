@@ -1,5 +1,9 @@
 """Parameter sweeps: the Cartesian product of scene keys × seeds, one run folder per state point.
 
+Keys given with ``zipped`` (``--zip`` on the command line) vary together, value i of each, as one
+axis of the product: ``walls.diameter=0.5,2`` zipped with ``walls.spacing=0.5,2`` keeps the wall
+disks touching while their diameter changes.
+
 A state point is a base scene with dotted-key overrides (``walls.spacing = 1.5``) and a seed.  Its
 folder, ``OUT/<hash>/``, is named by a hash of the full validated scene (so the same physics always
 lands in the same folder, as in signac) and holds ``statepoint.json`` (the overrides, the seed and
@@ -38,15 +42,15 @@ def parse_value(text: str):
         return text
 
 
-def parse_vary(items: list[str]) -> dict[str, list]:
-    """``["walls.spacing=1.0,1.5", ...]`` -> ``{"walls.spacing": [1.0, 1.5], ...}``."""
+def parse_vary(items: list[str], flag: str = "--vary") -> dict[str, list]:
+    """``["walls.spacing=1.0,1.5", ...]`` -> ``{"walls.spacing": [1.0, 1.5], ...}`` (``flag`` names the option in messages)."""
     vary: dict[str, list] = {}
     for item in items:
         key, sep, values = item.partition("=")
         if not sep or "." not in key or not values:
-            raise ShearstudyError(f"--vary {item!r}: expected SECTION.KEY=V1,V2,... (e.g. walls.spacing=1.0,1.5)")
+            raise ShearstudyError(f"{flag} {item!r}: expected SECTION.KEY=V1,V2,... (e.g. walls.spacing=1.0,1.5)")
         if key in vary:
-            raise ShearstudyError(f"--vary {key} given twice")
+            raise ShearstudyError(f"{flag} {key} given twice")
         vary[key.strip()] = [parse_value(v.strip()) for v in values.split(",")]
     return vary
 
@@ -67,14 +71,27 @@ class Point:
         return {"overrides": self.overrides, "seed": self.seed, "hash": self.key, "scene": self.scene.to_dict()}
 
 
-def points(base: Scene, vary: dict[str, list], seeds: int) -> list[Point]:
+def _axes(vary: dict[str, list], zipped: dict[str, list] | None) -> list[list[dict]]:
+    """Each --vary key one axis; all --zip keys together one axis (equal lengths required)."""
+    axes = [[{k: v} for v in values] for k, values in vary.items()]
+    if zipped:
+        lengths = {k: len(v) for k, v in zipped.items()}
+        if len(set(lengths.values())) != 1:
+            raise ShearstudyError(f"--zip keys must have equal numbers of values, got {lengths}")
+        if set(zipped) & set(vary):
+            raise ShearstudyError(f"{sorted(set(zipped) & set(vary))} given with both --vary and --zip")
+        n = next(iter(lengths.values()))
+        axes.append([{k: zipped[k][i] for k in zipped} for i in range(n)])
+    return axes
+
+
+def points(base: Scene, vary: dict[str, list], seeds: int, zipped: dict[str, list] | None = None) -> list[Point]:
     """Every state point, validated before anything runs (one message per bad point)."""
     if seeds < 1:
         raise ShearstudyError(f"--seeds must be >= 1 (got {seeds})")
-    keys = list(vary)
     out, problems = [], []
-    for combo in itertools.product(*(vary[k] for k in keys)):
-        overrides = dict(zip(keys, combo))
+    for combo in itertools.product(*_axes(vary, zipped)):
+        overrides = {k: v for part in combo for k, v in part.items()}
         for seed in range(1, seeds + 1):
             try:
                 scene = base.with_values({**overrides, "time.seed": seed})
@@ -96,8 +113,9 @@ def _finished(folder: Path) -> dict | None:
     return None
 
 
-def run_point(point: Point, out: Path, np_ranks: int = 1) -> dict:
-    """Run (or skip, or resume) one state point; returns its summary with ``skipped`` set."""
+def run_point(point: Point, out: Path, np_ranks: int = 1, command: list[str] | None = None) -> dict:
+    """Run (or skip, or resume) one state point; returns its summary with ``skipped`` set.
+    ``command`` is what run.json records as the command that made the point."""
     folder = Path(out) / point.key
     done = _finished(folder)
     if done is not None:
@@ -108,36 +126,51 @@ def run_point(point: Point, out: Path, np_ranks: int = 1) -> dict:
         summary = resume_run(folder, np=np_ranks, progress=False)
     else:
         summary = run_scene(point.scene, folder, np=np_ranks, force=True, progress=False,
-                            command=["shearstudy", "sweep", f"(point {point.key})"])
+                            command=[*(command or ["shearstudy", "sweep"]), f"(point {point.key})"])
     return {**summary, "skipped": False}
 
 
-def run_sweep(base: Scene, vary: dict[str, list], seeds: int, out: str | Path, jobs: int = 1,
-              progress: bool = True) -> list[dict]:
-    """Run every state point (``jobs`` at a time); returns one result per point, in point order."""
-    pts = points(base, vary, seeds)
+def write_manifest(base: Scene, vary: dict[str, list], seeds: int, out: str | Path,
+                   zipped: dict[str, list] | None = None) -> list[Point]:
+    """Validate every point of one sweep and record it in ``out/sweep.json``; returns the points."""
+    pts = points(base, vary, seeds, zipped)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "sweep.json").write_text(json.dumps({"base": base.to_dict(), "vary": vary, "seeds": seeds,
-                                                "points": [p.key for p in pts]}, indent=2) + "\n")
-    results: list[dict | None] = [None] * len(pts)
+    (out / "sweep.json").write_text(json.dumps({"base": base.to_dict(), "vary": vary, "zip": zipped or {},
+                                                "seeds": seeds, "points": [p.key for p in pts]}, indent=2) + "\n")
+    return pts
+
+
+def run_points(work: list[tuple[Point, Path]], jobs: int = 1, progress: bool = True,
+               desc: str = "sweep", command: list[str] | None = None) -> list[dict]:
+    """Run (point, sweep folder) pairs ``jobs`` at a time in the order given (so several sweeps can
+    share one pool); returns one result per pair, in order.  A stopped run is reported, not raised."""
+    results: list[dict | None] = [None] * len(work)
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=len(pts), unit="point", desc=f"sweep {base.name}")
+        bar = tqdm(total=len(work), unit="point", desc=desc)
     with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = {pool.submit(run_point, p, out): i for i, p in enumerate(pts)}
+        futures = {pool.submit(run_point, p, out, 1, command): i for i, (p, out) in enumerate(work)}
         for fut in as_completed(futures):
             i = futures[fut]
             try:
                 results[i] = fut.result()
             except RunAborted as exc:
-                results[i] = {"status": "aborted", "reason": str(exc), "run_dir": str(out / pts[i].key)}
+                results[i] = {"status": "aborted", "reason": str(exc), "run_dir": str(work[i][1] / work[i][0].key)}
             if bar is not None:
                 bar.update(1)
     if bar is not None:
         bar.close()
     return results
+
+
+def run_sweep(base: Scene, vary: dict[str, list], seeds: int, out: str | Path, jobs: int = 1,
+              progress: bool = True, zipped: dict[str, list] | None = None,
+              command: list[str] | None = None) -> list[dict]:
+    """Run every state point (``jobs`` at a time); returns one result per point, in point order."""
+    pts = write_manifest(base, vary, seeds, out, zipped)
+    return run_points([(p, Path(out)) for p in pts], jobs, progress, desc=f"sweep {base.name}", command=command)
 
 
 def _sem(values: list[float]) -> float:

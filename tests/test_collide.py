@@ -124,3 +124,17 @@ def test_calibrated_eta_n_gives_measured_target(paper):
     e_meas = np.mean([r.e for r in C.collide(coarse, [0.0], n_phase=32)])
     e_closed = np.mean([r.e for r in C.collide(closed, [0.0], n_phase=32)])
     assert abs(e_meas - 0.85) < 1e-3 and abs(e_closed - 0.85) > 2 * abs(e_meas - 0.85)
+
+
+def test_frictionless_walls_only_touch_the_wall_pairs(paper):
+    """walls.friction = false: a disk glances off a wall disk with c_t kept and no spin, while
+    two mobile disks still collide with Walton's β (pair_style hybrid, μ = 0 on wall pairs only)."""
+    s = paper.with_values({"walls.friction": False})
+    for r in C.collide(s, [20.0, 60.0], pair="pw", n_phase=2):
+        assert r.beta == pytest.approx(-1.0, abs=1e-9)
+        assert r.omega_a == 0.0 and r.work_tangential == pytest.approx(0.0, abs=1e-15)
+    rough = C.collide(paper, [20.0], pair="pw")[0]
+    assert rough.beta > -0.5 and abs(rough.omega_a) > 0  # the default walls do grip
+    pp_smooth, pp_rough = C.collide(s, [30.0], pair="pp")[0], C.collide(paper, [30.0], pair="pp")[0]
+    assert pp_smooth.beta == pytest.approx(pp_rough.beta, abs=1e-12)
+    assert pp_smooth.omega_a == pytest.approx(pp_rough.omega_a, rel=1e-12)

@@ -90,7 +90,7 @@ def _head_on_restitution(law, dt: float) -> float:
             "region box block -5 5 -5 5 -0.5 0.5", "create_box 1 box",
             "create_atoms 1 single -0.6 0 0", "create_atoms 1 single 0.6 0 0",
             "set type 1 diameter 1.0", "set type 1 mass 1.0",
-            law.pair_style, "pair_coeff * *",
+            *law.pair_lines(),
             "group a id 1", "group b id 2",
             "velocity a set 0.5 0 0", "velocity b set -0.5 0 0",
             f"timestep {dt}", "fix 1 all nve/sphere disc", "fix 2 all enforce2d",

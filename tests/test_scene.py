@@ -1,5 +1,6 @@
 """Scene loading and validation: shipped scenes load, bad scenes name the field and its range."""
 
+import tomllib
 import math
 
 import pytest
@@ -40,6 +41,17 @@ def test_target_e_sets_eta_n_by_closed_form():
     assert t.e_pp_closed_form() == pytest.approx(0.85, abs=1e-12)
     # notes §6: ē = 0.85 needs η_n ≈ 4.0 for k_n = 3000
     assert t.eta_n == pytest.approx(4.0, abs=0.05)
+
+
+def test_target_e_scene_round_trips_and_overrides_replace_eta_n():
+    """A calibrated scene written to a run folder must load again (η_n is derived, not written),
+    and a sweep override of target_e replaces the base scene's η_n (and back)."""
+    s = scene_mod.load("inputs/paper-rotational.toml")
+    t = s.with_values({"contact.target_e": 0.85})
+    assert t.e_pp_closed_form() == pytest.approx(0.85, abs=1e-12)
+    assert scene_mod.from_dict(tomllib.loads(t.to_toml())) == t
+    back = t.with_values({"contact.eta_n": 3.0})
+    assert back.contact.target_e is None and back.eta_n == 3.0 and back == s
 
 
 BASE = {"particles": {"n": 100}, "box": {"height": 20.0, "nubar": 0.1},

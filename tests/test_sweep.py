@@ -101,3 +101,16 @@ def test_smoothing_preserves_a_constant_and_averages_a_spike():
     spike = np.zeros(11)
     spike[5] = 1.0
     assert smoothed(spike, 1.0, 5.0)[5] == pytest.approx(0.2)
+
+
+def test_zipped_keys_vary_together_as_one_axis():
+    base = scene_mod.from_dict(TINY)
+    pts = points(base, parse_vary(["initial.theta=0.5,2"]), 2,
+                 zipped=parse_vary(["walls.diameter=0.5,1.5", "walls.spacing=0.5,1.5"], flag="--zip"))
+    assert len(pts) == 2 * 2 * 2 and len({p.key for p in pts}) == 8
+    for p in pts:  # touching wall disks at both diameters, crossed with both temperatures
+        assert p.scene.walls.diameter == p.scene.walls.spacing == p.overrides["walls.diameter"]
+    assert {(p.overrides["walls.diameter"], p.overrides["initial.theta"]) for p in pts} == \
+        {(0.5, 0.5), (0.5, 2), (1.5, 0.5), (1.5, 2)}
+    with pytest.raises(ShearstudyError, match="equal numbers of values"):
+        points(base, {}, 1, zipped={"walls.diameter": [0.5, 1.5], "walls.spacing": [0.5]})

@@ -1,9 +1,10 @@
-"""``shearstudy sweep SCENE.toml --vary KEY=V1,V2 [--vary ...] [--seeds N] [--jobs J] --out DIR``."""
+"""``shearstudy sweep SCENE.toml --vary KEY=V1,V2 [--vary ...] [--zip KEY=V1,V2 ...] [--seeds N] [--jobs J] --out DIR``."""
 
 from __future__ import annotations
 
 import json
 import os
+import sys
 
 
 def register(sub) -> None:
@@ -13,6 +14,8 @@ def register(sub) -> None:
     p.add_argument("scene", help="base scene TOML file")
     p.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...",
                    help="a dotted scene key and its values (repeatable)")
+    p.add_argument("--zip", action="append", default=[], metavar="KEY=V1,V2,...",
+                   help="keys that vary together (value i of each), as one axis crossed with the --vary keys")
     p.add_argument("--seeds", type=int, default=1, help="seeds per parameter set (time.seed = 1..N)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="points run at once (default: cores)")
     p.add_argument("--out", required=True, help="sweep folder")
@@ -26,7 +29,8 @@ def main(args) -> int:
 
     base = scene_mod.load(args.scene)
     results = run_sweep(base, parse_vary(args.vary), args.seeds, args.out, jobs=args.jobs,
-                        progress=not args.json)
+                        progress=not args.json, zipped=parse_vary(args.zip, flag="--zip"),
+                        command=["shearstudy", *sys.argv[1:]])
     if args.json:
         print(json.dumps(results))
     else:
