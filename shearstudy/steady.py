@@ -964,5 +964,12 @@ def _minimise_1d(f, grid):
     if not np.isfinite(values[k]):
         return float(grid[k]), float("inf")
     lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
-    res = minimize_scalar(f, bounds=(lo, hi), method="bounded", options={"xatol": 1e-5})
+    # a point with no solution (inf) would turn Brent's parabola into NaN: give it a large finite value
+    big = 1e3 * float(np.max(values[np.isfinite(values)])) + 1.0
+
+    def finite_f(x):
+        v = f(x)
+        return v if math.isfinite(v) else big
+
+    res = minimize_scalar(finite_f, bounds=(lo, hi), method="bounded", options={"xatol": 1e-5})
     return (float(res.x), float(res.fun)) if res.fun <= values[k] else (float(grid[k]), float(values[k]))

@@ -114,6 +114,23 @@ def test_energy_budget_closes(paper_states):
         assert budget["heating"] == pytest.approx(-tau * state.ux_wall, rel=1e-14)
 
 
+def test_measured_cooling_factor_scales_the_loss_and_the_budget_still_closes():
+    """χ × c (the measured homogeneous-cooling ratio, issue 5) with the DEM's wall stresses
+    (nonrotational, analysis/study): the loss integrated independently with cooling = c, the
+    budget closed; with c = 1 the same stresses have no steady profile at all."""
+    e, tau, p, c = 0.885, -1.407e-4, 5.237e-4, 1.86
+    state = steady.solve_steady(e, tau, p, NUBAR, HEIGHT, cooling=c)
+    y, nu, theta, _ = _half(state)
+    y_u, idx = np.unique(y, return_index=True)
+    loss = simpson(kt.chi(nu[idx], theta[idx], 0.0, e, cooling=c), x=y_u)
+    budget = state.energy_budget()
+    assert budget["dissipation"] == pytest.approx(loss, rel=1e-5)
+    assert budget["heating"] + budget["wall_heat_in"] == pytest.approx(loss, rel=1e-5)
+    assert state.cooling == c and 0 < state.nu0 < 0.3
+    with pytest.raises(steady.NoSteadyProfile):
+        steady.solve_steady(e, tau, p, NUBAR, HEIGHT)
+
+
 def test_reduced_model_drops_lambda():
     """Without λ the profile changes for e < 1 but not for elastic disks (λ = 0 at e = 1)."""
     full = steady.solve_steady(0.85, -0.0017, 0.1, NUBAR, HEIGHT)

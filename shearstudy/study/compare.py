@@ -60,12 +60,19 @@ def _attempt(fn, *args, **kw):
         return None, f"{type(exc).__name__}: {exc}"
 
 
+#: the steady comparisons, in the order tables and figures list them
+KINDS = ("fit", "measured", "fit_cooled", "measured_cooled", "jj", "paper")
+
+
 def steady_comparisons(prof: Profiles, e: float, measured: dict, paper: dict, phi: float, Phi: float,
-                       cooling: float = 1.0) -> dict:
-    """The steady theory four ways against one steady DEM profile (Figs. 9-10 and beyond).
+                       cooling: float = 1.0, measured_cooling: float | None = None) -> dict:
+    """The steady theory several ways against one steady DEM profile (Figs. 9-10 and beyond).
 
     * ``fit``: ε to ν(y), then p to θ(y) and τ to u_x(y), as the paper does (:func:`steady.fit_steady`);
     * ``measured``: the quadrature with the p, τ measured on the walls (nothing fitted);
+    * ``fit_cooled``, ``measured_cooled`` (with ``measured_cooling``): the same two with the collisional
+      loss χ of Eq. (18) multiplied by the homogeneous-cooling rate measured in LAMMPS over Eq. (23)
+      (issue 5, analysis/calibration), instead of ``cooling``;
     * ``jj``: the Johnson-Jackson boundary-value problem (φ, Φ of the paper; p, τ solved for, nothing fitted);
     * ``paper``: the quadrature with the paper's fitted (τ, p) and its e.
     Each entry: profiles on the DEM slabs, state summary, energy budget, agreement (or ``error``).
@@ -81,6 +88,12 @@ def steady_comparisons(prof: Profiles, e: float, measured: dict, paper: dict, ph
         out["fit"] = {"error": err}
     st, err = _attempt(steady.solve_steady, e, measured["tau"], measured["p"], nubar, height, cooling=cooling)
     out["measured"] = {"state": st} if st is not None else {"error": err}
+    if measured_cooling is not None:
+        fit, err = _attempt(steady.fit_steady, prof, e, cooling=measured_cooling)
+        out["fit_cooled"] = {"state": fit.state, "fit": fit.summary()} if fit is not None else {"error": err}
+        st, err = _attempt(steady.solve_steady, e, measured["tau"], measured["p"], nubar, height,
+                           cooling=measured_cooling)
+        out["measured_cooled"] = {"state": st} if st is not None else {"error": err}
     st, err = _attempt(steady.solve_jj, e, phi, Phi, nubar, height, cooling=cooling)
     out["jj"] = {"state": st} if st is not None else {"error": err}
     st, err = _attempt(steady.solve_steady, paper["e"], paper["tau"], paper["p"], nubar, height)

@@ -19,6 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..profiles import Profiles  # noqa: E402
+from . import compare  # noqa: E402
 
 CASES = ("nonrotational", "rotational")
 FIELD_LABEL = {"nu": "ν", "theta": "θ", "ux": "u_x", "uy": "u_y"}
@@ -205,7 +206,10 @@ def fig_hydro(res: Results, case: str, model: str, number: str):
 
 
 THEORY_STYLE = {"fit": ("k-", "fit ε, p, τ (paper's method)"), "measured": ("g--", "measured wall p, τ"),
+                "fit_cooled": ("m-", "fit, χ × measured cooling ratio"),
+                "measured_cooled": ("y--", "measured p, τ, χ × measured cooling ratio"),
                 "jj": ("b:", "Johnson–Jackson BVP (nothing fitted)"), "paper": ("r-.", "paper's p, τ and e")}
+assert set(THEORY_STYLE) == set(compare.KINDS)
 
 
 def fig_steady(res: Results, case: str, number: str):
@@ -441,7 +445,7 @@ def table_rows(res: Results) -> list[tuple[str, str, str, str]]:
             ("Bagnold: τ/γ̇² in the bulk, max/min and P90/P10", c,
              f"{_pm(d['bagnold']['B_spread'])}, {_pm(d['bagnold'].get('B_spread_90_10'))}", "≫ 1 (claimed)"),
         ]
-        for kind in ("fit", "measured", "jj", "paper"):
+        for kind in (k for k in compare.KINDS if k in d["theory"]):
             a = d["theory"][kind].get("agreement")
             rows.append((f"steady {kind}: RMS ν, θ, u_x [DEM err]", c, _agree_text(a) if a else
                          (d["theory"][kind].get("error") or "—")[:60], "'well agree'"))
@@ -498,7 +502,7 @@ def verdicts(res: Results) -> list[str]:
                    f"{bt['ratio']:.3g}× the measured loss {bt['measured_loss']:.3g}")
         out.append(f"{c}: measured p = {st['p']:.3g} ± {st['p_err']:.2g}, τ = {st['tau']:.3g} ± {st['tau_err']:.2g} "
                    f"against the paper's fitted p = {res.data['paper'][c]['p']}, τ = {res.data['paper'][c]['tau']}")
-        for kind in ("fit", "measured", "jj", "paper"):
+        for kind in (k for k in compare.KINDS if k in d["theory"]):
             th = d["theory"][kind]
             if th.get("error"):
                 out.append(f"{c}: steady theory with {kind} stresses has no solution ({th['error'][:100]})")

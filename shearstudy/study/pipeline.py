@@ -167,7 +167,7 @@ def analyse_case(cfg: Config, case: str, runs: list, out: Path, log=print) -> di
     st = c.numbers["stress"]
     t0 = time.perf_counter()
     comps = compare.steady_comparisons(steady_prof, e, {"tau": st["tau"], "p": st["p"]}, compare.PAPER[case],
-                                       compare.PAPER["phi"], compare.PAPER["Phi"])
+                                       compare.PAPER["phi"], compare.PAPER["Phi"], measured_cooling=COOLING[case])
     res["theory_s"] = time.perf_counter() - t0
     res["theory"] = {}
     for kind, v in comps.items():
@@ -177,8 +177,8 @@ def analyse_case(cfg: Config, case: str, runs: list, out: Path, log=print) -> di
     en = c.numbers["energy"]
     tests = {"measured": compare.balance_test(st["tau"], en["dissipation"], en["dissipation_err"]),
              "paper": compare.balance_test(compare.PAPER[case]["tau"], en["dissipation"], en["dissipation_err"])}
-    for kind in ("fit", "jj"):
-        if "state" in comps[kind]:
+    for kind in ("fit", "fit_cooled", "jj"):
+        if "state" in comps.get(kind, {}):
             tests[kind] = compare.balance_test(comps[kind]["state"].tau, en["dissipation"], en["dissipation_err"])
     res["balance_tests"] = tests
     b = dem.bagnold(steady_prof, st["tau"])
