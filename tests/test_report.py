@@ -67,6 +67,9 @@ def test_report_html_embeds_every_figure(quick_study, tmp_path):
     text = html.read_text()
     assert text.count("data:image/png;base64") >= 15  # 15 figures, inline
     assert "Results table" in text and "contact fraction" in text
+    # issue 9's committed sensitivity study is copied into the study folder and rendered
+    assert (out / "sensitivity" / "results.json").exists()
+    assert "what controls the central cluster" in text and "peak ν (t≈380)" in text
     assert "Traceback" not in text
 
 

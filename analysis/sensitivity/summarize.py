@@ -12,11 +12,15 @@ baseline analysis/dem/runs/<case>-seed<k>/ cut at the sweep's t_end.  Per run, f
     y_peak_380     |position of the peak| / (Δ/2): 0 at the centre, 1 at a wall, same windows
     growth         least-squares slope of the peak area fraction over 60 <= t <= 400, per 100 (2σ/U)
     t_grow         first window end at which the peak reaches 1.5 ν̄ (NaN: not by t_end)
+    wall_bands_60  at t ≈ 60 (windows ending in (56, 64]): mean ν over 0.4 < |y|/(Δ/2) < 0.9 over the mean
+                   ν of |y|/(Δ/2) < 0.2 (> 1: the two shallow clusters near the walls of the paper's Fig. 2)
+    tau, p         shear and normal stress on the walls (mean of both walls, ρ_pU²/4) over 200 < t <= t_end,
+                   from the wall forces (shearstudy.study.dem.wall_stresses); the paper's fitted τ is −0.0017
 
 Groups are means ± standard errors over seeds; each effect is (setting − baseline) with the two
 standard errors added in quadrature, and z = effect / its error.  "Paper sequence" (Sec. III,
 Figs. 2 and 6: one compact cluster at the centre by t = 380, near close packing) is judged by
-y_peak_380 < 0.15 and nu_peak_380 > 0.6.
+wall_bands_60 > 1 (bands near the walls first), y_peak_380 < 0.15 and nu_peak_380 > 0.6.
 
 Writes results.json, table.md, growth_<case>.png, effects.png, profiles380.png beside this script.
 """
@@ -34,10 +38,15 @@ HERE = Path(__file__).resolve().parent
 BASELINE = ROOT / "analysis" / "dem" / "runs"
 CASES = ("nonrotational", "rotational")
 LATE = (360.0, 400.0)
-METRICS = ("nu_peak_380", "nu_centre_380", "y_peak_380", "growth", "t_grow")
+#: profile times of the paper's sequence (Figs. 2, 6) and the windows averaged for each (ends in (lo, hi])
+SEQUENCE = {"20": (16.0, 24.0), "60": (56.0, 64.0), "380": LATE}
+METRICS = ("nu_peak_380", "nu_centre_380", "y_peak_380", "growth", "t_grow", "tau", "p", "wall_bands_60")
+T_STRESS = 200.0  # wall stresses averaged over t > T_STRESS
 LABELS = {"nu_peak_380": "peak ν at t≈380", "nu_centre_380": "central ν at t≈380",
           "y_peak_380": "|y_peak|/(Δ/2) at t≈380", "growth": "growth of peak ν per 100 (2σ/U)",
-          "t_grow": "t at which peak ν reaches 1.5 ν̄"}
+          "t_grow": "t at which peak ν reaches 1.5 ν̄", "tau": "wall shear stress τ (ρ_pU²/4), t > 200",
+          "p": "wall normal stress p (ρ_pU²/4), t > 200",
+          "wall_bands_60": "ν near the walls / ν at the centre, t≈60"}
 
 
 def run_metrics(folder: Path, t_end: float, height: float) -> dict:
@@ -50,7 +59,13 @@ def run_metrics(folder: Path, t_end: float, height: float) -> dict:
     fit = t >= 60
     slope = np.polyfit(t[fit], peak[fit], 1)[0] * 100
     above = np.nonzero(peak >= 1.5 * o["settings"]["nubar"])[0]
-    return {"nu_peak_380": float(peak[late].mean()),
+    tau, p = _late(folder, t_end)
+    y, *seq = _profiles(folder)
+    yh = np.abs(y) / (height / 2)
+    bands = float(seq[1][(yh > 0.4) & (yh < 0.9)].mean() / seq[1][yh < 0.2].mean())
+    return {"tau": tau, "p": p, "wall_bands_60": bands, "y": (y / (height / 2)).tolist(),
+            **{f"nu{label}": nu.tolist() for label, nu in zip(SEQUENCE, seq)},
+            "nu_peak_380": float(peak[late].mean()),
             "nu_centre_380": float(np.array(o["nu_centre"])[keep][late].mean()),
             "y_peak_380": float(np.abs(np.array(o["y_peak"])[keep][late]).mean() / (height / 2)),
             "growth": float(slope), "t_grow": float(t[above[0]]) if above.size else math.nan,
@@ -71,14 +86,49 @@ def group(runs: list[dict]) -> dict:
     g["wall_s"] = float(sum(r.get("wall_s", 0.0) for r in runs))
     t = runs[0]["t"]
     g["t"], g["nu_peak_mean"] = t, np.mean([r["nu_peak"][:len(t)] for r in runs], axis=0).tolist()
+    g["y"] = runs[0]["y"]
+    for label in SEQUENCE:
+        g[f"nu{label}"] = np.mean([r[f"nu{label}"] for r in runs], axis=0).tolist()
     return g
 
 
-def _profile380(folder: Path) -> tuple[np.ndarray, np.ndarray]:
-    from shearstudy.profiles import Profiles
-    p = Profiles.load(folder / "profiles.npz")
-    late = (p.t_end > LATE[0]) & (p.t_end <= LATE[1])
-    return p.y, p.nu[late].mean(axis=0)
+#: late-time ν(y) of every sweep run, keyed by folder: the points' profiles.npz and timeseries.csv
+#: (1-2 MB each) are not committed, so this small file is what a rebuild without the runs reads
+CACHE = HERE / "per_run.npz"
+_cache: dict[str, np.ndarray] = {}
+
+
+def _cached(folder: Path, names: tuple[str, ...], compute) -> tuple:
+    """``names`` of one run: computed from its files when they are here, else read from CACHE."""
+    key = folder.relative_to(ROOT).as_posix()
+    if not _cache and CACHE.exists():
+        with np.load(CACHE) as f:
+            _cache.update({k: f[k] for k in f.files})
+    if (folder / "profiles.npz").exists() and (folder / "timeseries.csv").exists():
+        for name, value in zip(names, compute()):
+            _cache[f"{key}:{name}"] = np.asarray(value)
+    return tuple(_cache[f"{key}:{name}"] for name in names)
+
+
+def _profiles(folder: Path) -> tuple[np.ndarray, ...]:
+    """(y in σ, then ν averaged over the windows of each SEQUENCE time) of one run."""
+    def compute():
+        from shearstudy.profiles import Profiles
+        p = Profiles.load(folder / "profiles.npz")
+        return [p.y] + [p.nu[(p.t_end > lo) & (p.t_end <= hi)].mean(axis=0) for lo, hi in SEQUENCE.values()]
+    return _cached(folder, ("y", *(f"nu{label}" for label in SEQUENCE)), compute)
+
+
+def _late(folder: Path, t_end: float) -> tuple[float, float]:
+    """Wall τ and p (ρ_pU²/4) over T_STRESS < t <= t_end."""
+    def compute():
+        from shearstudy.study import dem
+        r = dem.load_run(folder)
+        keep = r.ts["t"] <= t_end + 1e-9
+        r.ts = {k: v[keep] for k, v in r.ts.items()}
+        st = dem.wall_stresses(r, T_STRESS)
+        return st["tau"], st["p"]
+    return tuple(float(x) for x in _cached(folder, ("tau", "p"), compute))
 
 
 def collect() -> dict:
@@ -94,8 +144,6 @@ def collect() -> dict:
         height = json.loads((folders[0] / "summary.json").read_text())["height"]
         runs = [run_metrics(f, t_end, height) for f in folders]
         g = group(runs)
-        ys = [_profile380(f) for f in folders]
-        g["y"], g["nu_380"] = (ys[0][0] / (height / 2)).tolist(), np.mean([n for _, n in ys], axis=0).tolist()
         g["wall_s"] = None  # not run for this study (the t = 1000 ensemble of issue 6)
         out["baseline"][case] = g
     for sw in sweeps:
@@ -111,18 +159,14 @@ def collect() -> dict:
             r["wall_s"] = s["wall_s"]
             r["folder"] = folder
             settings.setdefault(json.dumps(sp["overrides"], sort_keys=True), []).append(r)
-        for key, runs in settings.items():
+        for key, runs in sorted(settings.items()):
             g = group(runs)
-            height = json.loads((runs[0]["folder"] / "summary.json").read_text())["height"]
-            ys = [_profile380(r["folder"]) for r in runs]
-            g["y"] = (ys[0][0] / (height / 2)).tolist()
-            g["nu_380"] = np.mean([n for _, n in ys], axis=0).tolist()
             b = out["baseline"][case]
             for m in METRICS:
                 g[m + "_effect"] = g[m] - b[m]
                 g[m + "_effect_se"] = math.hypot(g[m + "_se"], b[m + "_se"])
                 g[m + "_z"] = g[m + "_effect"] / g[m + "_effect_se"] if g[m + "_effect_se"] > 0 else math.nan
-            g["paper_sequence"] = bool(g["y_peak_380"] < 0.15 and g["nu_peak_380"] > 0.6)
+            g["paper_sequence"] = bool(g["wall_bands_60"] > 1 and g["y_peak_380"] < 0.15 and g["nu_peak_380"] > 0.6)
             out["settings"].append({"factor": factor, "case": case, "overrides": json.loads(key), **g})
             out["wall_s_total"] += g["wall_s"]
             out["runs_total"] += len(runs)
@@ -145,20 +189,24 @@ def _fmt(v: float, se: float, digits: int = 3) -> str:
 
 def table(res: dict) -> str:
     rows = ["| case | setting | seeds | peak ν (t≈380) | Δ vs base (z) | central ν | |y_peak|/(Δ/2) | "
-            "growth /100 | Δ vs base (z) | t(1.5ν̄) [grown] | CPU s |",
-            "|---|---|---|---|---|---|---|---|---|---|---|"]
+            "growth /100 | Δ vs base (z) | t(1.5ν̄) [grown] | τ wall (t>200) | p wall | wall bands t≈60 | CPU s |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for case in CASES:
         b = res["baseline"][case]
         rows.append(f"| {case} | **baseline** (literal, touching d_w = 1, θ₀ = 1) | {b['n_seeds']} | "
                     f"{_fmt(b['nu_peak_380'], b['nu_peak_380_se'])} | — | {_fmt(b['nu_centre_380'], b['nu_centre_380_se'])} | "
                     f"{_fmt(b['y_peak_380'], b['y_peak_380_se'], 2)} | {_fmt(b['growth'], b['growth_se'], 4)} | — | "
-                    f"{_fmt(b['t_grow'], b['t_grow_se'], 0)} [{b['n_grown']}/{b['n_seeds']}] | — |")
+                    f"{_fmt(b['t_grow'], b['t_grow_se'], 0)} [{b['n_grown']}/{b['n_seeds']}] | "
+                    f"{_fmt(b['tau'] * 1e4, b['tau_se'] * 1e4, 2)}e-4 | {_fmt(b['p'] * 1e4, b['p_se'] * 1e4, 2)}e-4 | "
+                    f"{_fmt(b['wall_bands_60'], b['wall_bands_60_se'], 2)} | — |")
         for g in (s for s in res["settings"] if s["case"] == case):
             rows.append(f"| {case} | {g['factor']}: {_label(g['overrides'])} | {g['n_seeds']} | "
                         f"{_fmt(g['nu_peak_380'], g['nu_peak_380_se'])} | {g['nu_peak_380_effect']:+.3f} ({g['nu_peak_380_z']:+.1f}) | "
                         f"{_fmt(g['nu_centre_380'], g['nu_centre_380_se'])} | {_fmt(g['y_peak_380'], g['y_peak_380_se'], 2)} | "
                         f"{_fmt(g['growth'], g['growth_se'], 4)} | {g['growth_effect']:+.4f} ({g['growth_z']:+.1f}) | "
-                        f"{_fmt(g['t_grow'], g['t_grow_se'], 0)} [{g['n_grown']}/{g['n_seeds']}] | {g['wall_s']:.0f} |")
+                        f"{_fmt(g['t_grow'], g['t_grow_se'], 0)} [{g['n_grown']}/{g['n_seeds']}] | "
+                        f"{_fmt(g['tau'] * 1e4, g['tau_se'] * 1e4, 2)}e-4 | {_fmt(g['p'] * 1e4, g['p_se'] * 1e4, 2)}e-4 | "
+                        f"{_fmt(g['wall_bands_60'], g['wall_bands_60_se'], 2)} | {g['wall_s']:.0f} |")
     return "\n".join(rows) + "\n"
 
 
@@ -203,15 +251,15 @@ def figures(res: dict) -> None:
     fig.savefig(HERE / "effects.png", dpi=110)
     plt.close(fig)
 
-    fig, axes = plt.subplots(2, len(factors), figsize=(3.2 * len(factors), 7), sharey=True, sharex=True,
+    fig, axes = plt.subplots(2, len(factors), figsize=(3.2 * len(factors), 7), sharey=True, sharex=True, squeeze=False,
                              constrained_layout=True)
     for row, case in enumerate(CASES):
         b = res["baseline"][case]
         for col, factor in enumerate(factors):
             ax = axes[row, col]
-            ax.plot(b["y"], b["nu_380"], "k-", lw=2, label="baseline")
+            ax.plot(b["y"], b["nu380"], "k-", lw=2, label="baseline")
             for g in (s for s in res["settings"] if s["case"] == case and s["factor"] == factor):
-                ax.plot(g["y"], g["nu_380"], lw=1.2, label=_label(g["overrides"]))
+                ax.plot(g["y"], g["nu380"], lw=1.2, label=_label(g["overrides"]))
             ax.set_title(f"{case[:3]}: {factor}", fontsize=9)
             ax.legend(fontsize=7)
             if row == 1:
@@ -221,16 +269,40 @@ def figures(res: dict) -> None:
     fig.savefig(HERE / "profiles380.png", dpi=100)
     plt.close(fig)
 
+    # the paper's sequence (Figs. 2, 6): baseline against the two settings with the densest t ≈ 380 peak
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7), sharex=True, sharey="row", constrained_layout=True)
+    for row, case in enumerate(CASES):
+        b = res["baseline"][case]
+        best = sorted((s for s in res["settings"] if s["case"] == case), key=lambda s: -s["nu_peak_380"])[:2]
+        for col, label in enumerate(SEQUENCE):
+            ax = axes[row, col]
+            ax.plot(b["y"], b[f"nu{label}"], "k-", lw=2, label=f"baseline ({b['n_seeds']} seeds)")
+            for g in best:
+                ax.plot(g["y"], g[f"nu{label}"], lw=1.2, label=f"{_label(g['overrides'])} ({g['n_seeds']})")
+            ax.set_title(f"{case}, t ≈ {label}", fontsize=9)
+            ax.legend(fontsize=7)
+            if row == 1:
+                ax.set_xlabel("y / (Δ/2)")
+        axes[row, 0].set_ylabel("ν (seed mean)")
+    fig.suptitle("The paper's sequence: near-uniform at t = 20, bands near the walls at 60, one central cluster "
+                 "near close packing at 380")
+    fig.savefig(HERE / "sequence.png", dpi=100)
+    plt.close(fig)
+
+
+ARRAYS = ("t", "nu_peak_mean", "y", *(f"nu{label}" for label in SEQUENCE))
+
 
 def main() -> int:
     res = collect()
-    slim = {**res, "settings": [{k: v for k, v in s.items() if k not in ("t", "nu_peak_mean", "y", "nu_380")}
+    slim = {**res, "settings": [{k: v for k, v in s.items() if k not in ARRAYS}
                                 for s in res["settings"]],
-            "baseline": {c: {k: v for k, v in g.items() if k not in ("t", "nu_peak_mean", "y", "nu_380")}
+            "baseline": {c: {k: v for k, v in g.items() if k not in ARRAYS}
                          for c, g in res["baseline"].items()}}
     (HERE / "results.json").write_text(json.dumps(slim, indent=1, default=float) + "\n")
     (HERE / "table.md").write_text(table(res))
     figures(res)
+    np.savez_compressed(CACHE, **_cache)
     print(table(res))
     print(f"{res['runs_total']} sweep runs, {res['wall_s_total']:.0f} s of run time in total (sum over runs)")
     return 0

@@ -53,6 +53,14 @@ class Results:
         with np.load(p, allow_pickle=False) as f:
             return {k: f[k] for k in f.files}
 
+    def sensitivity(self) -> dict | None:
+        """Issue 9's sensitivity study as copied in by the study: ``{"results", "table", "figures"}``."""
+        d = self.path / "sensitivity"
+        if not (d / "results.json").exists():
+            return None
+        return {"results": json.loads((d / "results.json").read_text()), "table": (d / "table.md").read_text(),
+                "figures": sorted(d.glob("*.png"))}
+
     @property
     def cases(self) -> list[str]:
         return [c for c in CASES if c in self.data["cases"]]

@@ -37,6 +37,7 @@ from . import compare, dem
 
 ROOT = Path(__file__).resolve().parents[2]
 CALIBRATION = ROOT / "analysis" / "calibration"
+SENSITIVITY = ROOT / "analysis" / "sensitivity"  # issue 9's committed results (run_sensitivity.py)
 E_BAR = 0.8854  # measured particle-particle ē of the literal constants (analysis/calibration)
 MU = 0.2
 COOLING = {"nonrotational": 1.86, "rotational": 2.21}  # measured homogeneous cooling / Eq. (23)
@@ -286,6 +287,10 @@ def run_study(out, quick: bool = False, runs=None, dem_runs: str = "all", log=pr
         shutil.copy(CALIBRATION / "calibration.json", out / "calibration.json")
     if (CALIBRATION / "cooling.json").exists():
         shutil.copy(CALIBRATION / "cooling.json", out / "cooling.json")
+    if (SENSITIVITY / "results.json").exists():  # the report's sensitivity section reads these
+        (out / "sensitivity").mkdir(exist_ok=True)
+        for f in ["results.json", "table.md", *(p.name for p in SENSITIVITY.glob("*.png"))]:
+            shutil.copy(SENSITIVITY / f, out / "sensitivity" / f)
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     t0 = time.perf_counter()
     res = figures.Results.load(out)
