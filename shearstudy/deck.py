@@ -177,7 +177,8 @@ def _system(s: Scene) -> list[str]:
         "",
         "# mobile disks at random non-overlapping positions (Sec. II C)",
         f"region          inner block 0 {_f(L)} {_f(-inner)} {_f(inner)} -0.5 0.5 units box",
-        f"create_atoms    {MOBILE} random {p.n} {s.time.seed} inner overlap {_f(p.diameter)} maxtry 1000",
+        f"create_atoms    {MOBILE} random {p.n} {s.time.seed} inner overlap {_f(p.diameter)} maxtry 1000 units box"
+        "   # units box: the overlap distance is sigma, not the wall lattice's unit",
         "",
         f"set             type {MOBILE} diameter {_f(p.diameter)}",
         f"set             type {MOBILE} mass {_f(p.mass)}   # explicit: set density would give sphere masses",

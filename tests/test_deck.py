@@ -45,13 +45,16 @@ def test_contact_mapping_through_effective_mass():
     assert law.mu == 0.2
 
 
-def test_wall_rows_sit_at_the_crests(tmp_path):
-    """Wall-disk centres at ±(Δ/2 + d_w/2), n_wall per wall with spacing L/n_wall (checked in LAMMPS)."""
+@pytest.mark.parametrize("spacing, d_w", [(1.3, 0.8), (0.5, 0.5), (1.9, 1.0)])
+def test_wall_rows_sit_at_the_crests(tmp_path, spacing, d_w):
+    """Wall-disk centres at ±(Δ/2 + d_w/2), n_wall per wall with spacing L/n_wall (checked in LAMMPS),
+    and the mobile disks placed at least σ apart whatever the wall lattice: the overlap distance of
+    create_atoms is in lattice units unless told otherwise (spacing 0.5 gave 0.71σ, 1.9 gave 1.38σ)."""
     import numpy as np
 
     from shearstudy.engine import new_lammps
 
-    s = scene_mod.load("inputs/quick.toml").with_values({"walls.spacing": 1.3, "walls.diameter": 0.8})
+    s = scene_mod.load("inputs/quick.toml").with_values({"walls.spacing": spacing, "walls.diameter": d_w})
     lmp = new_lammps(["-log", "none"])
     try:
         lmp.commands_string(shear_deck(s).setup)
@@ -64,16 +67,16 @@ def test_wall_rows_sit_at_the_crests(tmp_path):
     walls = x[t == 2]
     assert len(walls) == 2 * s.n_wall and (t == 1).sum() == s.particles.n
     top = np.sort(walls[walls[:, 1] > 0, 0])
-    assert np.allclose(walls[:, 1] ** 2, (s.box.height / 2 + 0.4) ** 2)
+    assert np.allclose(walls[:, 1] ** 2, (s.box.height / 2 + d_w / 2) ** 2)
     assert np.allclose(np.diff(top), s.wall_spacing)
-    assert np.allclose(r[t == 2], 0.4) and np.allclose(r[t == 1], 0.5) and np.allclose(mass, 1.0)
+    assert np.allclose(r[t == 2], d_w / 2) and np.allclose(r[t == 1], 0.5) and np.allclose(mass, 1.0)
     mobile = x[t == 1]
     assert np.abs(mobile[:, 1]).max() <= s.box.height / 2 - 0.5 + 1e-9
     d = np.hypot(*(mobile[:, None, :2] - mobile[None, :, :2]).transpose(2, 0, 1))
     d[np.diag_indices_from(d)] = np.inf
     dx = np.abs(mobile[:, None, 0] - mobile[None, :, 0])
     d = np.minimum(d, np.hypot(s.length - dx, mobile[:, None, 1] - mobile[None, :, 1]))
-    assert d.min() >= 1.0 - 1e-9  # no initial overlaps (periodic in x)
+    assert 1.0 - 1e-9 <= d.min() < 1.1  # no initial overlaps (periodic in x), exclusion σ, not more
 
 
 def _head_on_restitution(law, dt: float) -> float:

@@ -14,6 +14,8 @@ past the paper's t = 380):
                    instead of the literal η_n, which gives 0.885; notes §6)
     initial_theta  initial.theta = 0.1, 4.0 (U²/8; the paper does not state it)
     size           N = 1250, 2500 with Δ = 90, 127σ (fixed ν̄ and L/Δ ≈ 1)
+    combined       the settings that each sped the cluster up, together: walls.spacing = 1.9,
+                   ē = 0.85 (measured calibration), θ₀ = 0.1
 
 The baseline (literal constants, touching wall disks of diameter σ, θ₀ = 1) is not rerun: it is
 analysis/dem/runs/<case>-seed<k> (5 seeds, to t = 1000), whose first t_end time units are the same
@@ -44,6 +46,8 @@ FACTORS = {
     "contact": ({}, {"contact.target_e": [0.85], "contact.calibrate": ["measured"]}, tuple(CASES)),
     "initial_theta": ({"initial.theta": [0.1, 4.0]}, {}, tuple(CASES)),
     "size": ({}, {"particles.n": [1250, 2500], "box.height": [90.0, 127.0]}, tuple(CASES)),
+    "combined": ({}, {"walls.spacing": [1.9], "contact.target_e": [0.85], "contact.calibrate": ["measured"],
+                      "initial.theta": [0.1]}, tuple(CASES)),
 }
 
 

@@ -20,7 +20,7 @@ baseline analysis/dem/runs/<case>-seed<k>/ cut at the sweep's t_end.  Per run, f
 Groups are means ± standard errors over seeds; each effect is (setting − baseline) with the two
 standard errors added in quadrature, and z = effect / its error.  "Paper sequence" (Sec. III,
 Figs. 2 and 6: one compact cluster at the centre by t = 380, near close packing) is judged by
-wall_bands_60 > 1 (bands near the walls first), y_peak_380 < 0.15 and nu_peak_380 > 0.6.
+wall_bands_60 above 1 by more than twice its standard error (bands near the walls first), y_peak_380 < 0.15 and nu_peak_380 > 0.6.
 
 Writes results.json, table.md, growth_<case>.png, effects.png, profiles380.png beside this script.
 """
@@ -166,7 +166,8 @@ def collect() -> dict:
                 g[m + "_effect"] = g[m] - b[m]
                 g[m + "_effect_se"] = math.hypot(g[m + "_se"], b[m + "_se"])
                 g[m + "_z"] = g[m + "_effect"] / g[m + "_effect_se"] if g[m + "_effect_se"] > 0 else math.nan
-            g["paper_sequence"] = bool(g["wall_bands_60"] > 1 and g["y_peak_380"] < 0.15 and g["nu_peak_380"] > 0.6)
+            bands = g["wall_bands_60"] - 1 > 2 * (g["wall_bands_60_se"] if math.isfinite(g["wall_bands_60_se"]) else 0.05)
+            g["paper_sequence"] = bool(bands and g["y_peak_380"] < 0.15 and g["nu_peak_380"] > 0.6)
             out["settings"].append({"factor": factor, "case": case, "overrides": json.loads(key), **g})
             out["wall_s_total"] += g["wall_s"]
             out["runs_total"] += len(runs)
