@@ -219,8 +219,10 @@ def figures(res: dict) -> None:
     factors = sorted({s["factor"] for s in res["settings"]})
     for case in CASES:
         b = res["baseline"][case]
-        fig, axes = plt.subplots(2, 3, figsize=(13, 7), sharey=True, constrained_layout=True)
-        for ax, factor in zip(axes.flat, factors):
+        mine = [f for f in factors if any(s["case"] == case and s["factor"] == f for s in res["settings"])]
+        ncol = math.ceil(len(mine) / 2)
+        fig, axes = plt.subplots(2, ncol, figsize=(4.4 * ncol, 7), sharey=True, squeeze=False, constrained_layout=True)
+        for ax, factor in zip(axes.flat, mine):
             ax.plot(b["t"], b["nu_peak_mean"], "k-", lw=2, label=f"baseline ({b['n_seeds']} seeds)")
             for g in (s for s in res["settings"] if s["case"] == case and s["factor"] == factor):
                 ax.plot(g["t"], g["nu_peak_mean"], lw=1.3, label=f"{_label(g['overrides'])} ({g['n_seeds']})")
@@ -229,7 +231,7 @@ def figures(res: dict) -> None:
             ax.legend(fontsize=8)
         for ax in axes[:, 0]:
             ax.set_ylabel("peak area fraction ν (5σ mean)")
-        for ax in axes.flat[len(factors):]:
+        for ax in axes.flat[len(mine):]:
             ax.axis("off")
         fig.suptitle(f"Cluster growth, {case} case: seed-mean peak ν(t), one factor at a time")
         fig.savefig(HERE / f"growth_{case}.png", dpi=110)
