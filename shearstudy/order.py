@@ -24,7 +24,7 @@ DEFAULTS = {"smooth": 5.0, "band": 5.0, "factor": 1.5, "nu_target": 0.3}
 
 def smoothed(nu: np.ndarray, h: float, width: float) -> np.ndarray:
     """Running mean of ν over ``width`` (σ) on slabs of width ``h``; edges use the slabs available."""
-    k = max(1, int(round(width / h)))
+    k = min(max(1, int(round(width / h))), nu.size)  # np.convolve "same" returns the longer input
     kernel = np.ones(k)
     num = np.convolve(nu, kernel, mode="same")
     den = np.convolve(np.ones_like(nu), kernel, mode="same")

@@ -933,18 +933,37 @@ def fit_steady(profiles_or_path, e, window=-1, with_lambda=True, cooling=1.0) ->
     # the uncertainties of ε and of the measured ν̄ move the ν profile, hence p and τ: add them in quadrature
     nu_sig = _mean_error(prof, i)
     shift = min(ln_eps_err, 3.0)  # ε barely constrained by ν(y): propagate at most a factor e³ either way
-    shifted = [(stresses(ln_eps + shift), stresses(ln_eps - shift))]
-    if nu_sig > 0:
-        shifted.append((stresses(ln_eps, nubar + nu_sig), stresses(ln_eps, nubar - nu_sig)))
+    shifted = []
+    for args_hi, args_lo in [((ln_eps + shift,), (ln_eps - shift,))] + \
+            ([((ln_eps, nubar + nu_sig), (ln_eps, nubar - nu_sig))] if nu_sig > 0 else []):
+        try:
+            shifted.append((stresses(*args_hi), stresses(*args_lo)))
+        except NoSteadyProfile:  # a shifted ν profile does not exist: that part of the error is not propagated
+            continue
     p_err, tau_err = best["p_sig"], best["tau_sig"]
     for hi, lo in shifted:
         p_err = math.hypot(p_err, 0.5 * (hi["p"] - lo["p"]))
         tau_err = math.hypot(tau_err, 0.5 * (hi["tau"] - lo["tau"]))
     eps = math.exp(ln_eps)
-    state = solve_steady(e, best["tau"], best["p"], nubar, height, with_lambda, "auto", cooling)
+    state = _scaled_state(unit_state(eps), best["p"], best["tau"])
     return SteadyFit(e=e, eps=eps, eps_err=eps * ln_eps_err, p=best["p"], p_err=p_err, tau=best["tau"],
                      tau_err=tau_err, chi2={"nu": chi2_min / dof, "theta": best["chi2_theta"], "ux": best["chi2_ux"]},
                      window=i, t_end=float(prof.t_end[i]), nubar=nubar, height=height, state=state)
+
+
+def _scaled_state(unit: "SteadyState", p: float, tau: float) -> "SteadyState":
+    """The fitted profiles: the unit state (p = 1, τ = −√ε) with θ × p and u_x × (τ/√p)/(−√ε).
+
+    This is what the paper's fit draws: ν(y) from the fitted ε, θ = p/α(ν), u_x = (τ/√p)(−2∫α^½/η)
+    (Eqs. 53–54).  The fitted p and τ need not satisfy (τ/p)² = ε, so this is not in general a
+    solution of the steady equations with those stresses; the heat flux and loss are left NaN.
+    """
+    from dataclasses import replace
+
+    a = tau / math.sqrt(p) / (-math.sqrt(unit.eps))
+    return replace(unit, theta=unit.theta * p, ux=unit.ux * a, p=p, tau=tau, theta0=unit.theta0 * p,
+                   theta_wall=unit.theta_wall * p, ux_wall=unit.ux_wall * a, q_wall=float("nan"),
+                   dissipation=float("nan"), method="fit", running=None)
 
 
 def _mean_error(prof, i) -> float:

@@ -49,7 +49,7 @@ def test_contact_mapping_through_effective_mass():
 def test_wall_rows_sit_at_the_crests(tmp_path, spacing, d_w):
     """Wall-disk centres at ±(Δ/2 + d_w/2), n_wall per wall with spacing L/n_wall (checked in LAMMPS),
     and the mobile disks placed at least σ apart whatever the wall lattice: the overlap distance of
-    create_atoms is in lattice units unless told otherwise (spacing 0.5 gave 0.71σ, 1.9 gave 1.38σ)."""
+    create_atoms is in lattice units (x unit: the wall spacing) unless told otherwise: 0.5σ or 1.9σ before."""
     import numpy as np
 
     from shearstudy.engine import new_lammps

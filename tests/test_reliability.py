@@ -114,10 +114,10 @@ def test_eq8_walls_stay_near_their_speed_and_are_dragged_back(tmp_path):
 
 
 def test_placement_that_cannot_fit_the_disks_says_so(tmp_path):
-    """A valid ν̄ in a channel only three disks high: centres must stay half a disk inside the crests,
-    so placement would need ν = 0.6 in the middle and fails; the run stops before it starts, naming
-    the fields."""
-    s = _quick(**{"box.height": 3.0, "box.nubar": 0.4, "particles.n": 60, "measure.bin": 1.0})
+    """A valid ν̄ in a channel only two disks high: centres must stay half a disk inside the crests,
+    so all 60 would have to sit in one row of centres σ apart with ν = 0.8 there, which random placement
+    cannot reach; the run stops before it starts, naming the fields."""
+    s = _quick(**{"box.height": 2.0, "box.nubar": 0.4, "particles.n": 60, "measure.bin": 1.0})
     with pytest.raises(RunAborted, match=r"random placement fitted only \d+ of particles.n = 60 disks at box.nubar = 0.4"):
         run_scene(s, tmp_path / "dense", progress=False)
 

@@ -204,7 +204,13 @@ def test_fit_recovers_synthetic_profiles_within_errors(case, tmp_path):
     if truth.eps > 1e-3:  # where ν(y) depends on ε strongly, ε is determined to a few per cent;
         assert fit.eps_err < 0.1 * truth.eps  # in the paper's cluster regime ν(y) barely depends on ε
     assert all(0.5 < c < 1.5 for c in fit.chi2.values())  # the stated errors are the real noise
-    assert fit.state.p == fit.p and fit.window == 0
+    assert fit.state.p == fit.p and fit.state.tau == fit.tau and fit.window == 0
+    # the fit's curves are the fitted ε's ν(y) with θ × p and u_x × τ/√p: they match the truth's slabs
+    edges = np.linspace(-HEIGHT / 2, HEIGHT / 2, 181)
+    got, want = fit.state.slab_averages(edges), truth.slab_averages(edges)
+    for name in ("nu", "theta", "ux"):
+        scale = np.max(np.abs(want[name]))
+        assert np.max(np.abs(got[name] - want[name])) < 0.05 * scale, name
 
 
 def test_jj_boundary_value_problem_is_self_consistent(jj_state):

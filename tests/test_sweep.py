@@ -101,6 +101,9 @@ def test_smoothing_preserves_a_constant_and_averages_a_spike():
     spike = np.zeros(11)
     spike[5] = 1.0
     assert smoothed(spike, 1.0, 5.0)[5] == pytest.approx(0.2)
+    # a channel narrower than the smoothing width: one value per slab, the middle one the channel mean
+    narrow = smoothed(np.array([0.1, 0.4, 0.1]), 1.0, 5.0)
+    assert narrow.shape == (3,) and narrow[1] == pytest.approx(0.2) and np.allclose(narrow[[0, 2]], 0.25)
 
 
 def test_zipped_keys_vary_together_as_one_axis():

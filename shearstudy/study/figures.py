@@ -247,7 +247,7 @@ def fig_steady(res: Results, case: str, number: str):
         if th.get("error"):
             lines.append(f"{kind}: no solution ({th['error'][:70]})")
         elif th.get("agreement"):
-            s = th.get("summary", {})
+            s = th.get("summary") or {}
             lines.append(f"{kind}: p = {s.get('p', float('nan')):.3g}, τ = {s.get('tau', float('nan')):.3g}; "
                          f"{_agree_text(th['agreement'])}")
     st = c["stress"]
@@ -297,8 +297,8 @@ def fig_stress_balance(res: Results):
         st, en = d["stress"], d["energy"]
         x = j * 5
         vals = [(st["tau_top"], st["tau_top_err"], "τ top"), (st["tau_bot"], st["tau_bot_err"], "τ bottom"),
-                (d["theory"]["fit"].get("fit", {}).get("tau"), d["theory"]["fit"].get("fit", {}).get("tau_err"), "τ fit"),
-                (d["theory"]["jj"].get("summary", {}).get("tau"), 0.0, "τ JJ")]
+                ((d["theory"]["fit"].get("fit") or {}).get("tau"), (d["theory"]["fit"].get("fit") or {}).get("tau_err"), "τ fit"),
+                ((d["theory"]["jj"].get("summary") or {}).get("tau"), 0.0, "τ JJ")]
         for k, (v, e, lab) in enumerate(vals):
             if v is not None:
                 axes[0].bar(x + k, abs(v), yerr=e or 0.0, color=COLORS[k], label=lab if j == 0 else None)
