@@ -30,7 +30,7 @@ wall-dense state, G(ν₀) > 0) are both handled.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.polynomial import legendre as _leg
@@ -933,13 +933,15 @@ def fit_steady(profiles_or_path, e, window=-1, with_lambda=True, cooling=1.0) ->
     # the uncertainties of ε and of the measured ν̄ move the ν profile, hence p and τ: add them in quadrature
     nu_sig = _mean_error(prof, i)
     shift = min(ln_eps_err, 3.0)  # ε barely constrained by ν(y): propagate at most a factor e³ either way
+    moves = [((ln_eps + shift,), (ln_eps - shift,))]
+    if nu_sig > 0:
+        moves.append(((ln_eps, nubar + nu_sig), (ln_eps, nubar - nu_sig)))
     shifted = []
-    for args_hi, args_lo in [((ln_eps + shift,), (ln_eps - shift,))] + \
-            ([((ln_eps, nubar + nu_sig), (ln_eps, nubar - nu_sig))] if nu_sig > 0 else []):
+    for hi, lo in moves:
         try:
-            shifted.append((stresses(*args_hi), stresses(*args_lo)))
+            shifted.append((stresses(*hi), stresses(*lo)))
         except NoSteadyProfile:  # a shifted ν profile does not exist: that part of the error is not propagated
-            continue
+            pass
     p_err, tau_err = best["p_sig"], best["tau_sig"]
     for hi, lo in shifted:
         p_err = math.hypot(p_err, 0.5 * (hi["p"] - lo["p"]))
@@ -958,8 +960,6 @@ def _scaled_state(unit: "SteadyState", p: float, tau: float) -> "SteadyState":
     (Eqs. 53–54).  The fitted p and τ need not satisfy (τ/p)² = ε, so this is not in general a
     solution of the steady equations with those stresses; the heat flux and loss are left NaN.
     """
-    from dataclasses import replace
-
     a = tau / math.sqrt(p) / (-math.sqrt(unit.eps))
     return replace(unit, theta=unit.theta * p, ux=unit.ux * a, p=p, tau=tau, theta0=unit.theta0 * p,
                    theta_wall=unit.theta_wall * p, ux_wall=unit.ux_wall * a, q_wall=float("nan"),
