@@ -173,14 +173,13 @@ def run_sweep(base: Scene, vary: dict[str, list], seeds: int, out: str | Path, j
     return run_points([(p, Path(out)) for p in pts], jobs, progress, desc=f"sweep {base.name}", command=command)
 
 
-def _sem(values: list[float]) -> float:
+def mean_sem(values) -> tuple[float, float]:
+    """Mean and standard error over seeds of the finite values (None and NaN skipped);
+    NaN for the mean of none, and for the error of fewer than two."""
     v = np.array([x for x in values if x is not None and math.isfinite(x)], float)
-    return float(np.std(v, ddof=1) / np.sqrt(v.size)) if v.size >= 2 else float("nan")
-
-
-def _mean(values: list[float]) -> float:
-    v = np.array([x for x in values if x is not None and math.isfinite(x)], float)
-    return float(v.mean()) if v.size else float("nan")
+    mean = float(v.mean()) if v.size else float("nan")
+    sem = float(np.std(v, ddof=1) / np.sqrt(v.size)) if v.size >= 2 else float("nan")
+    return mean, sem
 
 
 def summarize(out: str | Path) -> dict:
@@ -210,8 +209,7 @@ def summarize(out: str | Path) -> dict:
         g["n_seeds"] = len(done)
         for k in ORDER_KEYS + ["wall_s"]:
             vals = [m[k] for m in done]
-            g[k] = _mean(vals)
-            g[k + "_sem"] = _sem(vals)
+            g[k], g[k + "_sem"] = mean_sem(vals)
         g["n_reached"] = sum(1 for m in done if m["t_reach"] is not None and math.isfinite(m["t_reach"]))
         table.append(g)
     return {"params": params, "points": rows, "groups": table}

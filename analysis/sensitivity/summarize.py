@@ -33,6 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
+from shearstudy.sweep import mean_sem
+
 ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
 BASELINE = ROOT / "analysis" / "dem" / "runs"
@@ -72,17 +74,10 @@ def run_metrics(folder: Path, t_end: float, height: float) -> dict:
             "t": t.tolist(), "nu_peak": peak.tolist()}
 
 
-def _stats(values: list[float]) -> tuple[float, float]:
-    v = np.array([x for x in values if math.isfinite(x)])
-    if v.size == 0:
-        return math.nan, math.nan
-    return float(v.mean()), float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else math.nan
-
-
 def group(runs: list[dict]) -> dict:
     g = {"n_seeds": len(runs), "n_grown": sum(math.isfinite(r["t_grow"]) for r in runs)}
     for m in METRICS:
-        g[m], g[m + "_se"] = _stats([r[m] for r in runs])
+        g[m], g[m + "_se"] = mean_sem([r[m] for r in runs])
     g["wall_s"] = float(sum(r.get("wall_s", 0.0) for r in runs))
     t = runs[0]["t"]
     g["t"], g["nu_peak_mean"] = t, np.mean([r["nu_peak"][:len(t)] for r in runs], axis=0).tolist()
@@ -134,11 +129,8 @@ def _late(folder: Path, t_end: float) -> tuple[float, float]:
 def collect() -> dict:
     """Every setting of every factor and case, with its per-run metrics, grouped, against the baseline."""
     out = {"baseline": {}, "settings": [], "wall_s_total": 0.0, "runs_total": 0}
-    t_end = None
     sweeps = sorted((HERE / "points").glob("*/sweep.json"))
-    for sw in sweeps:
-        t_end = json.loads(sw.read_text())["base"]["time"]["t_end"]
-        break
+    t_end = json.loads(sweeps[0].read_text())["base"]["time"]["t_end"]
     for case in CASES:
         folders = sorted(BASELINE.glob(f"{case}-seed*"))
         height = json.loads((folders[0] / "summary.json").read_text())["height"]
@@ -151,10 +143,10 @@ def collect() -> dict:
         settings: dict[str, list] = {}
         for sp_path in sorted(sw.parent.glob("*/statepoint.json")):
             folder = sp_path.parent
-            summary = folder / "summary.json"
-            if not summary.exists() or json.loads(summary.read_text()).get("status") != "finished":
+            s = json.loads((folder / "summary.json").read_text()) if (folder / "summary.json").exists() else {}
+            if s.get("status") != "finished":
                 continue
-            sp, s = json.loads(sp_path.read_text()), json.loads(summary.read_text())
+            sp = json.loads(sp_path.read_text())
             r = run_metrics(folder, t_end, s["height"])
             r["wall_s"] = s["wall_s"]
             r["folder"] = folder
