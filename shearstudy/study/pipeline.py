@@ -539,6 +539,9 @@ def _provenance(cfg: Config, runs: Path) -> dict:
     return info
 
 
+STARTED = "study-started.json"  # written first, so a study killed before its results can be re-run into its folder
+
+
 def _prepare_out(out: Path) -> bool:
     """Refuse to mix a study into a folder of another kind; return whether the folder was created here."""
     if out.exists() and not out.is_dir():
@@ -546,7 +549,7 @@ def _prepare_out(out: Path) -> bool:
     if out.exists():
         if RunFolder(out).is_run:
             raise ShearstudyError(f"--out {out} is a run folder; give a new or a study folder")
-        if any(out.iterdir()) and not (out / "results.json").exists() and not (out / "runs").exists():
+        if any(out.iterdir()) and not any((out / name).exists() for name in ("results.json", "runs", STARTED)):
             raise ShearstudyError(f"--out {out} is not empty and holds no study; give a new or a study folder")
         return False
     return True
@@ -593,6 +596,8 @@ def _run_study(cfg, out, runs, dem_runs, sensitivity, log, progress, t_start, fi
     runs = Path(runs) if runs is not None else out / "runs"
     for sub in ("profiles", "series", "snapshots", "dissipation", "figures"):
         (out / sub).mkdir(parents=True, exist_ok=True)
+    (out / STARTED).write_text(json.dumps({"command_line": " ".join(sys.argv), "runs": str(runs),
+                                           "started": time.strftime("%Y-%m-%dT%H:%M:%S")}) + "\n")
     timings = {"cores": cfg.jobs}
     results = {"quick": cfg.quick, "runs": str(runs), "config": _clean(asdict(cfg)), "paper": paper.as_dict(),
                "cases": {}}
@@ -649,4 +654,5 @@ def _run_study(cfg, out, runs, dem_runs, sensitivity, log, progress, t_start, fi
     results["timings"] = timings
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     (out / "table.md").write_text(figures.results_table(figures.Results.load(out)) + "\n")
+    (out / STARTED).unlink(missing_ok=True)  # results.json now marks the folder as a study
     return results

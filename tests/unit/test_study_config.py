@@ -56,3 +56,18 @@ def test_the_literal_plan_keeps_four_seeds_of_the_literal_scenes():
     seeds = [f.name for _, f in plan if "-seed" in f.name]
     assert len(seeds) == 8
     assert all(s.time.dt == paper.DT for s, f in plan)
+
+
+def test_a_study_killed_before_its_results_can_be_run_again_into_its_folder(tmp_path):
+    """A study writes its start marker before anything else, so a SIGKILLed one leaves a folder it accepts."""
+    from shearstudy.errors import ShearstudyError
+
+    killed = tmp_path / "killed"
+    for sub in ("profiles", "figures"):
+        (killed / sub).mkdir(parents=True)
+    (killed / pipeline.STARTED).write_text("{}\n")
+    assert pipeline._prepare_out(killed) is False  # accepted, and not removed on a later failure
+    stranger = tmp_path / "stranger"
+    (stranger / "profiles").mkdir(parents=True)
+    with pytest.raises(ShearstudyError, match="holds no study"):
+        pipeline._prepare_out(stranger)
