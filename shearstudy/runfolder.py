@@ -57,6 +57,8 @@ SNAPSHOTS = "snapshots.npz"
 DISSIPATION_SERIES = "dissipation.csv"
 DISSIPATION_PROFILES = "dissipation.npz"
 STRESS_PROFILES = "stress.npz"
+STRESS_BAND_PROFILES = "stress-band.npz"
+DISSIPATION_BAND_PROFILES = "dissipation-band.npz"
 BAND_PROFILES = "band.npz"
 BAND_LINE = "band_line.npz"
 SUMMARY = "summary.json"
@@ -67,7 +69,7 @@ _RESTART = re.compile(r"^restart\.(\d+)$")
 
 #: files a run writes while sampling: a fresh run clears any it finds, resume keeps them
 SAMPLED = (SUMMARY, PROFILES, SERIES, LOG, DUMP, ORDER, SNAPSHOTS, DISSIPATION_SERIES, DISSIPATION_PROFILES,
-           STRESS_PROFILES, BAND_PROFILES, BAND_LINE)
+           STRESS_PROFILES, BAND_PROFILES, BAND_LINE, STRESS_BAND_PROFILES, DISSIPATION_BAND_PROFILES)
 
 STATUSES = ("finished", "stopped", "interrupted", "running", "new")
 

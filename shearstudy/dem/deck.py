@@ -264,14 +264,11 @@ def _fixes(s: Scene, dump_path: str, append_dump: bool = False,
                  "variable        multibody atom c_ncontact>1",
                  "compute         contacts mobile reduce sum v_incontact v_multibody c_ncontact"]
     if s.measure.dissipation:
-        tangential = " p1 p2 p8 p9" if s.contact.tangential else " dx"  # (two columns: a local array)
-        rows += ["",
-                 "# the pairs in contact (measure.dissipation): distance" + (", the tangential force (p1 p2) and "
-                 "sliding velocity (p8 p9) of gran/hooke/history" if s.contact.tangential else "") + ", and their atom IDs",
-                 f"compute         dispair all pair/local dist{tangential} cutoff radius",
-                 "compute         disids all property/local patom1 patom2 cutoff radius"]
+        rows += [""] + dissipation_lines(s)
     if s.measure.stress:
         rows += [""] + _stress_lines(s)
+        if s.measure.band:
+            rows += [""] + _stress_band_lines(s)
     if s.measure.dump_every:
         rows += ["",
                  f"dump            frames mobile custom {s.measure.dump_every} {dump_path} id type x y z vx vy vz",
@@ -342,6 +339,67 @@ def _stress_lines(s: Scene) -> list[str]:
     ]
     # one vector-style variable per column, so the sampler reads each column in one call
     rows += [f"variable        stcol{name} vector f_stress[{k + 3}]" for k, name in enumerate(STRESS_COLUMNS)]
+    return rows
+
+
+def dissipation_lines(s: Scene) -> list[str]:
+    """The pairs in contact, read by the dissipation measurement at every sample (measure.dissipation)."""
+    tangential = " p1 p2 p8 p9" if s.contact.tangential else " dx"  # (two columns: a local array)
+    return ["# the pairs in contact (measure.dissipation): distance" + (", the tangential force (p1 p2) and "
+            "sliding velocity (p8 p9) of gran/hooke/history" if s.contact.tangential else "") + ", and their atom IDs",
+            f"compute         dispair all pair/local dist{tangential} cutoff radius",
+            "compute         disids all property/local patom1 patom2 cutoff radius"]
+
+
+def band_stress_bins(s: Scene) -> dict:
+    """ỹ bins of the band-frame stress (units σ): ``measure.bin`` wide, edges at whole multiples of it (the band
+    profiles' lattice), wide enough that every atom's ỹ = (y − y_c)/√(1 + y_c′²), wall disks included, falls
+    inside for any centreline in the channel: |ỹ| ≤ y_hi − y_lo."""
+    h = s.measure.bin
+    ylo, yhi = y_bounds(s)
+    n = int(math.ceil((yhi - ylo) / h - 1e-9))
+    return {"y0": -n * h, "y1": n * h, "h": h, "bins": 2 * n}
+
+
+def band_modes(s: Scene) -> int:
+    """Fourier modes of the band centreline the sampler fits and the deck's frame variables carry."""
+    from shearstudy.dem.band import resolvable_modes
+
+    return resolvable_modes(s.length)
+
+
+def _stress_band_lines(s: Scene) -> list[str]:
+    """The stress sums of :func:`_stress_lines` again, binned by the distance ỹ from the band centreline.
+
+    The sampler sets the internal variables ``sbc0`` (mean height ȳ) and ``sbcaM``, ``sbcbM`` (real and imaginary
+    part of mode M: y_c = ȳ + Σ a_M cos k_M x − b_M sin k_M x) at every sample, so each interval between samples
+    is binned in the centreline found at its start (docs/physics.md §8)."""
+    g = band_stress_bins(s)
+    M, E, S = band_modes(s), stress_every(s), s.measure.sample_every
+    k = [repr(2 * math.pi * m / s.length) for m in range(1, M + 1)]
+    yc = "v_sbc0" + "".join(f"+v_sbca{m}*cos({k[m - 1]}*x)-v_sbcb{m}*sin({k[m - 1]}*x)" for m in range(1, M + 1))
+    dy = "".join(f"-{k[m - 1]}*(v_sbca{m}*sin({k[m - 1]}*x)+v_sbcb{m}*cos({k[m - 1]}*x))" for m in range(1, M + 1))
+    rows = [
+        "# the same sums in the band's frame (measure.stress with measure.band): binned by the distance from the",
+        f"# band centreline y_c(x) (its mean and {M} Fourier modes, set by shearstudy at every sample), "
+        f"bins of {_f(g['h'])} sigma",
+        "variable        sbc0 internal 0.0",
+    ]
+    rows += [f"variable        sbc{ab}{m} internal 0.0" for m in range(1, M + 1) for ab in "ab"]
+    rows += [
+        f"variable        sbyc atom {yc}",
+        f"variable        sbdy atom 0.0{dy}",
+        "variable        sbyt atom (y-v_sbyc)/sqrt(1.0+v_sbdy*v_sbdy)",
+        f"variable        sbraw atom floor((v_sbyt-({_f(g['y0'])}))/{_f(g['h'])})+1",
+        f"variable        sbbin atom ternary(v_sbraw<1,1,ternary(v_sbraw>{g['bins']},{g['bins']},v_sbraw))",
+        f"compute         sbchunk all chunk/atom v_sbbin nchunk once limit {g['bins']} exact compress no",
+        "variable        sbfxy atom fx*v_sbyt",
+        "variable        sbfyy atom fy*v_sbyt",
+        f"fix             stressband all ave/chunk {E} {S // E} {S} sbchunk fx fy v_sbfxy v_sbfyy "
+        "c_stsa[1] c_stsa[2] c_stsa[4] v_stqc norm none",
+    ]
+    # chunks of an atom-style variable carry no coordinate column: the count is column 1, the sums follow
+    rows += [f"variable        sbcol{name} vector f_stressband[{j + 2}]" for j, name in enumerate(STRESS_COLUMNS)]
     return rows
 
 

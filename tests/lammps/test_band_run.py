@@ -37,3 +37,71 @@ def test_centreline_of_a_tilted_band_in_a_short_box():
     cl = band_mod.centreline(np.r_[x, gas_x], np.r_[y, gas_y], L, H, modes=band_mod.resolvable_modes(L))
     assert cl.has_band
     assert cl.mean == pytest.approx(3.0, abs=0.5) and cl.amplitude == pytest.approx(2.0, abs=0.6)
+
+
+def test_a_run_with_every_local_measurement_in_the_band_frame_finishes(tmp_path):
+    """Stress, dissipation and band on together: the deck's band-frame lines run in LAMMPS, and a gas with no
+    band yet (this short run) writes no band-frame window rather than windows of a frame that does not exist."""
+    from shearstudy.runfolder import DISSIPATION_BAND_PROFILES, STRESS_BAND_PROFILES, STRESS_PROFILES
+
+    s = scene_mod.shipped("quick").with_values({"box.nubar": 0.35, "time.t_end": 4.0, "measure.window": 2.0,
+                                                "measure.band": True, "measure.stress": True,
+                                                "measure.dissipation": True})
+    run_scene(s, tmp_path / "run", progress=False)
+    rf = RunFolder(tmp_path / "run")
+    assert rf.summary()["status"] == "finished"
+    line = np.load(tmp_path / "run" / "band_line.npz", allow_pickle=False)
+    assert not np.any(line["has_band"] > 0)
+    assert rf.file(STRESS_PROFILES).exists()
+    assert not rf.file(STRESS_BAND_PROFILES).exists() and not rf.file(DISSIPATION_BAND_PROFILES).exists()
+
+
+def test_band_frame_dissipation_bins_each_pair_at_its_midpoints_distance_from_the_centreline(tmp_path):
+    """Colliding disks in real LAMMPS through the Dissipation measurement, with a tilted centreline: the
+    band-frame slabs hold the same pairs' power as the x-averaged ones (their sums agree), each pair in the
+    slab of its midpoint's ỹ computed by hand."""
+    from shearstudy.dem import deck
+    from shearstudy.dem.measurements import Frame, RunContext
+    from shearstudy.dem.measurements.dissipation import Dissipation
+    from shearstudy.dem.measurements.windows import load
+    from shearstudy.dem.sampling import gather
+    from shearstudy.runfolder import DISSIPATION_BAND_PROFILES
+    from small_systems import disks
+
+    s = scene_mod.shipped("quick").with_values({
+        "box.height": 10.0, "particles.n": 6, "box.nubar": 0.02, "measure.sample_every": 1, "measure.blocks": 2,
+        "measure.band": True, "measure.dissipation": True, "contact.tangential": False})
+    xy = [(2.0, -0.3), (2.5, 0.45), (9.0, 2.0), (9.9, 2.3), (15.0, -2.0), (15.4, -1.2)]
+    v = [(0.2, 0.3), (-0.2, -0.3), (0.4, 0.0), (-0.4, 0.1), (0.0, 0.5), (0.1, -0.5)]
+    cl = band_mod.Centreline.from_modes(0.4, [-1.5j, 0.3], s.length, s.box.height)
+    lc = deck.lammps_contact(s)
+    lmp = disks(s, xy, v, pair=f"pair_style gran/hooke {lc.Kn!r} 0 {lc.gamma_n!r} 0 0 0",
+                extra=deck.dissipation_lines(s))
+    m = Dissipation(RunContext(lmp=lmp, scene=s, folder=RunFolder(tmp_path), root=True))
+    try:
+        m.prepare(None)
+        lmp.command("run 1 post no")
+        x, vel = gather(lmp, "x", 1, 3), gather(lmp, "v", 1, 3)
+        frame = Frame(step=1, t=0.0, x=x, v=vel, omega=None, mobile=np.ones(len(xy), bool))
+        frame.derived["centreline"] = cl
+        m.sample(frame)
+        m.close_window(0.0, 1.0)
+        m.conclude()
+    finally:
+        lmp.close()
+    lab = np.load(tmp_path / "dissipation.npz", allow_pickle=False)
+    band = load(tmp_path / DISSIPATION_BAND_PROFILES)
+    assert band["meta"]["frame"] == "band"
+    assert np.sum(band["D"][0]) == pytest.approx(np.sum(lab["D"][0]), rel=1e-12)
+    assert np.sum(band["D"][0]) > 0
+    acc = band_mod.BandFrameAccumulator(s.box.height, s.length, bin=s.measure.bin)
+    expect = np.zeros(band["D"][0].size)
+    for i, j in ((0, 1), (2, 3), (4, 5)):
+        mid = 0.5 * (x[i, :2] + x[j, :2])
+        n = (x[i, :2] - x[j, :2]) / np.hypot(*(x[i, :2] - x[j, :2]))
+        vn = np.dot(vel[i, :2] - vel[j, :2], n)
+        power = 0.5 * lc.gamma_n * vn * vn / s.units.power  # m_eff = m/2
+        yt = acc.ytilde(mid[:1], mid[1:], cl)[0]
+        expect[np.searchsorted(band["y_edges"], yt, side="right") - 1] += power
+    assert np.allclose(band["D"][0], expect, rtol=1e-9, atol=1e-12 * expect.max())
+    assert np.sum(band["area"][0]) == pytest.approx(s.length * s.box.height, rel=1e-9)

@@ -13,62 +13,56 @@ import numpy as np
 import pytest
 
 from shearstudy import scene as scene_mod
-from shearstudy.dem import deck
 from shearstudy.dem.engine import new_lammps
 from shearstudy.dem.measurements import Frame, RunContext
-from shearstudy.dem.measurements.stress import Stress
+from shearstudy.dem.band import BandFrameAccumulator, Centreline
+from shearstudy.dem.measurements.stress import Stress, StressBand
 from shearstudy.dem.measurements.windows import load
 from shearstudy.dem.sampling import gather
 from shearstudy.runfolder import RunFolder
+from small_systems import KN, disks
 
-KN = 3000.0
 
-
-def _scene(height=6.0):
+def _scene(height=6.0, band=False):
     # sample_every = 1, so one step's forces are one sample; tangential forces off for pure Hooke
     return scene_mod.shipped("quick").with_values({
-        "box.height": height, "particles.n": 4, "box.nubar": 0.01, "time.t_end": 0.002, "measure.window": 0.002,
+        "measure.band": band, "box.height": height, "particles.n": 4, "box.nubar": 0.01, "time.t_end": 0.002, "measure.window": 0.002,
         "measure.sample_every": 1, "measure.blocks": 2, "measure.stress": True, "contact.eta_n": 0.0,
         "contact.eta_t": 0.0, "contact.tangential": False, "measure.contacts": False, "measure.wall_forces": False})
 
 
-def _system(s, xy, v=None, pair=None):
-    """Disks at ``xy`` (σ, y from −Δ/2..Δ/2) in the scene's box, no walls, with the deck's stress lines."""
-    ylo, yhi = deck.y_bounds(s)
-    L = s.length
-    rows = ["units lj", "dimension 2", "atom_style sphere", "atom_modify map array", "boundary p f p",
-            "comm_modify vel yes", f"region box block 0 {L!r} {ylo!r} {yhi!r} -0.5 0.5 units box", "create_box 2 box"]
-    rows += [f"create_atoms 1 single {x!r} {y!r} 0 units box" for x, y in xy]
-    rows += ["set type 1 diameter 1.0", "set type 1 mass 1.0",
-             pair or f"pair_style gran/hooke {KN} 0 0 0 0 0", "pair_coeff * *",
-             "neighbor 0.2 bin", "neigh_modify delay 0 every 1 check yes", "timestep 1e-12"]
-    if v is not None:
-        rows += [f"set atom {i + 1} vx {a!r} vy {b!r}" for i, (a, b) in enumerate(v)]
-    rows += ["fix integrate all nve", "fix 2d all enforce2d"] + deck._stress_lines(s)
-    lmp = new_lammps()
-    lmp.commands_string("\n".join(rows))
-    return lmp
-
-
-def _measure(s, lmp, tmp_path, steps=2):
-    """Run ``steps`` samples of one step each through the Stress measurement; return its one window."""
+def _measure(s, lmp, tmp_path, steps=2, centreline=None):
+    """Run ``steps`` samples of one step each through the Stress measurement (the band-frame one binned in
+    ``centreline``, handed to it as the frame's fitted centreline); return its one window."""
     ctx = RunContext(lmp=lmp, scene=s, folder=RunFolder(tmp_path), root=True)
-    m = Stress(ctx)
+    m = Stress(ctx) if centreline is None else StressBand(ctx)
     m.prepare(None)
     n = gather(lmp, "x", 1, 3).shape[0]
+    frame = None
+    if centreline is not None:  # the sample before the first interval: it sets the frame in LAMMPS
+        steps += 1
+        lmp.command("run 0 post no")
     first = True
     for k in range(steps):
-        lmp.command(f"run 1 pre {'yes' if first else 'no'} post no")
-        first = False
-        m.sample(Frame(step=k + 1, t=0.0, x=gather(lmp, "x", 1, 3), v=gather(lmp, "v", 1, 3), omega=None,
-                       mobile=np.ones(n, bool)))
+        if frame is not None or centreline is None:
+            lmp.command(f"run 1 pre {'yes' if first else 'no'} post no")
+            first = False
+        frame = Frame(step=k + 1, t=0.0, x=gather(lmp, "x", 1, 3), v=gather(lmp, "v", 1, 3), omega=None,
+                      mobile=np.ones(n, bool))
+        if centreline is not None:
+            frame.derived["centreline"] = centreline
+        m.sample(frame)
     m.close_window(0.0, 1.0)
-    return load(tmp_path / "stress.npz")
+    return load(tmp_path / m.path)
 
 
-def _hand_ik(xy, edges, L):
-    """Irving–Kirkwood slab stress of Hooke contacts, by hand: (P_xy with F_x r_y, P_yy, P_xx), force/length."""
+def _hand_ik(xy, edges, L, coord=None):
+    """Irving–Kirkwood slab stress of Hooke contacts, by hand: (P_xy with F_x r_y, P_yy, P_xx), force/length.
+
+    ``coord`` maps the disks to the coordinate the slabs are cut in (default y): each contact's force is
+    shared along its branch's extent in that coordinate."""
     xy = np.asarray(xy, float)
+    yq = xy[:, 1] if coord is None else coord(xy)
     out = np.zeros((3, edges.size - 1))
     half = np.zeros((3, edges.size - 1))  # the same r ⊗ F split half to each partner's slab
     for i in range(len(xy)):
@@ -78,14 +72,16 @@ def _hand_ik(xy, edges, L):
             if d >= 1.0:
                 continue
             F = KN * (1.0 - d) * r / d  # on i from j
-            w = np.array([F[0] * r[1], F[1] * r[1], F[0] * r[0]])
-            lo, hi = sorted((xy[i][1], xy[j][1]))
+            dq = yq[i] - yq[j]
+            w = np.array([F[0] * dq, F[1] * dq, F[0] * r[0]])
+            lo, hi = sorted((yq[i], yq[j]))
             for k in range(edges.size - 1):
                 a, b = max(lo, edges[k]), min(hi, edges[k + 1])
                 if b > a:
                     out[:, k] += w * (b - a) / (hi - lo)
-            for y in (xy[i][1], xy[j][1]):
-                half[:, np.searchsorted(edges, y, side="right") - 1] += 0.5 * w
+            for y in (yq[i], yq[j]):
+                half[:, np.searchsorted(edges, y, side="right") - 1] += 0.5 * np.array([F[0] * r[1], F[1] * r[1],
+                                                                                       F[0] * r[0]])
     h = np.diff(edges)
     return out / (L * h), half / (L * h)
 
@@ -97,7 +93,7 @@ def _hand_ik(xy, edges, L):
 ])
 def test_collisional_stress_is_the_irving_kirkwood_slab_form(xy, tmp_path):
     s = _scene()
-    lmp = _system(s, [(x, y) for x, y in xy])
+    lmp = disks(s, [(x, y) for x, y in xy])
     try:
         res = _measure(s, lmp, tmp_path)
     finally:
@@ -124,6 +120,80 @@ def test_collisional_stress_is_the_irving_kirkwood_slab_form(xy, tmp_path):
     assert np.nanmax(np.abs(res["Pxy_k"][0])) < 1e-15  # static disks (dt = 1e-12): no kinetic stress
 
 
+def _ytilde(cl):
+    """The band frame's coordinate by hand: the normal distance (y − y_c)/√(1 + y_c′²)."""
+    def coord(xy):
+        yc, dy = cl.evaluate_with_slope(xy[:, 0])
+        return (xy[:, 1] - yc) / np.sqrt(1.0 + dy**2)
+    return coord
+
+
+@pytest.mark.parametrize("modes", [[], [-0.8j], [0.5, 0.3 + 0.2j]], ids=["flat", "sine", "two-modes"])
+def test_band_frame_collisional_stress_is_the_slab_form_in_the_distance_from_the_centreline(modes, tmp_path):
+    """The deck's atom-variable frame against the slab form computed by hand in ỹ: each contact's force shared
+    along its branch's extent in ỹ (P_xy, P_yy), half of each r ⊗ F to each partner's ỹ slab (P_xx)."""
+    s = _scene(height=10.0, band=True)
+    xy = [(2.0, -0.3), (2.5, 0.45), (3.3, 0.2), (20.0, 0.9), (20.6, 1.6)]
+    cl = Centreline.from_modes(0.37, modes, s.length, s.box.height)
+    lmp = disks(s, xy)
+    try:
+        res = _measure(s, lmp, tmp_path, centreline=cl)
+    finally:
+        lmp.close()
+    edges = res["y_edges"]
+    assert np.allclose(np.diff(edges), s.measure.bin) and abs(edges[0] / s.measure.bin - round(edges[0])) < 1e-12
+    ik, half = _hand_ik(xy, edges, s.length, coord=_ytilde(cl))
+    unit = s.units.stress
+    got = np.isfinite(res["Pyy_c"][0])
+    assert got.sum() >= 4 and np.all(ik[1][~got] == 0.0)  # every loaded slab is inside the channel
+    assert np.allclose(res["Pxy_c"][0][got] * unit, ik[0][got], atol=1e-9 * KN)
+    assert np.allclose(res["Pyy_c"][0][got] * unit, ik[1][got], atol=1e-9 * KN)
+    assert np.allclose(res["Pxx_c"][0][got] * unit, half[2][got], atol=1e-9 * KN)
+    assert np.abs(ik[1]).max() > 1.0  # the contacts load the slabs tested
+
+
+def test_band_frame_slabs_that_leave_the_channel_are_not_reported(tmp_path):
+    """A curve ỹ = const that leaves −Δ/2 ≤ y ≤ Δ/2 somewhere would cut the wall disks: its slabs are NaN."""
+    s = _scene(height=10.0, band=True)
+    cl = Centreline.from_modes(1.0, [-0.8j], s.length, s.box.height)
+    lmp = disks(s, [(2.0, -0.3), (2.5, 0.45)])
+    try:
+        res = _measure(s, lmp, tmp_path, centreline=cl)
+    finally:
+        lmp.close()
+    mid = 0.5 * (res["y_edges"][:-1] + res["y_edges"][1:])
+    ok = np.isfinite(res["Pyy_c"][0])
+    half = s.box.height / 2
+    # the channel seen from the centreline: ỹ from about −Δ/2 − ȳ + A to Δ/2 − ȳ − A (A = 0.8, slopes small)
+    assert np.all(mid[ok] > -half - 1.0 + 0.8 - 1) and np.all(mid[ok] < half - 1.0 - 0.8 + 1)
+    assert ok.sum() == pytest.approx(s.box.height - 2 * 0.8, abs=2)
+
+
+def test_band_frame_kinetic_stress_of_free_disks_by_hand(tmp_path):
+    """Free disks in a tilted frame: P^k_ab = Σ m c_a c_b / (slab's accessible area), binned in ỹ."""
+    s = _scene(height=10.0, band=True)
+    xy = [(1.0, 0.3), (8.0, 0.5), (15.0, 0.6), (22.0, 0.4)]
+    v = [(0.3, -0.2), (-0.1, 0.4), (0.5, 0.1), (0.2, -0.3)]
+    cl = Centreline.from_modes(0.1, [-0.3j], s.length, s.box.height)
+    lmp = disks(s, xy, v)
+    try:
+        res = _measure(s, lmp, tmp_path, steps=2, centreline=cl)
+    finally:
+        lmp.close()
+    yt = _ytilde(cl)(np.array(xy))
+    edges = res["y_edges"]
+    k = np.searchsorted(edges, yt, side="right") - 1
+    acc = BandFrameAccumulator(s.box.height, s.length, bin=s.measure.bin, span=-edges[0])
+    area = acc.accessible_area(cl)
+    for slab in set(k):
+        c = np.array(v)[k == slab]
+        c = c - c.mean(axis=0)
+        assert res["Pyy_k"][0][slab] * s.units.stress == pytest.approx(np.sum(c[:, 1] ** 2) / area[slab], rel=1e-9)
+        assert res["Pxy_k"][0][slab] * s.units.stress == pytest.approx(np.sum(c[:, 0] * c[:, 1]) / area[slab],
+                                                                     rel=1e-9, abs=1e-15)
+        assert res["nu"][0][slab] == pytest.approx((k == slab).sum() * math.pi / 4 / area[slab], rel=1e-12)
+
+
 def test_half_split_differs_from_the_slab_form_where_a_branch_crosses_a_slab_edge(tmp_path):
     """Why P_xy, P_yy use the exact route: binned stress/atom puts half of a crossing contact in each slab."""
     xy = [(2.0, -0.3), (2.5, 0.45)]
@@ -138,7 +208,7 @@ def test_kinetic_stress_and_heat_flux_of_free_disks_by_hand(tmp_path):
     s = _scene()
     xy = [(1.0, 0.3), (4.0, 0.5), (7.0, 0.6), (10.0, 0.4)]
     v = [(0.3, -0.2), (-0.1, 0.4), (0.5, 0.1), (0.2, -0.3)]
-    lmp = _system(s, xy, v)
+    lmp = disks(s, xy, v)
     try:
         res = _measure(s, lmp, tmp_path, steps=2)
     finally:

@@ -19,7 +19,7 @@ paper's units (lengths σ, time 2σ/U, velocity U/2, temperature U²/8, stresses
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -37,6 +37,7 @@ class Frame:
     v: np.ndarray  # (n_atoms, 3)
     omega: np.ndarray | None  # (n_atoms, 3), None without rotation
     mobile: np.ndarray  # bool mask of the mobile disks
+    derived: dict = field(default_factory=dict)  # what one measurement derived for the others (the centreline)
 
     @property
     def mobile_xy(self) -> np.ndarray:
@@ -93,6 +94,8 @@ def measurements_for(ctx: RunContext) -> list[Measurement]:
         out.append(dissipation.Dissipation(ctx))
     if s.measure.stress:
         out.append(stress.Stress(ctx))
+        if s.measure.band:
+            out.append(stress.StressBand(ctx))
     if s.measure.band:
         from shearstudy.dem.measurements import band
 

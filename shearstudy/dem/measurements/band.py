@@ -46,6 +46,18 @@ def on_common_slabs(earlier: Profiles, later: Profiles) -> Profiles:
     return pad(earlier).concat(pad(later))
 
 
+def frame_centreline(frame: Frame, scene) -> band_mod.Centreline:
+    """The band centreline of ``frame``'s mobile disks, fitted once per frame and shared by every measurement
+    that works in the band frame (the profiles here, the band-frame stress and dissipation)."""
+    cl = frame.derived.get("centreline")
+    if cl is None:
+        m = frame.mobile
+        cl = band_mod.centreline(frame.x[m, 0], frame.x[m, 1], scene.length, scene.box.height,
+                                 diameter=scene.particles.diameter, modes=band_mod.resolvable_modes(scene.length))
+        frame.derived["centreline"] = cl
+    return cl
+
+
 class BandFrame(Measurement):
     def prepare(self, resume_step):
         s = self.scene
@@ -77,9 +89,7 @@ class BandFrame(Measurement):
             return {}
         m = frame.mobile
         x, y = frame.x[m, 0], frame.x[m, 1]
-        s = self.scene
-        cl = band_mod.centreline(x, y, s.length, s.box.height, diameter=s.particles.diameter,
-                                 modes=band_mod.resolvable_modes(s.length))
+        cl = frame_centreline(frame, self.scene)
         self.acc.add(frame.t, x, y, frame.v[m, 0], frame.v[m, 1], cl)
         self.line.append((frame.t, cl.mean, cl.amplitude, cl.wavelength, float(cl.has_band)))
         return {}

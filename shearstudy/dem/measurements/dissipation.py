@@ -16,7 +16,10 @@ Eqs. (3)–(4) as LAMMPS applies it:
 Summed over mobile–mobile pairs (bulk; also binned by the slab of the pair midpoint) and mobile–wall pairs,
 with the elastic energy ½K_n δ² stored in the normal springs.  Written to ``dissipation.csv``
 (:data:`COLUMNS`) and, per profile window, ``dissipation.npz`` (window means of the per-slab bulk power ``D``
-and, with friction, its tangential part ``D_t``).  Power is in units (mU²/2)/(2σ/U), the unit of dE/dt of
+and, with friction, its tangential part ``D_t``).  With ``measure.band`` the same per-slab powers are also
+binned by the distance ỹ of the pair midpoint from the band centreline of the sample, on the band profiles'
+ỹ slabs, in ``dissipation-band.npz`` with each slab's accessible ``area`` (σ², window mean); samples without
+a band are left out of it.  Power is in units (mU²/2)/(2σ/U), the unit of dE/dt of
 the ``E`` column.  Velocities are those at the end of the step and the power is sampled at sample
 instants: an unbiased estimate of its time average, not an integral.  The pair data are those of one
 process: the measurement needs ``--np 1``.
@@ -33,7 +36,7 @@ from shearstudy.dem.measurements import Frame, Measurement
 from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.dem.sampling import TimeSeries, gather
 from shearstudy.errors import RunAborted
-from shearstudy.runfolder import DISSIPATION_PROFILES, DISSIPATION_SERIES
+from shearstudy.runfolder import DISSIPATION_BAND_PROFILES, DISSIPATION_PROFILES, DISSIPATION_SERIES
 
 COLUMNS = ["step", "t", "D_pp", "D_pw", "E_el", "n_pp", "n_pw", "Dt_pp", "Dt_pw"]
 LMP_STYLE_LOCAL, LMP_TYPE_ARRAY = 2, 2
@@ -65,6 +68,21 @@ class Dissipation(Measurement):
         self.store = WindowStore(folder.file(DISSIPATION_PROFILES), meta, static={"y_edges": self.edges})
         self.store.resume(None if resume_step is None else resume_step * s.time.dt)
         self.frames: list[np.ndarray] = []
+        self.band = None
+        if s.measure.band:
+            from shearstudy.dem.band import BandFrameAccumulator
+
+            if resume_step is None:
+                folder.file(DISSIPATION_BAND_PROFILES).unlink(missing_ok=True)
+            self.band = BandFrameAccumulator(s.box.height, s.length, bin=s.measure.bin, diameter=s.particles.diameter)
+            band_meta = {**meta, "y": "ytilde: normal distance from the band centreline (sigma)", "frame": "band",
+                         "what": meta["what"].replace("pair midpoint", "pair midpoint's distance from the band "
+                                                      "centreline") + "; area: the slab's accessible area (sigma^2)"}
+            band_meta["units"] = {**meta["units"], "area": "sigma^2"}
+            self.band_store = WindowStore(folder.file(DISSIPATION_BAND_PROFILES), band_meta,
+                                          static={"y_edges": self.band.y_edges})
+            self.band_store.resume(None if resume_step is None else resume_step * s.time.dt)
+            self.band_frames: list[np.ndarray] = []
 
     # -- one sample ------------------------------------------------------------------------------------
     def _pairs(self) -> tuple[np.ndarray, ...]:
@@ -104,17 +122,27 @@ class Dissipation(Measurement):
                "Dt_pw": float(tang[~bulk].sum()) if self.tangential else float("nan")}
         self.series.write(row)
         self.frames.append(np.stack([per_slab_n + per_slab_t, per_slab_t]))
+        if self.band is not None:
+            from shearstudy.dem.measurements.band import frame_centreline
+
+            cl = frame_centreline(frame, s)
+            if cl.has_band:
+                xmid = x[i, 0][bulk] - 0.5 * d[bulk, 0]  # the midpoint on the periodic image LAMMPS used
+                yt = self.band.ytilde(np.mod(xmid, s.length), ymid, cl)
+                edges = self.band.y_edges
+                self.band_frames.append(np.stack([self._bin(yt, (power + tang)[bulk], edges),
+                                                  self._bin(yt, tang[bulk], edges), self.band.accessible_area(cl)]))
         return {}
 
-    def _bin(self, y, w) -> np.ndarray:
-        n = self.edges.size - 1
-        idx = np.clip(np.searchsorted(self.edges, y, side="right") - 1, 0, n - 1)
+    def _bin(self, y, w, edges=None) -> np.ndarray:
+        edges = self.edges if edges is None else edges
+        n = edges.size - 1
+        idx = np.clip(np.searchsorted(edges, y, side="right") - 1, 0, n - 1)
         return np.bincount(idx, weights=w, minlength=n)
 
-    def close_window(self, t0, t1):
-        if not self.ctx.root or not self.frames:
-            return
-        f = np.array(self.frames)  # (samples, 2, slabs)
+    def _window(self, frames: list) -> dict:
+        """Window means of the per-slab powers (and areas) over the samples, errors from the block scatter."""
+        f = np.array(frames)  # (samples, 2 or 3, slabs)
         blocks = [b.mean(axis=0) for b in np.array_split(f, min(self.scene.measure.blocks, len(f)))]
         err = (np.std(blocks, axis=0, ddof=1) / math.sqrt(len(blocks)) if len(blocks) > 1
                else np.full(f.shape[1:], np.nan))
@@ -122,8 +150,19 @@ class Dissipation(Measurement):
         arrays = {"D": mean[0], "D_err": err[0]}
         if self.tangential:
             arrays.update(D_t=mean[1], D_t_err=err[1])
-        self.store.append(t0, t1, arrays)
+        if f.shape[1] > 2:
+            arrays["area"] = mean[2]
+        return arrays
+
+    def close_window(self, t0, t1):
+        if not self.ctx.root or not self.frames:
+            return
+        self.store.append(t0, t1, self._window(self.frames))
         self.frames = []
+        if self.band is not None:
+            if self.band_frames:
+                self.band_store.append(t0, t1, self._window(self.band_frames))
+            self.band_frames = []
 
     def conclude(self) -> dict:
         if self.ctx.root:

@@ -35,10 +35,10 @@ import warnings
 
 import numpy as np
 
-from shearstudy.dem.deck import STRESS_COLUMNS, stress_bins
+from shearstudy.dem.deck import STRESS_COLUMNS, band_modes, band_stress_bins, stress_bins
 from shearstudy.dem.measurements import Frame, Measurement
 from shearstudy.dem.measurements.windows import WindowStore
-from shearstudy.runfolder import STRESS_PROFILES
+from shearstudy.runfolder import STRESS_BAND_PROFILES, STRESS_PROFILES
 
 COLL = STRESS_COLUMNS  # per-bin columns of the deck's fix ave/chunk stress
 #: raw kinetic moments per slab and frame
@@ -60,33 +60,47 @@ FIELDS = {
 
 
 class Stress(Measurement):
+    """Stress and heat flux per slab of the channel, x-averaged (``stress.npz``)."""
+
+    path = STRESS_PROFILES
+    prefix = "stcol"  # the deck's vector variables of the per-bin sums
+    frame_name = "x-averaged"
+
+    def geometry(self) -> tuple[dict, np.ndarray]:
+        """The deck's bins (σ) and the edges of the slabs written (the profile slabs)."""
+        s = self.scene
+        return stress_bins(s), np.linspace(-s.box.height / 2, s.box.height / 2, s.n_bins + 1)
+
     def prepare(self, resume_step):
         s = self.scene
-        self.geo = stress_bins(s)
-        self.edges = np.linspace(-s.box.height / 2, s.box.height / 2, s.n_bins + 1)
+        self.geo, self.edges = self.geometry()
         self.frames_kin: list[np.ndarray] = []
         self.frames_coll: list[np.ndarray] = []
+        self.frames_area: list[np.ndarray] = []
+        self.frames_inside: list[np.ndarray] = []
         if not self.ctx.root:
             return
         meta = {"units": {k: u for k, (u, _) in FIELDS.items()}, "meaning": {k: w for k, (_, w) in FIELDS.items()},
                 "L": s.length, "height": s.box.height, "y": "sigma", "t": "2 sigma/U",
-                "blocks": s.measure.blocks, "frame": "x-averaged"}
+                "blocks": s.measure.blocks, "frame": self.frame_name}
         if resume_step is None:
-            self.ctx.folder.file(STRESS_PROFILES).unlink(missing_ok=True)
-        self.store = WindowStore(self.ctx.folder.file(STRESS_PROFILES), meta, static={"y_edges": self.edges})
+            self.ctx.folder.file(self.path).unlink(missing_ok=True)
+        self.store = WindowStore(self.ctx.folder.file(self.path), meta, static={"y_edges": self.edges})
         self.store.resume(None if resume_step is None else resume_step * s.time.dt)
 
     def _collisional(self) -> np.ndarray:
         """The deck's per-bin averages since the last sample: (len(COLL), bins), LAMMPS units."""
         lmp, n = self.ctx.lmp, self.geo["bins"]
-        return np.array([np.ctypeslib.as_array(lmp.extract_variable(f"stcol{c}", None, 2), shape=(n,)) for c in COLL])
+        return np.array([np.ctypeslib.as_array(lmp.extract_variable(f"{self.prefix}{c}", None, 2), shape=(n,))
+                         for c in COLL])
 
-    def _kinetic(self, frame: Frame) -> np.ndarray:
+    def _kinetic(self, frame: Frame, coordinate: np.ndarray) -> np.ndarray:
+        """Raw kinetic moments of the mobile disks binned by ``coordinate`` (their y, or ỹ; σ)."""
         m = frame.mobile
-        y, vx, vy = frame.x[m, 1], frame.v[m, 0], frame.v[m, 1]
+        vx, vy = frame.v[m, 0], frame.v[m, 1]
         w = frame.omega[m, 2] if frame.omega is not None else np.zeros_like(vx)
         n = self.edges.size - 1
-        idx = np.clip(np.searchsorted(self.edges, y, side="right") - 1, 0, n - 1)
+        idx = np.clip(np.searchsorted(self.edges, coordinate, side="right") - 1, 0, n - 1)
         v2 = vx * vx + vy * vy
         weights = (None, vx, vy, vx * vx, vy * vy, vx * vy, v2 * vy, v2, w, w * w, w * vy, w * w * vy)
         return np.array([np.bincount(idx, weights=q, minlength=n) for q in weights])
@@ -95,22 +109,25 @@ class Stress(Measurement):
         coll = self._collisional()  # every rank may read the fix; only rank 0 keeps it
         if self.ctx.root:
             self.frames_coll.append(coll)
-            self.frames_kin.append(self._kinetic(frame))
+            self.frames_kin.append(self._kinetic(frame, frame.x[frame.mobile, 1]))
         return {}
 
-    def fields(self, kin: np.ndarray, coll: np.ndarray, n_frames: int) -> dict:
+    def fields(self, kin: np.ndarray, coll: np.ndarray, n_frames: int, area: np.ndarray | None = None) -> dict:
         """Slab fields (paper units) from kinetic moments summed over ``n_frames`` frames and collisional
-        step averages summed over the same samples."""
+        step averages summed over the same samples.
+
+        ``area`` is the slab area (σ²) summed over the frames, L h per frame by default; the collisional parts
+        are forces across the bin edges per unit x-length (L), slab-averaged (module docstring)."""
         s, g = self.scene, self.geo
         L, h, mass = s.length, g["h"], s.particles.mass
         inertia = mass * s.particles.diameter**2 / 8
-        area = L * h
+        slab_area = L * h
         K = dict(zip(KIN, kin))
         C = {k: v / n_frames for k, v in zip(COLL, coll)}
         with np.errstate(invalid="ignore", divide="ignore"):
             N = K["n"]
             ux, uy, om = K["vx"] / N, K["vy"] / N, K["w"] / N
-            norm = area * n_frames
+            norm = slab_area * n_frames if area is None else np.where(area > 0, area, np.nan)
             Pxy_k = mass * (K["vxy"] - N * ux * uy) / norm
             Pyy_k = mass * (K["vyy"] - N * uy * uy) / norm
             Pxx_k = mass * (K["vxx"] - N * ux * ux) / norm
@@ -122,43 +139,120 @@ class Stress(Measurement):
             # Σ (ω − Ω)² c_y
             wwcy = (K["wwvy"] - uy * K["ww"] - 2 * om * (K["wvy"] - uy * K["w"]) + om * om * (K["vy"] - N * uy))
             qy_rot = 0.5 * inertia * wwcy / norm
-        p = g["pad"]
-        inner = slice(p, p + g["n"])
+        p = g.get("pad", 0)
+        inner = slice(p, p + self.edges.size - 1)
         below = {a: np.concatenate([[0.0], np.cumsum(C["f" + a])]) for a in ("x", "y")}  # Σ f over bins below edge
         plane = {a: -below[a] / L for a in ("x", "y")}  # method of planes at every bin edge
         top = g["y0"] + h * np.arange(1, g["bins"] + 1)  # upper edge of every bin
         # Σ_{i∈k} f_i (Y_{k+1} − y_i) = Y_{k+1} Σ f − Σ f y
-        slab = {a: -(h * below[a][:-1] + top * C["f" + a] - C[f"f{a}y"]) / area for a in ("x", "y")}
+        slab = {a: -(h * below[a][:-1] + top * C["f" + a] - C[f"f{a}y"]) / slab_area for a in ("x", "y")}
         u = s.units
         out = {
             "nu": N * math.pi * s.particles.diameter**2 / 4 / norm,
             "Pxy_k": Pxy_k / u.stress, "Pyy_k": Pyy_k / u.stress, "Pxx_k": Pxx_k / u.stress,
             "Pxy_c": slab["x"][inner] / u.stress, "Pyy_c": slab["y"][inner] / u.stress,
-            "Pxx_c": -C["sxx"][inner] / area / u.stress,
+            "Pxx_c": -C["sxx"][inner] / slab_area / u.stress,
             "qy_k": qy_k / u.heat_flux, "qy_rot": qy_rot / u.heat_flux,
-            "qy_c": C["qc"][inner] / area / u.heat_flux,
-            "Pxy_plane": plane["x"][p:p + g["n"] + 1] / u.stress, "Pyy_plane": plane["y"][p:p + g["n"] + 1] / u.stress,
+            "qy_c": C["qc"][inner] / slab_area / u.heat_flux,
+            "Pxy_plane": plane["x"][p:p + self.edges.size] / u.stress,
+            "Pyy_plane": plane["y"][p:p + self.edges.size] / u.stress,
         }
         for a in ("xy", "yy", "xx"):
             out[f"P{a}"] = out[f"P{a}_k"] + out[f"P{a}_c"]
         out["qy"] = out["qy_k"] + out["qy_rot"] + out["qy_c"]
         return out
 
+    def _fields_of(self, kin, coll, area) -> dict:
+        return self.fields(kin.sum(axis=0), coll.sum(axis=0), len(kin), None if area is None else area.sum(axis=0))
+
     def close_window(self, t0, t1):
         if not self.ctx.root or not self.frames_kin:
             return
         kin, coll = np.array(self.frames_kin), np.array(self.frames_coll)
+        area = np.array(self.frames_area) if self.frames_area else None
         nb = min(self.scene.measure.blocks, len(kin))
-        parts = [(k.sum(axis=0), c.sum(axis=0), len(k))
-                 for k, c in zip(np.array_split(kin, nb), np.array_split(coll, nb))]
-        mean = self.fields(kin.sum(axis=0), coll.sum(axis=0), len(kin))
+        split = (lambda a: [None] * nb) if area is None else (lambda a: np.array_split(a, nb))
+        parts = list(zip(np.array_split(kin, nb), np.array_split(coll, nb), split(area)))
+        mean = self._fields_of(kin, coll, area)
         arrays = dict(mean)
         if nb >= 2:
-            blocks = [self.fields(*p) for p in parts]
+            blocks = [self._fields_of(*p) for p in parts]
             for k in mean:
                 b = np.array([x[k] for x in blocks])
                 with np.errstate(invalid="ignore"), warnings.catch_warnings():
                     warnings.simplefilter("ignore", RuntimeWarning)  # slabs empty in all but one block
                     arrays[k + "_err"] = np.nanstd(b, axis=0, ddof=1) / math.sqrt(nb)
+        if self.frames_inside:  # band frame: keep only slabs whose edges stayed inside the channel all window
+            edge = np.all(self.frames_inside, axis=0)
+            slab = edge[:-1] & edge[1:]
+            for k, a in arrays.items():
+                a = np.array(a, float)
+                a[~(edge if a.size == edge.size else slab)] = np.nan
+                arrays[k] = a
         self.store.append(t0, t1, arrays)
-        self.frames_kin, self.frames_coll = [], []
+        self.frames_kin, self.frames_coll, self.frames_area, self.frames_inside = [], [], [], []
+
+
+class StressBand(Stress):
+    """The same tensor and flux against the distance ỹ from the band centreline (``stress-band.npz``).
+
+    Each interval between two samples is binned, inside LAMMPS, in the centreline of the sample that opens it
+    (:func:`~shearstudy.dem.measurements.band.frame_centreline`, set through the deck's internal variables),
+    and its kinetic moments are those of the sample that closes it, binned in the same centreline.  The
+    collisional P_ay are forces across the curves ỹ = const per unit x-length (exact by the method of planes,
+    as in the x-averaged frame: the curves never cross); the kinetic parts and ν divide by the slab's
+    accessible area.  A slab whose edges left the channel (−Δ/2 ≤ y ≤ Δ/2) at any x in any sample of a window
+    is NaN in that window; an interval opened without a band (or the first after a resume) is skipped.
+    """
+
+    path = STRESS_BAND_PROFILES
+    prefix = "sbcol"
+    frame_name = "band"
+
+    def geometry(self):
+        g = band_stress_bins(self.scene)
+        return g, g["y0"] + g["h"] * np.arange(g["bins"] + 1)
+
+    def prepare(self, resume_step):
+        super().prepare(resume_step)
+        from shearstudy.dem import band as band_mod
+
+        s = self.scene
+        self.frame_acc = band_mod.BandFrameAccumulator(s.box.height, s.length, bin=self.geo["h"],
+                                                       span=self.geo["y1"], diameter=s.particles.diameter)
+        assert np.allclose(self.frame_acc.y_edges, self.edges)
+        self.modes = band_modes(s)
+        self.active = None  # the centreline the running interval is binned in
+
+    def _inside(self, cl) -> np.ndarray:
+        """Whether each ỹ edge's curve y = y_c + ỹ √(1 + y_c′²) stays inside the channel at every x."""
+        yc, dy = cl.evaluate_with_slope(self.frame_acc._xs)
+        y = yc[None, :] + self.edges[:, None] * np.sqrt(1.0 + dy**2)[None, :]
+        half = self.scene.box.height / 2
+        return np.all((y >= -half) & (y <= half), axis=1)
+
+    def _set_frame(self, cl) -> None:
+        """Hand the centreline to LAMMPS for the next interval (every rank; a flat one without a band)."""
+        lmp = self.ctx.lmp
+        coeffs = cl.coeffs if cl.has_band else np.zeros(1, complex)
+        lmp.set_internal_variable("sbc0", float(np.real(coeffs[0])))
+        for m in range(1, self.modes + 1):
+            c = coeffs[m] if m < coeffs.size else 0.0
+            lmp.set_internal_variable(f"sbca{m}", float(np.real(c)))
+            lmp.set_internal_variable(f"sbcb{m}", float(np.imag(c)))
+
+    def sample(self, frame: Frame) -> dict:
+        from shearstudy.dem.measurements.band import frame_centreline
+
+        coll = self._collisional()
+        cl = frame_centreline(frame, self.scene)  # every rank fits the same centreline from the same frame
+        if self.ctx.root and self.active is not None:
+            m = frame.mobile
+            x = np.mod(frame.x[m, 0], self.scene.length)
+            self.frames_coll.append(coll)
+            self.frames_kin.append(self._kinetic(frame, self.frame_acc.ytilde(x, frame.x[m, 1], self.active)))
+            self.frames_area.append(self.frame_acc.accessible_area(self.active))
+            self.frames_inside.append(self._inside(self.active))
+        self._set_frame(cl)
+        self.active = cl if cl.has_band else None
+        return {}
