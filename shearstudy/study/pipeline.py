@@ -38,7 +38,7 @@ import numpy as np
 
 from shearstudy import calibration, paper, scene as scene_mod
 from shearstudy.runfolder import RunFolder
-from shearstudy.errors import ShearstudyError
+from shearstudy.errors import RunInterrupted, ShearstudyError
 from shearstudy.profiles import Profiles
 from shearstudy.dem.run import resume_run, run_scene
 from shearstudy.study import agreement, compare, measurements as dem
@@ -196,12 +196,15 @@ def _run_one(scene, folder: Path, log) -> Path:
         log(f"  {folder.name}: stopped at its steady state, but {why}: continuing from its last checkpoint")
         resume_run(folder, progress=False, reopen=True)
         return folder
-    try:
-        if (folder / "scene.toml").exists() and any(folder.glob("restart.*")):
+    if (folder / "scene.toml").exists() and any(folder.glob("restart.*")):
+        try:
             resume_run(folder, progress=False)
-            return folder
-    except ShearstudyError as exc:
-        log(f"  resume of {folder} failed ({exc}); starting again")
+        except RunInterrupted:
+            raise  # interrupted while resuming: its samples stay, and the next study resumes it again
+        except ShearstudyError as exc:  # never throw away what a run sampled: say so and stop
+            raise ShearstudyError(f"resume of {folder} failed ({exc}); its samples are kept: resume it with "
+                                  f"shearstudy run --resume {folder}, or remove the folder to run it afresh") from exc
+        return folder
     run_scene(scene, folder, force=True, progress=False,
               command=[sys.executable, "-m", "shearstudy", "study", f"(run {folder.name})"])
     return folder

@@ -144,3 +144,32 @@ def test_oversubscription_warns(tmp_path, capsys, monkeypatch):
     assert "exceeds the 2 usable core(s)" in capsys.readouterr().err
     run_mod._check_resources(2, 1)
     assert capsys.readouterr().err == ""
+
+
+def test_a_study_interrupted_while_resuming_a_run_keeps_its_samples(tmp_path):
+    """The study resumes an unfinished run of its plan; a signal during that resume must leave every sample the
+    run had, ready to resume again, never a folder wiped for a fresh start."""
+    scene_path = _scene_file(tmp_path, t_end=200.0)
+    run_dir = tmp_path / "run"
+    first = subprocess.Popen([SHEARSTUDY, "run", str(scene_path), "--out", str(run_dir), "--no-progress"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _wait_for_samples(run_dir)
+    first.send_signal(signal.SIGINT)
+    first.communicate(timeout=30)
+    before = len(read_timeseries(run_dir)["step"])
+    script = ("import sys; from pathlib import Path; from shearstudy import scene; "
+              "from shearstudy.study.pipeline import _run_one; "
+              f"_run_one(scene.load({str(scene_path)!r}), Path({str(run_dir)!r}), print)")
+    again = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, start_new_session=True)
+    t0 = time.time()
+    while not _worker_pids(run_dir) and time.time() - t0 < 60:
+        time.sleep(0.1)
+    time.sleep(2.0)
+    os.killpg(again.pid, signal.SIGINT)  # Ctrl-C at a terminal: the whole process group
+    again.communicate(timeout=60)
+    assert again.returncode != 0
+    kept = read_timeseries(run_dir)
+    assert len(kept["step"]) >= before - 1  # at most the samples after the checkpoint it resumed from
+    _check_rows(run_dir, scene_mod.load(run_dir / "scene.toml"))
+    assert resume_run(run_dir, progress=False)["status"] == "finished"
