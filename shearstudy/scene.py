@@ -142,12 +142,14 @@ class Measure:
                                         "dashpot and, with friction, the tangential loss (dissipation.csv; "
                                         "per-slab profile in dissipation.npz)")
     stress: bool = spec(False, doc="measure the pressure tensor and heat flux per slab, kinetic and "
-                                   "collisional parts, the collisional ones summed inside LAMMPS (stress.npz)")
+                                   "collisional parts, the collisional ones summed inside LAMMPS (stress.npz; "
+                                   "with band also in the band's frame, stress-band.npz)")
     stress_every: int = spec(0, lo=0, units="steps",
                              doc="steps between evaluations of the collisional stress (0: about half a contact "
                                  "duration, so each contact is seen about twice); a divisor of sample_every")
     band: bool = spec(False, doc="measure the dense band's centreline y_c(x) and the profiles against the "
-                                 "distance from it, the band's own frame (band.npz, band_line.npz)")
+                                 "distance from it, the band's own frame (band.npz, band_line.npz; with "
+                                 "dissipation, dissipation-band.npz)")
 
     def __post_init__(self):
         self.snapshot_times  # parse now, so a bad list is a scene error

@@ -47,6 +47,7 @@ VARIANTS = [  # (name, scene overrides on top of the default measurements)
     ("worker + stress", {"measure.stress": True}),
     ("worker + dissipation", {"measure.dissipation": True}),
     ("worker + band", {"measure.band": True}),
+    ("worker + stress + band (stress also in the band frame)", {"measure.stress": True, "measure.band": True}),
     ("worker + everything", {"measure.stress": True, "measure.dissipation": True, "measure.band": True}),
 ]
 

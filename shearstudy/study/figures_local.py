@@ -25,6 +25,7 @@ from shearstudy.study import local
 #: axis labels (mathtext), paper units
 LABEL = {
     "y": r"$y$ [$\sigma$]",
+    "ytilde": r"distance from the band centreline $\tilde y$ [$\sigma$]",
     "nu": r"$\nu$ [1]",
     "Pxy": r"$P_{xy}$ [$\rho_p U^2/4$]",
     "Pyy": r"$P_{yy}$ [$\rho_p U^2/4$]",
@@ -97,12 +98,14 @@ def plot_momentum_balance(mb: "local.MomentumBalance", ax=None):
         _band(a, bot, bot_e, "C2", "bottom wall (wall forces)")
         a.errorbar(mb.y, getattr(mb, name), yerr=getattr(mb, name + "_err"), color="C0", marker="o",
                    label="slab, kinetic + collisional", **_ERR)
-        a.set_xlabel(LABEL["y"])
+        band = mb.frame == "band"
+        a.set_xlabel(LABEL["ytilde" if band else "y"])
         a.set_ylabel(LABEL[name])
         sym = r"$P_{xy}$" if name == "Pxy" else r"$P_{yy}$"
-        a.set_title(f"{sym} across the channel\nRMS pull against the walls {rms:.2f}", fontsize=9)
+        a.set_title(f"{sym} across the {'band (per unit x-length)' if band else 'channel'}\n"
+                    f"RMS pull against the walls {rms:.2f}", fontsize=9)
     if ax is None:
-        fig.suptitle(f"Momentum balance, {mb.label}: seeds {', '.join(map(str, mb.seeds))}, "
+        fig.suptitle(f"Momentum balance, {mb.label} ({mb.frame} frame): seeds {', '.join(map(str, mb.seeds))}, "
                      f"t = {mb.t0:g}–{mb.t1:g}", fontsize=10)
     _legend_outside(fig, [a1, a2], ncol=3)
     return fig

@@ -191,15 +191,17 @@ def propagate(fn: Callable, values: Mapping[str, np.ndarray], errors: Mapping[st
     return base, np.sqrt(var)
 
 
-def classify_slabs(y, nu, height: float, wall_layer: float, nu_dense: float) -> np.ndarray:
-    """Region of every slab (:data:`REGIONS`): ``wall`` if its centre lies within ``wall_layer`` σ of a wall
-    crest (Δ/2 − |y| < wall_layer, Δ = ``height``), else ``dense`` if ν ≥ ``nu_dense``, else ``dilute``."""
+def classify_slabs(y, nu, height: float, wall_layer: float, nu_dense: float, centre: float = 0.0) -> np.ndarray:
+    """Region of every slab (:data:`REGIONS`): ``wall`` if its centre lies within ``wall_layer`` σ of either end
+    of the slab range (Δ/2 − |y − c| < wall_layer, Δ = ``height``, c = ``centre``: the wall crests in the
+    x-averaged frame, in the band frame the outermost curves that stay inside the channel, which touch the wall
+    layer somewhere along x), else ``dense`` if ν ≥ ``nu_dense``, else ``dilute``."""
     y, nu = np.asarray(y, float), np.asarray(nu, float)
     height = _number(height, "height", 0.0, math.inf, lo_open=True)
     wall_layer = _number(wall_layer, "wall_layer", 0.0, height / 2)
     nu_dense = _number(nu_dense, "nu_dense", 0.0, 1.0, lo_open=True)
     out = np.where(nu >= nu_dense, "dense", "dilute").astype(object)
-    out[height / 2 - np.abs(y) < wall_layer] = "wall"
+    out[height / 2 - np.abs(y - float(centre)) < wall_layer] = "wall"
     return out.astype(str)
 
 
@@ -258,6 +260,9 @@ class SteadyRun:
     loss of the mobile–wall contacts per wall and unit wall length, ½·π(D_pw + Dt_pw)/(2L) (``dissipation.csv``;
     the file holds both walls together, so this is their mean); ``wall_power`` [ρ_pU³/8] the power both walls put
     in per unit length (= 2|τ|u_w) and ``dEdt`` the energy drift per unit length.  Each with ``*_err``.
+
+    ``frame``: ``"x-averaged"`` (slabs of y, the channel from wall crest to wall crest) or ``"band"`` (slabs of
+    the distance ỹ from the band centreline, only those inside the channel; :func:`steady_run`).
     """
 
     label: str
@@ -300,6 +305,7 @@ class SteadyRun:
     wall_power_err: float = math.nan
     dEdt: float = math.nan
     dEdt_err: float = math.nan
+    frame: str = "x-averaged"
 
     def __post_init__(self):
         edges = np.asarray(self.y_edges, float)
@@ -340,17 +346,14 @@ class SteadyRun:
 
 
 def _load_folder(path: Path):
-    """(measurements.Run, stress windows, e) of a run folder, or a one-line InputError."""
-    from shearstudy.dem.measurements import windows
-    from shearstudy.runfolder import STRESS_PROFILES, RunFolder
+    """(measurements.Run, e) of a run folder, or a one-line InputError."""
+    from shearstudy.runfolder import RunFolder
     from shearstudy.study import measurements as meas
 
     folder = RunFolder(path)
     if not folder.is_run or not folder.profiles_file.exists():
         raise InputError(f"run = {str(path)!r} is not a DEM run folder with profiles.npz")
-    if not folder.has(STRESS_PROFILES):
-        raise InputError(f"run = {str(path)!r} has no {STRESS_PROFILES}: run it with measure.stress = true")
-    return meas.load_run(path), windows.load(folder.file(STRESS_PROFILES)), float(folder.theory()["e"])
+    return meas.load_run(path), float(folder.theory()["e"])
 
 
 def _match(t_end_a, t_end_b) -> tuple[np.ndarray, np.ndarray]:
@@ -360,40 +363,101 @@ def _match(t_end_a, t_end_b) -> tuple[np.ndarray, np.ndarray]:
     return np.searchsorted(a, common), np.searchsorted(b, common)
 
 
+FRAMES = ("x-averaged", "band")
+
+
+def _on_edges(data: dict, source_edges, target_edges) -> dict:
+    """The per-slab arrays (windows × slabs) of ``data`` moved from ``source_edges`` onto ``target_edges``, both
+    on one lattice of whole slabs (the band frame's), NaN where the source has no slab."""
+    src, tgt = np.asarray(source_edges, float), np.asarray(target_edges, float)
+    h = float(tgt[1] - tgt[0])
+    n_src, n_tgt = src.size - 1, tgt.size - 1
+    shift = int(round((src[0] - tgt[0]) / h))
+    if abs(src[0] - tgt[0] - shift * h) > 1e-6 * h or not np.allclose(np.diff(src), h):
+        raise InputError("the band-frame files do not share one lattice of slabs (measure.bin)")
+    lo, hi = max(shift, 0), min(shift + n_src, n_tgt)  # target slabs the source covers
+    out = {}
+    for k, v in data.items():
+        v = np.asarray(v)
+        if v.ndim == 2 and v.shape[1] == n_src and v.dtype.kind == "f":
+            a = np.full((v.shape[0], n_tgt), np.nan)
+            if hi > lo:
+                a[:, lo:hi] = v[:, lo - shift:hi - shift]
+            out[k] = a
+        else:
+            out[k] = v
+    return out
+
+
+def _frame_files(r, frame: str):
+    """(profiles, stress windows, dissipation windows or None, slab areas of the dissipation [σ²] or None) of a
+    loaded run in ``frame``, every per-slab array on the profiles' slabs."""
+    from shearstudy.dem.measurements import windows
+    from shearstudy.profiles import Profiles
+    from shearstudy.runfolder import (BAND_PROFILES, DISSIPATION_BAND_PROFILES, STRESS_BAND_PROFILES,
+                                      STRESS_PROFILES)
+
+    path = Path(r.path)
+    stress_name = STRESS_PROFILES if frame == "x-averaged" else STRESS_BAND_PROFILES
+    if not (path / stress_name).exists():
+        raise InputError(f"run = {str(path)!r} has no {stress_name}: run it with measure.stress = true"
+                         + (" and measure.band = true (or it never formed a band)" if frame == "band" else ""))
+    st = windows.load(path / stress_name)
+    if frame == "x-averaged":
+        d = r.dissipation_profiles
+        area = None if d is None else float(r.scene.length) * np.diff(r.profiles.y_edges)
+        return r.profiles, st, d, area
+    if not (path / BAND_PROFILES).exists():
+        raise InputError(f"run = {str(path)!r} has no {BAND_PROFILES}: run it with measure.band = true")
+    p = Profiles.load(path / BAND_PROFILES)
+    st = _on_edges(st, st["y_edges"], p.y_edges)
+    st["y_edges"] = p.y_edges
+    d, area = None, None
+    if (path / DISSIPATION_BAND_PROFILES).exists():
+        d = windows.load(path / DISSIPATION_BAND_PROFILES)
+        d = _on_edges(d, d["y_edges"], p.y_edges)
+        area = d["area"]
+    return p, st, d, area
+
+
 def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = None,
-               n_batches: int = N_BATCHES) -> SteadyRun:
+               n_batches: int = N_BATCHES, frame: str = "x-averaged") -> SteadyRun:
     """The steady means of run folder ``run`` (a path or a loaded :class:`~shearstudy.study.measurements.Run`)
     over the profile windows inside [``t0``, ``t1``] (``t1`` None: to the end), as a :class:`SteadyRun`.
 
-    Needs ``profiles.npz`` and ``stress.npz``; ``dissipation.*`` is optional (``chi``, ``gamma_wall`` NaN without
-    it).  ``label`` names the case (default: the scene name).  Averages and errors: module docstring.
+    ``frame`` (:data:`FRAMES`): ``"x-averaged"`` uses ``profiles.npz``, ``stress.npz`` and ``dissipation.npz``
+    (slabs of y); ``"band"`` the same quantities against the distance ỹ from the band centreline
+    (``band.npz``, ``stress-band.npz``, ``dissipation-band.npz``; docs/physics.md §8–9), on the ỹ slabs whose
+    curves stayed inside the channel, so there is no wall layer.  ``dissipation.*`` is optional (``chi``,
+    ``gamma_wall`` NaN without it).  ``label`` names the case (default: the scene name).  The wall values are
+    frame-free.  Averages and errors: module docstring.
     """
-    from shearstudy.dem.measurements import windows
-    from shearstudy.runfolder import STRESS_PROFILES, RunFolder
     from shearstudy.study import measurements as meas
 
     t0 = _number(t0, "t0", 0.0, math.inf)
     if t1 is not None:
         t1 = _number(t1, "t1", t0, math.inf, lo_open=True)
     n_batches = _int(n_batches, "n_batches", 2)
+    if frame not in FRAMES:
+        raise InputError(f"frame = {frame!r} must be one of {', '.join(FRAMES)}")
     if isinstance(run, meas.Run):
         r = run
-        if not (r.path / STRESS_PROFILES).exists():
-            raise InputError(f"run = {str(r.path)!r} has no {STRESS_PROFILES}: run it with measure.stress = true")
-        st, e = windows.load(r.path / STRESS_PROFILES), float(RunFolder(r.path).theory()["e"])
+        from shearstudy.runfolder import RunFolder
+
+        e = float(RunFolder(r.path).theory()["e"])
     else:
-        r, st, e = _load_folder(Path(run))
-    t_last = float(r.profiles.t_end[-1])
+        r, e = _load_folder(Path(run))
+    p, st, d, area = _frame_files(r, frame)
+    t_last = float(p.t_end[-1])
     t1 = t_last if t1 is None else t1
-    p = r.profiles
     ip, is_ = _match(p.t_end, st["t_end"])
     keep = (p.t_start[ip] >= t0 - 1e-9) & (p.t_end[ip] <= t1 + 1e-9)
     if not keep.any():
-        raise InputError(f"t0, t1 = {t0:g}, {t1:g}: no profile window of {r.path} lies inside; allowed: an "
+        raise InputError(f"t0, t1 = {t0:g}, {t1:g}: no {frame} profile window of {r.path} lies inside; allowed: an "
                          f"interval covering windows of [{float(p.t_start[0]):g}, {t_last:g}]")
     ip, is_ = ip[keep], is_[keep]
     if not np.allclose(st["y_edges"], p.y_edges):
-        raise InputError(f"run = {str(r.path)!r}: stress.npz and profiles.npz use different slabs")
+        raise InputError(f"run = {str(r.path)!r}: the stress and profile files use different slabs")
     out = {}
     out["nu"], out["nu_err"] = window_average(p.nu[ip], p.nu_err[ip], n_batches=n_batches)
     w = np.where(np.isfinite(p.nu[ip]), p.nu[ip], 0.0)
@@ -407,16 +471,37 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
     L = float(r.scene.length)
     nan_slabs = np.full(h.size, np.nan)
     out["chi"], out["chi_err"] = nan_slabs, nan_slabs.copy()
-    d = r.dissipation_profiles
     if d is not None:
         ia, ib = _match(p.t_end[ip], d["t_end"])
         if ia.size:
-            to_chi = math.pi / (2.0 * L * h)  # a slab power -> χ = π D/(2 L h) (measurements.py docstring)
+            a = np.asarray(area, float)
+            a = a[ib] if a.ndim == 2 else a
+            with np.errstate(invalid="ignore", divide="ignore"):
+                to_chi = math.pi / (2.0 * np.where(a > 0, a, np.nan))  # slab power -> χ = π D/(2 × slab area)
             D_err = d["D_err"][ib] if "D_err" in d else None
             out["chi"], out["chi_err"] = window_average(to_chi * d["D"][ib],
                                                         None if D_err is None else to_chi * D_err,
                                                         n_batches=n_batches)
-    # wall series restricted to (t0, t1]
+    edges = p.y_edges
+    if frame == "band":  # keep the ỹ slabs that hold every field (curves inside the channel, band present)
+        full = np.isfinite(out["nu"]) & np.isfinite(out["Pyy"]) & np.isfinite(out["theta"])
+        if not full.any():
+            raise InputError(f"run = {str(r.path)!r}: no band-frame slab holds both profiles and stresses "
+                             f"in [{t0:g}, {t1:g}]")
+        k0, k1 = int(np.flatnonzero(full)[0]), int(np.flatnonzero(full)[-1]) + 1
+        out = {k: v[k0:k1] for k, v in out.items()}
+        edges = edges[k0:k1 + 1]
+    walls = _wall_values(r, t0, t1)
+    return SteadyRun(label=label if label is not None else str(r.scene.name), seeds=(int(r.seed),), e=e,
+                     tangential=bool(r.scene.contact.tangential), nubar=float(r.scene.box.nubar), L=L,
+                     y_edges=edges, t0=t0, t1=t1, n_windows=int(ip.size), frame=frame, **out, **walls)
+
+
+def _wall_values(r, t0: float, t1: float) -> dict:
+    """The frame-free wall values of :class:`SteadyRun` over (t0, t1] of a loaded run."""
+    from shearstudy.study import measurements as meas
+
+    L = float(r.scene.length)
     ts = r.ts
     k = (ts["t"] > t0) & (ts["t"] <= t1 + 1e-9)
     sliced = replace(r, ts={c: v[k] for c, v in ts.items()},
@@ -440,9 +525,7 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
         tang = dis["Dt_pw"] if "Dt_pw" in dis else np.zeros_like(dis["D_pw"])
         loss = per_wall * (dis["D_pw"] + np.where(np.isfinite(tang), tang, 0.0))
         walls["gamma_wall"], walls["gamma_wall_err"] = meas.block_mean(loss)
-    return SteadyRun(label=label if label is not None else str(r.scene.name), seeds=(int(r.seed),), e=e,
-                     tangential=bool(r.scene.contact.tangential), nubar=float(r.scene.box.nubar), L=L,
-                     y_edges=p.y_edges, t0=t0, t1=t1, n_windows=int(ip.size), **out, **walls)
+    return walls
 
 
 _WALL_SCALARS = ("u_top", "u_bot", "tau_top", "tau_bot", "p_top", "p_bot", "gamma_wall", "wall_power", "dEdt")
@@ -457,6 +540,11 @@ def combine_runs(runs: Sequence[SteadyRun], label: str | None = None) -> SteadyR
     runs = _steady_list(runs)
     if len(runs) == 1:
         return runs[0] if label is None else replace(runs[0], label=label)
+    if len({r.frame for r in runs}) > 1:
+        raise InputError("runs must share one frame to be combined (x-averaged or band), got "
+                         + ", ".join(sorted({r.frame for r in runs})))
+    if runs[0].frame == "band":  # each seed keeps the ỹ slabs inside its channel: combine on their union
+        runs = _on_union(runs)
     ref = runs[0]
     for r in runs[1:]:
         if r.y_edges.shape != ref.y_edges.shape or not np.allclose(r.y_edges, ref.y_edges):
@@ -479,6 +567,19 @@ def combine_runs(runs: Sequence[SteadyRun], label: str | None = None) -> SteadyR
     return replace(ref, label=label if label is not None else ref.label,
                    seeds=tuple(s for r in runs for s in r.seeds), n_windows=sum(r.n_windows for r in runs),
                    t0=min(r.t0 for r in runs), t1=max(r.t1 for r in runs), **kw)
+
+
+def _on_union(runs: list[SteadyRun]) -> list[SteadyRun]:
+    """Band-frame steady runs on the union of their ỹ slabs (one lattice; NaN where a seed has no slab)."""
+    h = float(runs[0].h[0])
+    lo, hi = min(r.y_edges[0] for r in runs), max(r.y_edges[-1] for r in runs)
+    edges = lo + h * np.arange(int(round((hi - lo) / h)) + 1)
+    out = []
+    for r in runs:
+        names = [n for f in _SLAB_FIELDS for n in (f, f + "_err")]
+        moved = _on_edges({n: getattr(r, n)[None, :] for n in names}, r.y_edges, edges)
+        out.append(replace(r, y_edges=edges, **{n: moved[n][0] for n in names}))
+    return out
 
 
 def _steady_list(runs, t0=None, t1=None, n_batches: int = N_BATCHES) -> list[SteadyRun]:
@@ -510,7 +611,8 @@ class MomentumBalance:
     mean (½(top + bottom), error ½√(err_top² + err_bot²)); ``pxy_z``, ``pyy_z`` the pulls
     (P(y) − P_wall)/√(err(y)² + err_wall²) and ``pxy_rms_over_err``, ``pyy_rms_over_err`` their RMS over the
     slabs (≈ 1 for a correct, uniform stress with correct errors).  ``seeds``, ``t0``, ``t1``, ``label``:
-    what was averaged.
+    what was averaged; ``frame`` the steady runs' (in the band frame ``y`` is ỹ and the stresses are forces
+    across the curves ỹ = const per unit x-length, which the same balance makes uniform, docs/physics.md §8).
     """
 
     label: str
@@ -538,6 +640,7 @@ class MomentumBalance:
     pyy_z: np.ndarray
     pxy_rms_over_err: float
     pyy_rms_over_err: float
+    frame: str = "x-averaged"
 
 
 def _rms_pull(values, errors, ref, ref_err) -> tuple[np.ndarray, float]:
@@ -562,7 +665,8 @@ def momentum_balance(runs, t0: float | None = None, t1: float | None = None, *,
                            Pyy=r.Pyy, Pyy_err=r.Pyy_err, tau_top=r.tau_top, tau_top_err=r.tau_top_err,
                            tau_bot=r.tau_bot, tau_bot_err=r.tau_bot_err, p_top=r.p_top, p_top_err=r.p_top_err,
                            p_bot=r.p_bot, p_bot_err=r.p_bot_err, tau_wall=tau, tau_wall_err=tau_err, p_wall=p,
-                           p_wall_err=p_err, pxy_z=zx, pyy_z=zy, pxy_rms_over_err=rx, pyy_rms_over_err=ry)
+                           p_wall_err=p_err, pxy_z=zx, pyy_z=zy, pxy_rms_over_err=rx, pyy_rms_over_err=ry,
+                           frame=r.frame)
 
 
 # -- 2. local constitutive test ----------------------------------------------------------------------------
@@ -746,13 +850,17 @@ def constitutive_test(runs, t0: float | None = None, t1: float | None = None, *,
     cols: dict[str, list] = {}
     thresholds = []
     for r in steady:
-        thr = DENSE_FACTOR * r.channel_nu if nu_dense is None else nu_dense
+        # the dense threshold: DENSE_FACTOR × the channel mean (the band frame covers part of the channel only:
+        # there the scene's ν̄)
+        mean_nu = r.channel_nu if r.frame == "x-averaged" else r.nubar
+        thr = DENSE_FACTOR * mean_nu if nu_dense is None else nu_dense
         thresholds.append(float(thr))
         dux, dux_err = slab_gradient(r.ux, r.ux_err, r.y)
         dth, dth_err = slab_gradient(r.theta, r.theta_err, r.y)
         dnu, dnu_err = slab_gradient(r.nu, r.nu_err, r.y)
         per = {"seed": np.full(r.y.size, r.seeds[0] if len(r.seeds) == 1 else -1), "y": r.y,
-               "region": classify_slabs(r.y, r.nu, r.height, wall_layer, thr),
+               "region": classify_slabs(r.y, r.nu, r.height, wall_layer, thr,
+                                        centre=0.5 * (r.y_edges[0] + r.y_edges[-1])),
                "dux": dux, "dux_err": dux_err, "dtheta": dth, "dtheta_err": dth_err, "dnu": dnu, "dnu_err": dnu_err}
         for name in ("nu", "theta", "Pxy", "Pyy", "qy", "chi"):
             per[name], per[name + "_err"] = getattr(r, name), getattr(r, name + "_err")

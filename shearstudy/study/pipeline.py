@@ -358,20 +358,53 @@ def _local_analysis(case: str, runs: list, steady, out: Path, walls: dict, log) 
     out_local["heat_flux"] = _clean({k: getattr(hf, k) for k in ("top_rms_over_err", "bot_rms_over_err",
                                                                  "balance_residual", "balance_residual_err")
                                      if hasattr(hf, k)})
+    draws = {"momentum_balance": lambda: figures_local.plot_momentum_balance(mb),
+             "constitutive": lambda: figures_local.plot_constitutive(ct),
+             "wall_laws": lambda: figures_local.plot_wall_laws(wl),
+             "heat_flux": lambda: figures_local.plot_heat_flux(hf)}
+    band = _local_band(case, runs, steady, mu, log)
+    out_local["band_frame"] = band["results"] if band else None
+    if band:
+        draws["momentum_balance_band"] = lambda: figures_local.plot_momentum_balance(band["mb"])
+        draws["constitutive_band"] = lambda: figures_local.plot_constitutive(band["ct"])
     import matplotlib.pyplot as plt
 
     from shearstudy.study.figures import agg_backend
 
     with agg_backend():
-        for name, draw in (("momentum_balance", lambda: figures_local.plot_momentum_balance(mb)),
-                           ("constitutive", lambda: figures_local.plot_constitutive(ct)),
-                           ("wall_laws", lambda: figures_local.plot_wall_laws(wl)),
-                           ("heat_flux", lambda: figures_local.plot_heat_flux(hf))):
+        for name, draw in draws.items():
             obj = draw()
             fig = obj if hasattr(obj, "savefig") else obj.figure
             fig.savefig(out / "figures" / f"local_{name}_{case}.png", dpi=110)
             plt.close(fig)
     return out_local
+
+
+def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
+    """The momentum balance and constitutive test in the band frame, from the seeds whose runs measured the
+    stresses there (``stress-band.npz``) over their steady windows; None without any."""
+    from shearstudy.runfolder import STRESS_BAND_PROFILES
+    from shearstudy.study import local
+
+    band_runs = []
+    for r, s in zip(runs, steady.seeds):
+        if (Path(r.path) / STRESS_BAND_PROFILES).exists():
+            try:
+                band_runs.append(local.steady_run(r, s.t_from, s.t_end, label=f"{case}, band frame", frame="band"))
+            except ShearstudyError as exc:
+                log(f"  {case}: seed {r.seed} has no band-frame local data ({exc})")
+    if not band_runs:
+        return None
+    mb = local.momentum_balance(band_runs)
+    ct = local.constitutive_test(band_runs, closures=kinetic.CLOSURES,
+                                 closure_params={"measured-cooling": {"mu": mu}})
+    res = {"seeds": [s for r in band_runs for s in r.seeds],
+           "momentum_balance": _clean({k: getattr(mb, k) for k in ("pxy_rms_over_err", "pyy_rms_over_err", "tau_wall",
+                                                                    "tau_wall_err", "p_wall", "p_wall_err", "t0", "t1")}),
+           "constitutive": _clean({cl: {el: {reg: vars(ct.stat(cl, el, reg)) for reg in ("all", "dense", "dilute")}
+                                        for el in ct.comparisons[cl]} for cl in ct.comparisons}),
+           "constitutive_table": ct.table()}
+    return {"results": res, "mb": mb, "ct": ct}
 
 
 def _wmean(v, e) -> tuple[float, float]:

@@ -75,6 +75,37 @@ def test_regions_are_the_wall_layer_then_the_dense_band_then_the_dilute_bulk():
     assert list(reg) == ["wall", "wall", "dilute", "dense", "dense", "dilute", "dense", "dilute", "wall", "wall"]
 
 
+def test_regions_in_the_band_frame_take_the_wall_layer_at_the_ends_of_the_slab_range():
+    """The band frame keeps an off-centre range of ỹ slabs: the wall layer is measured from its ends."""
+    y = np.arange(-7.5, 3.0, 1.0)  # ỹ slabs from −8 to 3
+    reg = local.classify_slabs(y, np.full(y.size, 0.1), 11.0, wall_layer=2.0, nu_dense=0.25, centre=-2.5)
+    assert list(reg[:2]) == ["wall", "wall"] and list(reg[-2:]) == ["wall", "wall"]
+    assert set(reg[2:-2]) == {"dilute"}
+
+
+def test_slabs_move_between_band_frame_lattices_by_whole_slabs():
+    src = np.arange(-3.0, 4.0)  # 6 slabs from −3 to 3
+    tgt = np.arange(-5.0, 2.0)  # 6 slabs from −5 to 1
+    a = np.arange(12.0).reshape(2, 6)
+    moved = local._on_edges({"a": a, "t_end": np.array([1.0, 2.0])}, src, tgt)
+    # target slab k spans [−5 + k, −4 + k]: slabs 2..5 are source slabs 0..3, slabs 0, 1 have no source
+    assert np.isnan(moved["a"][:, :2]).all()
+    assert moved["a"][:, 2:].tolist() == [[0.0, 1.0, 2.0, 3.0], [6.0, 7.0, 8.0, 9.0]]
+    assert moved["t_end"].tolist() == [1.0, 2.0]  # not per slab: untouched
+    with pytest.raises(InputError, match="lattice"):
+        local._on_edges({"a": a}, src + 0.5, tgt)
+
+
+def test_band_frame_seeds_combine_on_the_union_of_their_slabs():
+    a = _run(np.arange(-3.0, 3.0), nu=0.3, seed=1, frame="band")
+    b = _run(np.arange(-5.0, 2.0), nu=0.5, seed=2, frame="band")
+    c = local.combine_runs([a, b])
+    assert c.y_edges[0] == -5.0 and c.y_edges[-1] == 2.0 and c.seeds == (1, 2)
+    assert c.nu.tolist() == pytest.approx([0.5, 0.5, 0.4, 0.4, 0.4, 0.4, 0.3])  # one seed where only one reaches
+    with pytest.raises(InputError, match="frame"):
+        local.combine_runs([a, _run(np.arange(-3.0, 3.0))])
+
+
 def test_region_statistics_by_hand():
     s = local.region_stat([1.0, 2.0, 3.0], [0.1, 0.1, 0.1])
     assert (s.n, s.mean, s.median) == (3, 2.0, 2.0)

@@ -22,7 +22,8 @@ paper's units (stress ρ_pU²/4, heat flux ρ_pU³/8; docs/physics.md §8 derive
   r_y F_x for central forces: with friction the antisymmetric (couple) part is missing from q^c_y.
 
 Written per window to ``stress.npz`` (arrays over slabs, with block errors ``*_err``; ``P*_plane`` at the slab
-edges).  Choice and cost (docs/physics.md §8): ``compute pair/local`` gives each contact's branch vector but
+edges); with ``measure.band`` the same quantities against the distance from the band centreline go to
+``stress-band.npz`` (:class:`StressBand`, docs/physics.md §8).  Choice and cost (docs/physics.md §8): ``compute pair/local`` gives each contact's branch vector but
 evaluates the force again through the pair style's ``single()`` with end-of-step velocities (measured: its
 normal + tangential force differs from the force LAMMPS applied by ~0.3 %), and it would have to be read from
 Python at every step; the per-atom route above costs one binned reduction per step inside LAMMPS.
