@@ -361,40 +361,29 @@ def band_stress_bins(s: Scene) -> dict:
     return {"y0": -n * h, "y1": n * h, "h": h, "bins": 2 * n}
 
 
-def band_modes(s: Scene) -> int:
-    """Fourier modes of the band centreline the sampler fits and the deck's frame variables carry."""
-    from shearstudy.dem.band import resolvable_modes
-
-    return resolvable_modes(s.length)
-
-
 def _stress_band_lines(s: Scene) -> list[str]:
     """The stress sums of :func:`_stress_lines` again, binned by the distance ỹ from the band centreline.
 
-    The sampler sets the internal variables ``sbc0`` (mean height ȳ) and ``sbcaM``, ``sbcbM`` (real and imaginary
-    part of mode M: y_c = ȳ + Σ a_M cos k_M x − b_M sin k_M x) at every sample, so each interval between samples
-    is binned in the centreline found at its start (docs/physics.md §8)."""
+    At every sample shearstudy stores in each atom (``fix property/atom``) the centreline's height ``d_sbyc``
+    and slope ``d_sbsl`` at the atom's x, 1/√(1 + slope²) ``d_sbis`` and its unwrapped x ``d_sbx0``.  Until the
+    next sample ỹ = (y − y_c − y_c′ (x_u − x_0)) / √(1 + y_c′²): the centreline continued along its tangent, as
+    the atom moves a fraction of σ in x between samples (docs/physics.md §8).  ỹ is evaluated once per stress
+    evaluation (``fix store/state``) and shared by the bin index and the f·ỹ sums; evaluating the Fourier
+    series itself in an atom-style variable made the run seven times slower (measured)."""
     g = band_stress_bins(s)
-    M, E, S = band_modes(s), stress_every(s), s.measure.sample_every
-    k = [repr(2 * math.pi * m / s.length) for m in range(1, M + 1)]
-    yc = "v_sbc0" + "".join(f"+v_sbca{m}*cos({k[m - 1]}*x)-v_sbcb{m}*sin({k[m - 1]}*x)" for m in range(1, M + 1))
-    dy = "".join(f"-{k[m - 1]}*(v_sbca{m}*sin({k[m - 1]}*x)+v_sbcb{m}*cos({k[m - 1]}*x))" for m in range(1, M + 1))
+    E, S = stress_every(s), s.measure.sample_every
     rows = [
         "# the same sums in the band's frame (measure.stress with measure.band): binned by the distance from the",
-        f"# band centreline y_c(x) (its mean and {M} Fourier modes, set by shearstudy at every sample), "
-        f"bins of {_f(g['h'])} sigma",
-        "variable        sbc0 internal 0.0",
-    ]
-    rows += [f"variable        sbc{ab}{m} internal 0.0" for m in range(1, M + 1) for ab in "ab"]
-    rows += [
-        f"variable        sbyc atom {yc}",
-        f"variable        sbdy atom 0.0{dy}",
-        "variable        sbyt atom (y-v_sbyc)/sqrt(1.0+v_sbdy*v_sbdy)",
-        f"variable        sbraw atom floor((v_sbyt-({_f(g['y0'])}))/{_f(g['h'])})+1",
-        f"variable        sbbin atom ternary(v_sbraw<1,1,ternary(v_sbraw>{g['bins']},{g['bins']},v_sbraw))",
+        "# band centreline, which shearstudy stores in every atom at every sample (height, slope, 1/sqrt(1+slope^2),",
+        f"# unwrapped x), continued along its tangent until the next; bins of {_f(g['h'])} sigma",
+        "fix             sbframe all property/atom d_sbyc d_sbsl d_sbis d_sbx0 ghost no",
+        "compute         sbxu all property/atom xu",
+        "variable        sbytv atom (y-d_sbyc-d_sbsl*(c_sbxu-d_sbx0))*d_sbis",
+        f"fix             sbyt all store/state {E} v_sbytv",
+        f"variable        sbbin atom floor((f_sbyt-({_f(g['y0'])}))/{_f(g['h'])})+1",
         f"compute         sbchunk all chunk/atom v_sbbin nchunk once limit {g['bins']} exact compress no",
-        "variable        sbfxy atom fx*v_sbyt",
-        "variable        sbfyy atom fy*v_sbyt",
+        "variable        sbfxy atom fx*f_sbyt",
+        "variable        sbfyy atom fy*f_sbyt",
         f"fix             stressband all ave/chunk {E} {S // E} {S} sbchunk fx fy v_sbfxy v_sbfyy "
         "c_stsa[1] c_stsa[2] c_stsa[4] v_stqc norm none",
     ]

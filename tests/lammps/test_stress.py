@@ -152,6 +152,39 @@ def test_band_frame_collisional_stress_is_the_slab_form_in_the_distance_from_the
     assert np.abs(ik[1]).max() > 1.0  # the contacts load the slabs tested
 
 
+def test_band_frame_follows_a_moving_disk_along_the_centreline_tangent_across_the_periodic_boundary(tmp_path):
+    """Between samples LAMMPS continues each atom's centreline along its tangent: after the disks moved (one
+    across x = L), its ỹ is (y − y_c(x₀) − y_c′(x₀)(x − x₀)) / √(1 + y_c′(x₀)²) with x unwrapped, within
+    ½|y_c″|Δx² of the exact normal distance."""
+    s = _scene(height=10.0, band=True)
+    L = s.length
+    xy, v = [(L - 0.3, 0.4), (5.0, -0.2)], [(2.0, 0.1), (-1.0, 0.3)]
+    cl = Centreline.from_modes(0.3, [-0.8j, 0.2], L, s.box.height)
+    lmp = disks(s, xy, v)
+    ctx = RunContext(lmp=lmp, scene=s, folder=RunFolder(tmp_path), root=True)
+    m = StressBand(ctx)
+    try:
+        m.prepare(None)
+        lmp.command("timestep 0.01")
+        lmp.command("run 0 post no")
+        m._set_frame(cl)
+        lmp.command("run 100 post no")  # 1 time unit: Δx = 2 and −1 σ
+        ids = np.array(lmp.numpy.extract_atom("id")[:2])
+        got = np.array(lmp.numpy.extract_fix("sbyt", 1, 1)[:2])[np.argsort(ids)]  # local order -> by ID
+        x_end = gather(lmp, "x", 1, 3)
+    finally:
+        lmp.close()
+    x0 = np.array([p[0] for p in xy])
+    dx = np.array([p[0] for p in v])
+    assert x_end[0, 0] < 2.0  # the first disk crossed the periodic boundary
+    yc, slope = cl.evaluate_with_slope(x0)
+    y = x_end[:, 1]
+    assert got == pytest.approx((y - yc - slope * dx) / np.sqrt(1 + slope**2), abs=1e-9)
+    exact = _ytilde(cl)(x_end[:, :2])
+    k2 = (2 * np.pi / L) ** 2 * (0.8 + 4 * 0.2)  # a bound on |y_c″|
+    assert np.all(np.abs(got - exact) <= 0.5 * k2 * dx**2 + 0.01)
+
+
 def test_band_frame_slabs_that_leave_the_channel_are_not_reported(tmp_path):
     """A curve ỹ = const that leaves −Δ/2 ≤ y ≤ Δ/2 somewhere would cut the wall disks: its slabs are NaN."""
     s = _scene(height=10.0, band=True)

@@ -36,12 +36,13 @@ import warnings
 
 import numpy as np
 
-from shearstudy.dem.deck import STRESS_COLUMNS, band_modes, band_stress_bins, stress_bins
+from shearstudy.dem.deck import STRESS_COLUMNS, band_stress_bins, stress_bins
 from shearstudy.dem.measurements import Frame, Measurement
 from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.runfolder import STRESS_BAND_PROFILES, STRESS_PROFILES
 
 COLL = STRESS_COLUMNS  # per-bin columns of the deck's fix ave/chunk stress
+LMP_STYLE_ATOM, LMP_TYPE_VECTOR = 1, 1  # a per-atom vector compute, for extract_compute
 #: raw kinetic moments per slab and frame
 KIN = ("n", "vx", "vy", "vxx", "vyy", "vxy", "v2vy", "v2", "w", "ww", "wvy", "wwvy")
 
@@ -198,7 +199,8 @@ class StressBand(Stress):
     """The same tensor and flux against the distance ỹ from the band centreline (``stress-band.npz``).
 
     Each interval between two samples is binned, inside LAMMPS, in the centreline of the sample that opens it
-    (:func:`~shearstudy.dem.measurements.band.frame_centreline`, set through the deck's internal variables),
+    (:func:`~shearstudy.dem.measurements.band.frame_centreline`, stored in the atoms, continued along its tangent
+    as they move: the deck's ``_stress_band_lines``),
     and its kinetic moments are those of the sample that closes it, binned in the same centreline.  The
     collisional P_ay are forces across the curves ỹ = const per unit x-length (exact by the method of planes,
     as in the x-averaged frame: the curves never cross); the kinetic parts and ν divide by the slab's
@@ -222,7 +224,6 @@ class StressBand(Stress):
         self.frame_acc = band_mod.BandFrameAccumulator(s.box.height, s.length, bin=self.geo["h"],
                                                        span=self.geo["y1"], diameter=s.particles.diameter)
         assert np.allclose(self.frame_acc.y_edges, self.edges)
-        self.modes = band_modes(s)
         self.active = None  # the centreline the running interval is binned in
 
     def _inside(self, cl) -> np.ndarray:
@@ -233,14 +234,18 @@ class StressBand(Stress):
         return np.all((y >= -half) & (y <= half), axis=1)
 
     def _set_frame(self, cl) -> None:
-        """Hand the centreline to LAMMPS for the next interval (every rank; a flat one without a band)."""
+        """Store the centreline in this rank's atoms for the next interval: its height, slope and 1/√(1 + slope²)
+        at each atom's x and the atom's unwrapped x (the deck's ``fix sbframe``); a flat one without a band."""
         lmp = self.ctx.lmp
-        coeffs = cl.coeffs if cl.has_band else np.zeros(1, complex)
-        lmp.set_internal_variable("sbc0", float(np.real(coeffs[0])))
-        for m in range(1, self.modes + 1):
-            c = coeffs[m] if m < coeffs.size else 0.0
-            lmp.set_internal_variable(f"sbca{m}", float(np.real(c)))
-            lmp.set_internal_variable(f"sbcb{m}", float(np.imag(c)))
+        n = lmp.extract_global("nlocal")
+        x = np.array(lmp.numpy.extract_atom("x")[:n, 0])
+        xu = np.array(lmp.numpy.extract_compute("sbxu", LMP_STYLE_ATOM, LMP_TYPE_VECTOR)[:n])
+        if cl.has_band:
+            yc, dy = cl.evaluate_with_slope(np.mod(x, self.scene.length))
+        else:
+            yc, dy = np.zeros(n), np.zeros(n)
+        for name, values in (("d_sbyc", yc), ("d_sbsl", dy), ("d_sbis", 1.0 / np.sqrt(1.0 + dy**2)), ("d_sbx0", xu)):
+            lmp.numpy.extract_atom(name)[:n] = values
 
     def sample(self, frame: Frame) -> dict:
         from shearstudy.dem.measurements.band import frame_centreline
