@@ -87,6 +87,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
 from shearstudy import stats
+from shearstudy.checks import integer, number
 from shearstudy.errors import InputError
 from shearstudy.profiles import FIELDS, Profiles
 
@@ -95,23 +96,6 @@ DEFAULTS = {"column": 6.0, "bin": 1.0, "smooth": 3.0, "modes": 3, "method": "cen
 
 
 # -- validation helpers ----------------------------------------------------------------------------------
-def _positive(value, name: str, allow_zero: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number > 0 (got {value!r})") from None
-    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
-        raise InputError(f"{name} must be a finite number {'≥' if allow_zero else '>'} 0 (got {value!r})")
-    return v
-
-
-def _int(value, name: str, lo: int, hi: int | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo or (hi is not None and value > hi):
-        rng = f"[{lo}, {hi}]" if hi is not None else f"≥ {lo}"
-        raise InputError(f"{name} must be an integer {rng} (got {value!r})")
-    return int(value)
-
-
 def _array(a, name: str, n: int | None = None) -> np.ndarray:
     try:
         out = np.asarray(a, dtype=float).ravel()
@@ -295,15 +279,15 @@ def centreline(x, y, L: float, height: float, column: float = DEFAULTS["column"]
     min_contrast, max_jump : band detection thresholds (max_jump in σ, default Δ/10).
     clip : outlier rejection of columns, in robust standard deviations (0: none).
     """
-    L = _positive(L, "L")
-    height = _positive(height, "height")
-    column = _positive(column, "column")
-    bin = _positive(bin, "bin")
-    smooth = _positive(smooth, "smooth", allow_zero=True)
-    diameter = _positive(diameter, "diameter")
-    min_contrast = _positive(min_contrast, "min_contrast", allow_zero=True)
-    clip = _positive(clip, "clip", allow_zero=True)
-    max_jump = height / 10 if max_jump is None else _positive(max_jump, "max_jump")
+    L = number(L, "L", 0.0, lo_open=True)
+    height = number(height, "height", 0.0, lo_open=True)
+    column = number(column, "column", 0.0, lo_open=True)
+    bin = number(bin, "bin", 0.0, lo_open=True)
+    smooth = number(smooth, "smooth", 0.0)
+    diameter = number(diameter, "diameter", 0.0, lo_open=True)
+    min_contrast = number(min_contrast, "min_contrast", 0.0)
+    clip = number(clip, "clip", 0.0)
+    max_jump = height / 10 if max_jump is None else number(max_jump, "max_jump", 0.0, lo_open=True)
     if method not in ("centroid", "parabola"):
         raise InputError(f"method must be 'centroid' or 'parabola' (got {method!r})")
     if column > L:
@@ -311,7 +295,7 @@ def centreline(x, y, L: float, height: float, column: float = DEFAULTS["column"]
     if bin > height / 3:
         raise InputError(f"bin must be in (0, height/3 = {height / 3:g}] (got {bin:g})")
     ncol = max(1, int(round(L / column)))
-    modes = _int(modes, "modes", 0, _max_modes(L, column))
+    modes = integer(modes, "modes", 0, _max_modes(L, column))
     xa = _array(x, "x")
     ya = _array(y, "y", xa.size)
     settings = {"column": L / ncol, "bin": bin, "smooth": smooth, "modes": modes, "method": method,
@@ -425,19 +409,19 @@ class BandFrameAccumulator:
     def __init__(self, height: float, length: float, bin: float = 1.0, span: float | None = None,
                  diameter: float = 1.0, U: float = 1.0, blocks: int = 5, area_dx: float = 0.5,
                  centreline_kw: dict | None = None):
-        self.height = _positive(height, "height")
-        self.length = _positive(length, "length")
-        self.bin = _positive(bin, "bin")
-        span = 1.2 * self.height if span is None else _positive(span, "span")
+        self.height = number(height, "height", 0.0, lo_open=True)
+        self.length = number(length, "length", 0.0, lo_open=True)
+        self.bin = number(bin, "bin", 0.0, lo_open=True)
+        span = 1.2 * self.height if span is None else number(span, "span", 0.0, lo_open=True)
         if span < self.height / 2:
             raise InputError(f"span must be ≥ height/2 = {self.height / 2:g} (got {span:g})")
-        self.U = _positive(U, "U")
-        self.blocks = _int(blocks, "blocks", 1)
-        self.area = np.pi * _positive(diameter, "diameter") ** 2 / 4.0
+        self.U = number(U, "U", 0.0, lo_open=True)
+        self.blocks = integer(blocks, "blocks", 1)
+        self.area = np.pi * number(diameter, "diameter", 0.0, lo_open=True) ** 2 / 4.0
         n = int(math.ceil(span / self.bin - 1e-9))
         self.y_edges = self.bin * np.arange(-n, n + 1, dtype=float)
         self.nbins = self.y_edges.size - 1
-        nx = max(8, int(math.ceil(self.length / _positive(area_dx, "area_dx"))))
+        nx = max(8, int(math.ceil(self.length / number(area_dx, "area_dx", 0.0, lo_open=True))))
         self._xs = (np.arange(nx) + 0.5) * self.length / nx
         self._dx = self.length / nx
         self.centreline_kw = dict(centreline_kw or {})
@@ -609,7 +593,7 @@ def average_band_frame(profiles: list[Profiles], t0: float | None = None, t1: fl
         raise InputError("profiles must be a non-empty list of band-frame Profiles")
     if seed_weighting not in ("plain", "nu"):
         raise InputError(f"seed_weighting must be 'plain' or 'nu' (got {seed_weighting!r})")
-    n_blocks = _int(n_blocks, "n_blocks", 1)
+    n_blocks = integer(n_blocks, "n_blocks", 1)
     h = float(np.mean(profiles[0].h))
     for p in profiles:
         if not isinstance(p, Profiles):
@@ -721,13 +705,13 @@ def diffusion(t, yc, n_blocks: int = 10, lag_min: int = 1, lag_max: int | None =
     """
     tt, dt = _even_times(t)
     y = _array(yc, "yc", tt.size)
-    n_blocks = _int(n_blocks, "n_blocks", 2)
+    n_blocks = integer(n_blocks, "n_blocks", 2)
     seg = tt.size // n_blocks
     if seg < 8:
         raise InputError(f"n_blocks must be ≤ len(t)/8 = {tt.size // 8} for MSD segments of ≥ 8 samples (got {n_blocks})")
-    lag_min = _int(lag_min, "lag_min", 1, seg - 2)
+    lag_min = integer(lag_min, "lag_min", 1, seg - 2)
     lag_max = max(lag_min + 3, seg // 10) if lag_max is None else lag_max
-    lag_max = _int(lag_max, "lag_max", lag_min + 1, seg - 1)
+    lag_max = integer(lag_max, "lag_max", lag_min + 1, seg - 1)
     _, v, _ = stats._ols(tt, y)
     d = y - v * tt
     lags = np.arange(lag_min, lag_max + 1)
@@ -764,8 +748,8 @@ def structure_factor(x, L: float, modes: int = 10) -> tuple[np.ndarray, np.ndarr
     averaged over frames).  Returns (k in 1/σ, S).  An ideal uniform random gas has ⟨S⟩ = 1; a
     density modulation 1 + a cos(k x) raises ⟨S(k)⟩ to 1 + (N − 1) a²/4.
     """
-    L = _positive(L, "L")
-    modes = _int(modes, "modes", 1)
+    L = number(L, "L", 0.0, lo_open=True)
+    modes = integer(modes, "modes", 1)
     xa = np.asarray(x, float)
     if xa.ndim == 1:
         xa = xa[None, :]

@@ -78,6 +78,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from shearstudy import stats
+from shearstudy.checks import number
 from shearstudy.dem.band import _average_windows, _nansem
 from shearstudy.errors import InputError
 from shearstudy.profiles import Profiles
@@ -168,16 +169,6 @@ def _detrend(x, y) -> np.ndarray:
     return y - A @ coef
 
 
-def _number(v, name: str, lo: float, strict: bool = True) -> float:
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number {'>' if strict else '≥'} {lo:g} (got {v!r})") from None
-    if not math.isfinite(x) or x < lo or (strict and x == lo):
-        raise InputError(f"{name} must be a finite number {'>' if strict else '≥'} {lo:g} (got {v!r})")
-    return x
-
-
 # -- the tracker -----------------------------------------------------------------------------------------
 class SteadinessTracker:
     """Incremental steadiness analysis: call :meth:`update` with the arrays so far (module docstring).
@@ -202,10 +193,10 @@ class SteadinessTracker:
         if isinstance(n_batches, bool) or not isinstance(n_batches, (int, np.integer)) or n_batches < 3:
             raise InputError(f"n_batches must be an integer ≥ 3 (got {n_batches!r})")
         self.windows_per_block = int(windows_per_block)
-        self.t_min = _number(t_min, "t_min", -math.inf, strict=False) if t_min is not None else 0.0
-        self.energy_tol = _number(energy_tol, "energy_tol", 0.0)
-        self.n_sigma = _number(n_sigma, "n_sigma", 0.0)
-        self.chi2_max = _number(chi2_max, "chi2_max", 0.0)
+        self.t_min = number(t_min, "t_min") if t_min is not None else 0.0
+        self.energy_tol = number(energy_tol, "energy_tol", 0.0, lo_open=True)
+        self.n_sigma = number(n_sigma, "n_sigma", 0.0, lo_open=True)
+        self.chi2_max = number(chi2_max, "chi2_max", 0.0, lo_open=True)
         self.n_batches = int(n_batches)
         self._blocks: dict[int, tuple] = {}  # k -> (key, energy dict, order dict, profile dict | None)
         self._chi2: dict[int, tuple] = {}  # k -> (key pair, chi2)

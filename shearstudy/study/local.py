@@ -59,6 +59,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 from scipy.stats import chi2 as _chi2_dist
 
+from shearstudy.checks import integer, number
 from shearstudy.errors import InputError
 from shearstudy.theory import kinetic
 
@@ -85,28 +86,6 @@ _QUARTER_PI = 0.25 * math.pi  # the π/4 of Eqs. (29) and (32), from m = πρ_p�
 
 
 # -- input checks ------------------------------------------------------------------------------------------
-def _number(value, name: str, lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False,
-            hi_open: bool = False) -> float:
-    """``value`` as a finite float in the stated range, else a one-line :class:`InputError`."""
-    lo_b, hi_b = ("(" if lo_open else "["), (")" if hi_open else "]")
-    allowed = f"{lo_b}{lo:g}, {hi:g}{hi_b}"
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} = {value!r} is not a number; allowed: {allowed}") from None
-    if isinstance(value, bool) or not math.isfinite(x):
-        raise InputError(f"{name} = {value!r} must be a finite number in {allowed}")
-    if x < lo or x > hi or (lo_open and x == lo) or (hi_open and x == hi):
-        raise InputError(f"{name} = {x:g} is outside the allowed range {allowed}")
-    return x
-
-
-def _int(value, name: str, lo: int, hi: int = 10**9) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:
-        raise InputError(f"{name} = {value!r} must be an integer in [{lo}, {hi}]")
-    return int(value)
-
-
 # -- elementary operations (pure numpy) --------------------------------------------------------------------
 def window_average(x, err=None, weights=None, n_batches: int = N_BATCHES) -> tuple[np.ndarray, np.ndarray]:
     """Mean over windows (axis 0) of ``x`` (n_windows, n_slabs) and its error, per slab.
@@ -120,7 +99,7 @@ def window_average(x, err=None, weights=None, n_batches: int = N_BATCHES) -> tup
     nw = x.shape[0]
     if nw < 1:
         raise InputError("x must hold at least one window")
-    nb = _int(n_batches, "n_batches", 2)
+    nb = integer(n_batches, "n_batches", 2)
     w = np.ones_like(x) if weights is None else np.broadcast_to(np.asarray(weights, float), x.shape).copy()
     ok = np.isfinite(x) & np.isfinite(w) & (w > 0)
     wx = np.where(ok, w, 0.0)
@@ -197,9 +176,9 @@ def classify_slabs(y, nu, height: float, wall_layer: float, nu_dense: float, cen
     x-averaged frame, in the band frame the outermost curves that stay inside the channel, which touch the wall
     layer somewhere along x), else ``dense`` if ν ≥ ``nu_dense``, else ``dilute``."""
     y, nu = np.asarray(y, float), np.asarray(nu, float)
-    height = _number(height, "height", 0.0, math.inf, lo_open=True)
-    wall_layer = _number(wall_layer, "wall_layer", 0.0, height / 2)
-    nu_dense = _number(nu_dense, "nu_dense", 0.0, 1.0, lo_open=True)
+    height = number(height, "height", 0.0, math.inf, lo_open=True)
+    wall_layer = number(wall_layer, "wall_layer", 0.0, height / 2)
+    nu_dense = number(nu_dense, "nu_dense", 0.0, 1.0, lo_open=True)
     out = np.where(nu >= nu_dense, "dense", "dilute").astype(object)
     out[height / 2 - np.abs(y - float(centre)) < wall_layer] = "wall"
     return out.astype(str)
@@ -434,10 +413,10 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
     """
     from shearstudy.study import measurements as meas
 
-    t0 = _number(t0, "t0", 0.0, math.inf)
+    t0 = number(t0, "t0", 0.0, math.inf)
     if t1 is not None:
-        t1 = _number(t1, "t1", t0, math.inf, lo_open=True)
-    n_batches = _int(n_batches, "n_batches", 2)
+        t1 = number(t1, "t1", t0, math.inf, lo_open=True)
+    n_batches = integer(n_batches, "n_batches", 2)
     if frame not in FRAMES:
         raise InputError(f"frame = {frame!r} must be one of {', '.join(FRAMES)}")
     if isinstance(run, meas.Run):
@@ -841,11 +820,11 @@ def constitutive_test(runs, t0: float | None = None, t1: float | None = None, *,
     if any(abs(r.e - e) > 1e-9 for r in steady):
         raise InputError("runs must share one restitution e (one case at a time); got "
                          + ", ".join(f"{r.e:g}" for r in steady))
-    n_sigma = _number(n_sigma, "n_sigma", 0.0, math.inf, lo_open=True)
+    n_sigma = number(n_sigma, "n_sigma", 0.0, math.inf, lo_open=True)
     half = min(r.height for r in steady) / 2
-    wall_layer = _number(wall_layer, "wall_layer", 0.0, half)
+    wall_layer = number(wall_layer, "wall_layer", 0.0, half)
     if nu_dense is not None:
-        nu_dense = _number(nu_dense, "nu_dense", 0.0, 1.0, lo_open=True)
+        nu_dense = number(nu_dense, "nu_dense", 0.0, 1.0, lo_open=True)
     models = _closure_models(closures, closure_params)
     cols: dict[str, list] = {}
     thresholds = []

@@ -16,6 +16,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from shearstudy.checks import number
 from shearstudy.errors import InputError, NoSteadyProfile
 from shearstudy.theory import kinetic as kt
 from shearstudy.theory.steady.equations import check_height, check_nubar
@@ -226,13 +227,6 @@ def _profile_for(quad, nubar, centre, e, eps, height):
     raise NoSteadyProfile(_no_profile_message(e, eps, nubar, height, found))
 
 
-def _number(value, name) -> float:
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} = {value!r} is not a number (units rho_p U^2/4)") from None
-
-
 def solve_steady(e, tau, p, nubar, height, with_lambda=True, centre="auto", cooling=1.0, closure="paper",
                  closure_params=None) -> SteadyState:
     """Steady state of Sec. V for given stresses: shoot ν(0) on Eq. (54), then θ, u_x from Eqs. (48)–(49).
@@ -245,7 +239,7 @@ def solve_steady(e, tau, p, nubar, height, with_lambda=True, centre="auto", cool
     relations (:func:`shearstudy.theory.kinetic.get_closure`, docs/closures.md).  The paper's cases:
     e = 0.85, τ = −0.0017, p = 0.1 and e = 0.798, τ = −0.0017, p = 0.06, ν̄ = 0.121, Δ = 180.
     """
-    p, tau = _number(p, "normal stress p"), _number(tau, "shear stress tau")
+    p, tau = number(p, "normal stress p", units="rho_p U^2/4"), number(tau, "shear stress tau", units="rho_p U^2/4")
     if not (p > 0.0 and math.isfinite(p)):
         raise InputError(f"normal stress p = {p!r} must be positive (units rho_p U^2/4)")
     if not math.isfinite(tau):
