@@ -150,6 +150,10 @@ class Measure:
     band: bool = spec(False, doc="measure the dense band's centreline y_c(x) and the profiles against the "
                                  "distance from it, the band's own frame (band.npz, band_line.npz; with "
                                  "dissipation, dissipation-band.npz)")
+    band_frame_time: float = spec(10.0, lo=0, units="2σ/U",
+                                  doc="time over which the band-frame stress and dissipation average the fitted "
+                                      "centreline (an exponential moving average, so that the frame follows the "
+                                      "band and not the noise of one sample's fit; 0: each sample's own fit)")
 
     def __post_init__(self):
         self.snapshot_times  # parse now, so a bad list is a scene error

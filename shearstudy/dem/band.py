@@ -210,6 +210,35 @@ class Centreline:
         return self.length / m if m else float("inf")
 
 
+class CentrelineSmoother:
+    """An exponential moving average of the centreline over ``time`` (2σ/U): the band's own slowly moving frame.
+
+    One sample's fit follows the density noise of that sample (its mean height jumps by ~1σ from one sample to
+    the next in the paper scenes, while the band itself moves ~1σ in hundreds of time units).  :meth:`update`
+    moves the average coefficients towards each new fit by 1 − e^{−Δt/time}; fits without a band leave it as it
+    is.  ``time = 0`` returns each fit itself.
+    """
+
+    def __init__(self, time: float):
+        self.time = number(time, "band_frame_time", 0.0)
+        self.t: float | None = None
+        self.current: Centreline | None = None
+
+    def update(self, t: float, cl: Centreline) -> Centreline | None:
+        """The smoothed centreline after the fit ``cl`` at time ``t``; None until a band has been seen."""
+        if self.time == 0.0:
+            return cl if cl.has_band else None
+        if not cl.has_band:
+            return self.current
+        if self.current is None or self.current.coeffs.size != cl.coeffs.size:
+            self.current, self.t = cl, float(t)
+            return cl
+        w = 1.0 - math.exp(-max(float(t) - self.t, 0.0) / self.time)
+        self.current = Centreline(cl.length, cl.height, self.current.coeffs + w * (cl.coeffs - self.current.coeffs))
+        self.t = float(t)
+        return self.current
+
+
 def _smooth_y(nu: np.ndarray, width_bins: float) -> np.ndarray:
     """Gaussian smoothing along the last axis, normalised by the kernel weight inside the channel."""
     if width_bins <= 0:

@@ -373,8 +373,8 @@ def _frame_files(r, frame: str):
     loaded run in ``frame``, every per-slab array on the profiles' slabs."""
     from shearstudy.dem.measurements import windows
     from shearstudy.profiles import Profiles
-    from shearstudy.runfolder import (BAND_PROFILES, DISSIPATION_BAND_PROFILES, STRESS_BAND_PROFILES,
-                                      STRESS_PROFILES)
+    from shearstudy.profiles import FIELDS
+    from shearstudy.runfolder import DISSIPATION_BAND_PROFILES, STRESS_BAND_PROFILES, STRESS_PROFILES
 
     path = Path(r.path)
     stress_name = STRESS_PROFILES if frame == "x-averaged" else STRESS_BAND_PROFILES
@@ -386,11 +386,9 @@ def _frame_files(r, frame: str):
         d = r.dissipation_profiles
         area = None if d is None else float(r.scene.length) * np.diff(r.profiles.y_edges)
         return r.profiles, st, d, area
-    if not (path / BAND_PROFILES).exists():
-        raise InputError(f"run = {str(path)!r} has no {BAND_PROFILES}: run it with measure.band = true")
-    p = Profiles.load(path / BAND_PROFILES)
-    st = _on_edges(st, st["y_edges"], p.y_edges)
-    st["y_edges"] = p.y_edges
+    # ν, u and θ from the stress file's own disks: the same frame (the smoothed centreline) as its stresses
+    p = Profiles(y_edges=st["y_edges"], t_start=st["t_start"], t_end=st["t_end"], meta=dict(st["meta"]),
+                 **{k: st[k] for f in FIELDS for k in (f, f + "_err")})
     d, area = None, None
     if (path / DISSIPATION_BAND_PROFILES).exists():
         d = windows.load(path / DISSIPATION_BAND_PROFILES)
@@ -406,8 +404,9 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
 
     ``frame`` (:data:`FRAMES`): ``"x-averaged"`` uses ``profiles.npz``, ``stress.npz`` and ``dissipation.npz``
     (slabs of y); ``"band"`` the same quantities against the distance ỹ from the band centreline
-    (``band.npz``, ``stress-band.npz``, ``dissipation-band.npz``; docs/physics.md §8–9), on the ỹ slabs whose
-    curves stayed inside the channel, so there is no wall layer.  ``dissipation.*`` is optional (``chi``,
+    (``stress-band.npz``, which holds ν, u and θ of its own disks, and ``dissipation-band.npz``, both in the
+    time-averaged centreline's frame; docs/physics.md §8–9), on the ỹ slabs whose curves stayed inside the
+    channel, so there is no wall layer.  ``dissipation.*`` is optional (``chi``,
     ``gamma_wall`` NaN without it).  ``label`` names the case (default: the scene name).  The wall values are
     frame-free.  Averages and errors: module docstring.
     """

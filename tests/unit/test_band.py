@@ -89,6 +89,28 @@ def lattice_band(y0, width, rows_per_sigma=2, per_row=360):
     return X.ravel(), Y.ravel()
 
 
+def test_the_smoothed_frame_is_an_exponential_moving_average_of_the_fits():
+    L, H = 180.0, 180.0
+    sm = band.CentrelineSmoother(10.0)
+    first = band.Centreline.from_modes(2.0, [1.0], L, H)
+    assert sm.update(0.0, first) is first  # the first band starts the average
+    later = band.Centreline.from_modes(4.0, [3.0 - 1.0j], L, H)
+    got = sm.update(5.0, later)
+    w = 1 - math.exp(-0.5)  # Δt/τ = 5/10
+    assert got.coeffs == pytest.approx(first.coeffs + w * (later.coeffs - first.coeffs), rel=1e-12)
+    no_band = band.Centreline(L, H, np.full(2, np.nan + 0j), has_band=False)
+    assert sm.update(6.0, no_band) is got  # a fit without a band leaves the frame where it was
+    # a stationary series of noisy fits: the frame's scatter shrinks as √(Δt/(2τ)) for Δt ≪ τ
+    rng = np.random.default_rng(2)
+    sm = band.CentrelineSmoother(10.0)
+    means = [sm.update(0.2 * k, band.Centreline.flat(rng.normal(0.0, 1.0), L, H)).mean for k in range(20000)]
+    assert np.std(means[1000:]) == pytest.approx(math.sqrt(0.2 / 20.0), rel=0.15)
+    raw = band.CentrelineSmoother(0.0)
+    assert raw.update(1.0, later) is later and raw.update(2.0, no_band) is None
+    with pytest.raises(InputError, match="band_frame_time"):
+        band.CentrelineSmoother(-1.0)
+
+
 def test_flat_lattice_band_is_recovered_exactly():
     y0, width, per_row = 12.0, 20.0, 360
     x, y = lattice_band(y0, width, per_row=per_row)

@@ -17,9 +17,10 @@ Summed over mobile–mobile pairs (bulk; also binned by the slab of the pair mid
 with the elastic energy ½K_n δ² stored in the normal springs.  Written to ``dissipation.csv``
 (:data:`COLUMNS`) and, per profile window, ``dissipation.npz`` (window means of the per-slab bulk power ``D``
 and, with friction, its tangential part ``D_t``).  With ``measure.band`` the same per-slab powers are also
-binned by the distance ỹ of the pair midpoint from the band centreline of the sample, on the band profiles'
-ỹ slabs, in ``dissipation-band.npz`` with each slab's accessible ``area`` (σ², window mean); samples without
-a band are left out of it.  Power is in units (mU²/2)/(2σ/U), the unit of dE/dt of
+binned by the distance ỹ of the pair midpoint from the band's frame at the sample (the fitted centreline
+averaged over ``measure.band_frame_time``, as the band-frame stress uses), on the band profiles' ỹ slabs,
+in ``dissipation-band.npz`` with each slab's accessible ``area`` (σ², window mean); samples before the first
+band are left out of it.  Power is in units (mU²/2)/(2σ/U), the unit of dE/dt of
 the ``E`` column.  Velocities are those at the end of the step and the power is sampled at sample
 instants: an unbiased estimate of its time average, not an integral.  The pair data are those of one
 process: the measurement needs ``--np 1``.
@@ -74,7 +75,10 @@ class Dissipation(Measurement):
 
             if resume_step is None:
                 folder.file(DISSIPATION_BAND_PROFILES).unlink(missing_ok=True)
+            from shearstudy.dem.band import CentrelineSmoother
+
             self.band = BandFrameAccumulator(s.box.height, s.length, bin=s.measure.bin, diameter=s.particles.diameter)
+            self.smoother = CentrelineSmoother(s.measure.band_frame_time)
             band_meta = {**meta, "y": "ytilde: normal distance from the band centreline (sigma)", "frame": "band",
                          "what": meta["what"].replace("pair midpoint", "pair midpoint's distance from the band "
                                                       "centreline") + "; area: the slab's accessible area (sigma^2)"}
@@ -125,8 +129,8 @@ class Dissipation(Measurement):
         if self.band is not None:
             from shearstudy.dem.measurements.band import frame_centreline
 
-            cl = frame_centreline(frame, s)
-            if cl.has_band:
+            cl = self.smoother.update(frame.t, frame_centreline(frame, s))
+            if cl is not None:
                 xmid = x[i, 0][bulk] - 0.5 * d[bulk, 0]  # the midpoint on the periodic image LAMMPS used
                 yt = self.band.ytilde(np.mod(xmid, s.length), ymid, cl)
                 edges = self.band.y_edges

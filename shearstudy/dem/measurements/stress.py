@@ -49,6 +49,8 @@ KIN = ("n", "vx", "vy", "vxx", "vyy", "vxy", "v2vy", "v2", "w", "ww", "wvy", "ww
 #: what the file holds: name -> (unit, meaning)
 FIELDS = {
     "nu": ("1", "area fraction"),
+    "ux": ("U/2", "mean flow velocity, x"), "uy": ("U/2", "mean flow velocity, y"),
+    "theta": ("U^2/8", "granular temperature of Eq. (11), from the same disks as the kinetic stress"),
     "Pxy_k": ("rho_p U^2/4", "kinetic P_xy"), "Pyy_k": ("rho_p U^2/4", "kinetic P_yy"),
     "Pxx_k": ("rho_p U^2/4", "kinetic P_xx"),
     "Pxy_c": ("rho_p U^2/4", "collisional P_xy (exact slab form)"),
@@ -149,8 +151,12 @@ class Stress(Measurement):
         # Σ_{i∈k} f_i (Y_{k+1} − y_i) = Y_{k+1} Σ f − Σ f y
         slab = {a: -(h * below[a][:-1] + top * C["f" + a] - C[f"f{a}y"]) / slab_area for a in ("x", "y")}
         u = s.units
+        U = s.walls.U
+        with np.errstate(invalid="ignore", divide="ignore"):
+            T = 0.5 * ((K["vxx"] - N * ux * ux) + (K["vyy"] - N * uy * uy)) / N  # Eq. (11), per unit mass
         out = {
             "nu": N * math.pi * s.particles.diameter**2 / 4 / norm,
+            "ux": 2 * ux / U, "uy": 2 * uy / U, "theta": 8 * T / U**2,
             "Pxy_k": Pxy_k / u.stress, "Pyy_k": Pyy_k / u.stress, "Pxx_k": Pxx_k / u.stress,
             "Pxy_c": slab["x"][inner] / u.stress, "Pyy_c": slab["y"][inner] / u.stress,
             "Pxx_c": -C["sxx"][inner] / slab_area / u.stress,
@@ -198,9 +204,10 @@ class Stress(Measurement):
 class StressBand(Stress):
     """The same tensor and flux against the distance ỹ from the band centreline (``stress-band.npz``).
 
-    Each interval between two samples is binned, inside LAMMPS, in the centreline of the sample that opens it
-    (:func:`~shearstudy.dem.measurements.band.frame_centreline`, stored in the atoms, continued along its tangent
-    as they move: the deck's ``_stress_band_lines``),
+    Each interval between two samples is binned, inside LAMMPS, in the band's frame at the sample that opens it:
+    the fitted centreline (:func:`~shearstudy.dem.measurements.band.frame_centreline`) averaged over the last
+    ``measure.band_frame_time`` (:class:`~shearstudy.dem.band.CentrelineSmoother`), stored in the atoms and
+    continued along its tangent as they move (the deck's ``_stress_band_lines``),
     and its kinetic moments are those of the sample that closes it, binned in the same centreline.  The
     collisional P_ay are forces across the curves ỹ = const per unit x-length (exact by the method of planes,
     as in the x-averaged frame: the curves never cross); the kinetic parts and ν divide by the slab's
@@ -224,6 +231,7 @@ class StressBand(Stress):
         self.frame_acc = band_mod.BandFrameAccumulator(s.box.height, s.length, bin=self.geo["h"],
                                                        span=self.geo["y1"], diameter=s.particles.diameter)
         assert np.allclose(self.frame_acc.y_edges, self.edges)
+        self.smoother = band_mod.CentrelineSmoother(s.measure.band_frame_time)
         self.active = None  # the centreline the running interval is binned in
 
     def _inside(self, cl) -> np.ndarray:
@@ -235,12 +243,12 @@ class StressBand(Stress):
 
     def _set_frame(self, cl) -> None:
         """Store the centreline in this rank's atoms for the next interval: its height, slope and 1/√(1 + slope²)
-        at each atom's x and the atom's unwrapped x (the deck's ``fix sbframe``); a flat one without a band."""
+        at each atom's x and the atom's unwrapped x (the deck's ``fix sbframe``); a flat one before any band."""
         lmp = self.ctx.lmp
         n = lmp.extract_global("nlocal")
         x = np.array(lmp.numpy.extract_atom("x")[:n, 0])
         xu = np.array(lmp.numpy.extract_compute("sbxu", LMP_STYLE_ATOM, LMP_TYPE_VECTOR)[:n])
-        if cl.has_band:
+        if cl is not None:
             yc, dy = cl.evaluate_with_slope(np.mod(x, self.scene.length))
         else:
             yc, dy = np.zeros(n), np.zeros(n)
@@ -251,7 +259,8 @@ class StressBand(Stress):
         from shearstudy.dem.measurements.band import frame_centreline
 
         coll = self._collisional()
-        cl = frame_centreline(frame, self.scene)  # every rank fits the same centreline from the same frame
+        # every rank fits and smooths the same centreline from the same frame
+        cl = self.smoother.update(frame.t, frame_centreline(frame, self.scene))
         if self.ctx.root and self.active is not None:
             m = frame.mobile
             x = np.mod(frame.x[m, 0], self.scene.length)
@@ -260,5 +269,5 @@ class StressBand(Stress):
             self.frames_area.append(self.frame_acc.accessible_area(self.active))
             self.frames_inside.append(self._inside(self.active))
         self._set_frame(cl)
-        self.active = cl if cl.has_band else None
+        self.active = cl
         return {}

@@ -33,10 +33,19 @@ class WindowStore:
         self.rows = {k: list(np.asarray(v)[keep]) for k, v in data.items() if k not in skip}
 
     def append(self, t0: float, t1: float, arrays: dict) -> None:
+        """Add one window.  A field the earlier windows lack (a run resumed by a newer version that measures
+        more) is NaN in them; a field this window lacks is NaN in it, so every field keeps one row per window."""
+        n = len(self.t_start)
+        for k, v in arrays.items():
+            if k not in self.rows:
+                self.rows[k] = [np.full(np.shape(v), np.nan) for _ in range(n)]
+        for k, rows in self.rows.items():
+            if k not in arrays:
+                arrays = {**arrays, k: np.full(np.shape(rows[-1]), np.nan)}
         self.t_start.append(float(t0))
         self.t_end.append(float(t1))
         for k, v in arrays.items():
-            self.rows.setdefault(k, []).append(np.asarray(v))
+            self.rows[k].append(np.asarray(v))
         self.save()
 
     def save(self) -> None:
