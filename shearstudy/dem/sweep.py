@@ -29,7 +29,6 @@ import numpy as np
 from shearstudy.errors import RunAborted, SceneError, ShearstudyError
 from shearstudy.runfolder import STATEPOINT, Claimed, RunFolder, write_json
 from shearstudy.dem.run import resume_run, run_scene
-from shearstudy.dem.checkpoints import restart_files
 from shearstudy.scene import Scene
 
 #: order parameters of ``order.py`` tabulated per point and averaged over seeds

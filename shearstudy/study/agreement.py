@@ -23,8 +23,7 @@ import time
 
 import numpy as np
 
-from shearstudy import paper
-from shearstudy.errors import NoSteadyProfile, RunAborted, ShearstudyError
+from shearstudy.errors import NoSteadyProfile, ShearstudyError
 from shearstudy.profiles import Profiles
 from shearstudy.study import compare
 from shearstudy.theory import kinetic, steady
@@ -122,7 +121,7 @@ def best(rows: list[dict], method: str = "bvp", frame: str = "xavg") -> dict | N
 
 
 def table_markdown(rows: list[dict], case: str) -> str:
-    lines = [f"| closure | wall | method | t | frame | ν RMS [err] | θ RMS [err] | u_x RMS [err] |",
+    lines = ["| closure | wall | method | t | frame | ν RMS [err] | θ RMS [err] | u_x RMS [err] |",
              "|---|---|---|---|---|---|---|---|"]
 
     def cell(r, k):

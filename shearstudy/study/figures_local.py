@@ -149,7 +149,7 @@ def plot_constitutive(test: "local.ConstitutiveTest", ax=None, closures: Sequenc
         a.set_ylabel(LABEL[el])
         a.set_title(f"{titles[el]}\nDEM vs {CLOSURE_SIDE[el]}", fontsize=9)
     if ax is None:
-        fig.suptitle(f"Local constitutive test, {test.label} (e = {test.e:.3g})", fontsize=10)
+        fig.suptitle(f"Local constitutive test, {test.label} ({test.frame} frame, e = {test.e:.3g})", fontsize=10)
     _legend_outside(fig, axes, ncol=4)
     return fig
 

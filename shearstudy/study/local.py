@@ -759,6 +759,7 @@ class ConstitutiveTest:
     dnu_err: np.ndarray
     comparisons: dict = field(repr=False)
     models: dict = field(repr=False, default_factory=dict)
+    frame: str = "x-averaged"  # the steady runs' (SteadyRun.frame)
 
     def stat(self, closure: str, element: str, region: str = "all") -> RegionStat:
         """The :class:`RegionStat` of ``element`` against ``closure`` in ``region`` (or ``"all"``)."""
@@ -816,6 +817,8 @@ def constitutive_test(runs, t0: float | None = None, t1: float | None = None, *,
     """
     steady = _steady_list(runs, t0, t1, n_batches)
     e = steady[0].e
+    if len({r.frame for r in steady}) > 1:
+        raise InputError("runs must share one frame (x-averaged or band) for one constitutive test")
     if any(abs(r.e - e) > 1e-9 for r in steady):
         raise InputError("runs must share one restitution e (one case at a time); got "
                          + ", ".join(f"{r.e:g}" for r in steady))
@@ -876,7 +879,7 @@ def constitutive_test(runs, t0: float | None = None, t1: float | None = None, *,
     return ConstitutiveTest(label=steady[0].label, seeds=tuple(s for r in steady for s in r.seeds), e=e,
                             wall_layer=wall_layer, nu_dense=tuple(thresholds), n_sigma=n_sigma,
                             closures=tuple(models), seed=seed, y=y, region=region, comparisons=comparisons,
-                            models=models, **data)
+                            models=models, frame=steady[0].frame, **data)
 
 
 def closure_curves(test: ConstitutiveTest, nu=None) -> dict:

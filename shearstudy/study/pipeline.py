@@ -390,7 +390,7 @@ def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
     for r, s in zip(runs, steady.seeds):
         if (Path(r.path) / STRESS_BAND_PROFILES).exists():
             try:
-                band_runs.append(local.steady_run(r, s.t_from, s.t_end, label=f"{case}, band frame", frame="band"))
+                band_runs.append(local.steady_run(r, s.t_from, s.t_end, label=case, frame="band"))
             except ShearstudyError as exc:
                 log(f"  {case}: seed {r.seed} has no band-frame local data ({exc})")
     if not band_runs:

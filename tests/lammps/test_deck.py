@@ -1,7 +1,6 @@
 """Decks: generated text for the shipped scenes, only the blocks a scene needs, the contact mapping."""
 
 import math
-from pathlib import Path
 
 import pytest
 from repo_paths import INPUTS

@@ -3,7 +3,6 @@
 import dataclasses
 import json
 
-import pytest
 
 from repo_paths import ANALYSIS
 from shearstudy import scene as scene_mod
