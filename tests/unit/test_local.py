@@ -16,6 +16,7 @@ import pytest
 
 from shearstudy.errors import InputError
 from shearstudy.study import local
+from shearstudy.study.local import steady as local_steady
 from shearstudy.theory import kinetic
 
 E = 0.8
@@ -87,13 +88,13 @@ def test_slabs_move_between_band_frame_lattices_by_whole_slabs():
     src = np.arange(-3.0, 4.0)  # 6 slabs from −3 to 3
     tgt = np.arange(-5.0, 2.0)  # 6 slabs from −5 to 1
     a = np.arange(12.0).reshape(2, 6)
-    moved = local._on_edges({"a": a, "t_end": np.array([1.0, 2.0])}, src, tgt)
+    moved = local_steady._on_edges({"a": a, "t_end": np.array([1.0, 2.0])}, src, tgt)
     # target slab k spans [−5 + k, −4 + k]: slabs 2..5 are source slabs 0..3, slabs 0, 1 have no source
     assert np.isnan(moved["a"][:, :2]).all()
     assert moved["a"][:, 2:].tolist() == [[0.0, 1.0, 2.0, 3.0], [6.0, 7.0, 8.0, 9.0]]
     assert moved["t_end"].tolist() == [1.0, 2.0]  # not per slab: untouched
     with pytest.raises(InputError, match="lattice"):
-        local._on_edges({"a": a}, src + 0.5, tgt)
+        local_steady._on_edges({"a": a}, src + 0.5, tgt)
 
 
 def test_band_frame_seeds_combine_on_the_union_of_their_slabs():

@@ -1,0 +1,70 @@
+"""Local tests of the continuum theory against the DEM, slab by slab (issue "Which continuum theory reproduces
+this DEM").
+
+Four checks, each on the steady windows [t0, t1] of one or several runs (seeds):
+
+1. :func:`momentum_balance` — the stress measurement's own test (docs/physics.md §8): in a steady state with
+   u_y = 0 the momentum equations of docs/physics.md §1 give ∂_y P_xy = ∂_y P_yy = 0, so P_xy(y) and P_yy(y)
+   (kinetic + collisional, ``stress.npz``) must be uniform and equal the stresses on both walls (wall forces of
+   ``timeseries.csv``, :func:`shearstudy.study.measurements.wall_stresses`).
+2. :func:`constitutive_test` — every slab of every seed against a closure of :mod:`shearstudy.theory.kinetic`,
+   element by element (:data:`ELEMENTS`, each the measured quantity over the closure's, in the paper's
+   normalisation of docs/physics.md §1 with u_y = 0):
+
+   ``pressure``      P_yy/(νθ) against p(ν)/ν, i.e. P_yy/(p(ν)θ) (Eq. 21: P_yy = p(ν)θ when ∂_y u_y = 0);
+   ``viscosity``     η_eff/2 := −P_xy/(θ^½ ∂_y u_x) against η(ν)/2 (Eq. 21: P_xy = −(η/2)θ^½∂_y u_x);
+   ``conductivity``  κ_eff := −(q_y + λθ^{3/2}∂_yν)/(θ^½∂_yθ) against κ(ν) (Eq. 22), λ the closure's own;
+   ``loss``          Γ/(ν²gθ^{3/2}) with Γ = χ measured (``dissipation.npz``) against the closure's χ at
+                     ∂_y u_y = 0 over ν²gθ^{3/2}, i.e. (1−e²)/√(2π) × ``chi_factor`` (Eq. 23; for ``ekt``
+                     also its correlation-length reduction at the slab's shear rate, docs/closures.md §4).
+
+   The viscosity is tested only where |∂_y u_x| and the conductivity only where |∂_y θ| exceed ``n_sigma``
+   times their errors; the other elements in every slab with 0 < ν < ν_c.  Slabs are classed
+   (:func:`classify_slabs`) into the ``wall`` layer (slab centre within ``wall_layer`` σ of a wall crest, default
+   :data:`WALL_LAYER`), else the ``dense`` band (ν ≥ ``nu_dense``, default :data:`DENSE_FACTOR` × ν̄, the run's
+   channel mean), else the ``dilute`` bulk.  Per closure, element and region a :class:`RegionStat` gives the
+   mean and median of the ratio measured/closure with errors.
+3. :func:`wall_laws` — the Johnson–Jackson constants of Eqs. (29)–(32) (docs/physics.md §5) measured per case,
+   seed and wall, and whether one (φ, Φ) describes them all.
+4. :func:`heat_flux_check` — q_y integrated from each wall through the steady energy balance
+   ∂_y q_y = −P_xy ∂_y u_x − χ (docs/physics.md §1, u_y = 0) against the measured q_y (a consistency check of the
+   half-split collisional q^c_y, docs/physics.md §8).
+
+Units (the paper's, Eqs. 19–20): y [σ], t [2σ/U], u [U/2], θ [U²/8], stresses [ρ_pU²/4], heat flux and
+power per unit wall length [ρ_pU³/8], loss rate χ [ρ_pU³/(8σ)]; φ, Φ, ratios [1].
+
+Averaging and errors.  :func:`steady_run` averages the profile windows inside [t0, t1]: ν and the stresses,
+fluxes and loss plainly, u_x and θ weighted by ν (per-particle means, as
+:func:`shearstudy.study.measurements.average_windows`).  Windows are correlated, so the error of each slab's mean
+is the batch-means error of the window series (:data:`N_BATCHES` contiguous batches of windows; with fewer windows
+every window is a batch, i.e. the window scatter), never less than the within-window block errors combined
+(√Σerr²/n).  Wall stresses use :func:`~shearstudy.study.measurements.wall_stresses` (block means of the wall
+series), the wall power and dE/dt :func:`~shearstudy.study.measurements.energy_balance`, both restricted to
+[t0, t1].  Seeds combine (:func:`combine_runs`) as the seed mean ± the larger of the seed-to-seed standard error
+and the combined within-seed error (:func:`shearstudy.study.measurements.combine`).  Derived quantities carry
+first-order (linear) error propagation of independent inputs, evaluated by numerical differentiation.
+
+Gradients (:func:`slab_gradient`): the central difference of Eq. (28), ∂_y f_k = (f_{k+1} − f_{k−1})/(y_{k+1} −
+y_{k−1}), on the slab centres, one-sided (f_1 − f_0)/(y_1 − y_0) in the first and last slab; errors
+√(err_{k+1}² + err_{k−1}²)/(y_{k+1} − y_{k−1}) from independent slab errors.
+
+Modules: :mod:`~shearstudy.study.local.slabs` (the elementary slab operations and shared constants),
+:mod:`~shearstudy.study.local.steady` (:class:`SteadyRun`, either frame), :mod:`~shearstudy.study.local.balance`
+(checks 1 and 4), :mod:`~shearstudy.study.local.constitutive` (check 2), :mod:`~shearstudy.study.local.walls`
+(check 3); every public name is importable from here.
+"""
+
+from shearstudy.study.local.balance import HeatFluxCheck, MomentumBalance, heat_flux_check, momentum_balance
+from shearstudy.study.local.constitutive import (ConstitutiveTest, ElementComparison, closure_curves,
+                                                 constitutive_test)
+from shearstudy.study.local.slabs import (CONSTANT_P, DEFAULT_CLOSURES, DENSE_FACTOR, ELEMENTS, N_BATCHES, N_SIGMA,
+                                          PULL_LIMIT, REGIONS, WALL_LAYER, RegionStat, classify_slabs, propagate,
+                                          region_stat, slab_gradient, window_average)
+from shearstudy.study.local.steady import FRAMES, SteadyRun, combine_runs, steady_run
+from shearstudy.study.local.walls import Constancy, WallLaws, WallPoint, constancy, wall_laws
+
+__all__ = ["CONSTANT_P", "DEFAULT_CLOSURES", "DENSE_FACTOR", "ELEMENTS", "FRAMES", "N_BATCHES", "N_SIGMA",
+           "PULL_LIMIT", "REGIONS", "WALL_LAYER", "Constancy", "ConstitutiveTest", "ElementComparison",
+           "HeatFluxCheck", "MomentumBalance", "RegionStat", "SteadyRun", "WallLaws", "WallPoint", "classify_slabs",
+           "closure_curves", "combine_runs", "constancy", "constitutive_test", "heat_flux_check", "momentum_balance",
+           "propagate", "region_stat", "slab_gradient", "steady_run", "wall_laws", "window_average"]

@@ -1,0 +1,163 @@
+"""The balance checks of the local tests (:mod:`shearstudy.study.local`): momentum (uniform P_xy, P_yy equal
+to the walls') and energy (q_y integrated from each wall against the measured one)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from shearstudy.errors import InputError
+from shearstudy.study.local.slabs import N_BATCHES
+from shearstudy.study.local.steady import _steady_list, combine_runs
+
+
+# -- 1. momentum balance -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class MomentumBalance:
+    """The steady momentum balance (docs/physics.md §1 with u_y = 0, §8): uniform P_xy, P_yy equal to the walls'.
+
+    ``y`` slab centres [σ]; ``Pxy``, ``Pyy`` (± ``*_err``) the seed-mean slab stresses [ρ_pU²/4];
+    ``tau_top``, ``tau_bot``, ``p_top``, ``p_bot`` (± err) each wall's stress and ``tau_wall``, ``p_wall`` their
+    mean (½(top + bottom), error ½√(err_top² + err_bot²)); ``pxy_z``, ``pyy_z`` the pulls
+    (P(y) − P_wall)/√(err(y)² + err_wall²) and ``pxy_rms_over_err``, ``pyy_rms_over_err`` their RMS over the
+    slabs (≈ 1 for a correct, uniform stress with correct errors).  ``seeds``, ``t0``, ``t1``, ``label``:
+    what was averaged; ``frame`` the steady runs' (in the band frame ``y`` is ỹ and the stresses are forces
+    across the curves ỹ = const per unit x-length, which the same balance makes uniform, docs/physics.md §8).
+    """
+
+    label: str
+    seeds: tuple
+    t0: float
+    t1: float
+    y: np.ndarray
+    Pxy: np.ndarray
+    Pxy_err: np.ndarray
+    Pyy: np.ndarray
+    Pyy_err: np.ndarray
+    tau_top: float
+    tau_top_err: float
+    tau_bot: float
+    tau_bot_err: float
+    p_top: float
+    p_top_err: float
+    p_bot: float
+    p_bot_err: float
+    tau_wall: float
+    tau_wall_err: float
+    p_wall: float
+    p_wall_err: float
+    pxy_z: np.ndarray
+    pyy_z: np.ndarray
+    pxy_rms_over_err: float
+    pyy_rms_over_err: float
+    frame: str = "x-averaged"
+
+
+def _rms_pull(values, errors, ref, ref_err) -> tuple[np.ndarray, float]:
+    z = (np.asarray(values, float) - ref) / np.sqrt(np.asarray(errors, float) ** 2 + ref_err**2)
+    ok = np.isfinite(z)
+    return z, float(math.sqrt(np.mean(z[ok] ** 2))) if ok.any() else float("nan")
+
+
+def momentum_balance(runs, t0: float | None = None, t1: float | None = None, *,
+                     n_batches: int = N_BATCHES) -> MomentumBalance:
+    """P_xy(y), P_yy(y) against the wall stresses over the steady windows of ``runs`` (seeds of one case).
+
+    ``runs``: :class:`SteadyRun` (s) or run folders (then ``t0``, ``t1`` select the windows,
+    :func:`steady_run`).  Seeds are combined with :func:`combine_runs`.  Returns a :class:`MomentumBalance`.
+    """
+    r = combine_runs(_steady_list(runs, t0, t1, n_batches))
+    tau, tau_err = 0.5 * (r.tau_top + r.tau_bot), 0.5 * math.hypot(r.tau_top_err, r.tau_bot_err)
+    p, p_err = 0.5 * (r.p_top + r.p_bot), 0.5 * math.hypot(r.p_top_err, r.p_bot_err)
+    zx, rx = _rms_pull(r.Pxy, r.Pxy_err, tau, tau_err)
+    zy, ry = _rms_pull(r.Pyy, r.Pyy_err, p, p_err)
+    return MomentumBalance(label=r.label, seeds=r.seeds, t0=r.t0, t1=r.t1, y=r.y, Pxy=r.Pxy, Pxy_err=r.Pxy_err,
+                           Pyy=r.Pyy, Pyy_err=r.Pyy_err, tau_top=r.tau_top, tau_top_err=r.tau_top_err,
+                           tau_bot=r.tau_bot, tau_bot_err=r.tau_bot_err, p_top=r.p_top, p_top_err=r.p_top_err,
+                           p_bot=r.p_bot, p_bot_err=r.p_bot_err, tau_wall=tau, tau_wall_err=tau_err, p_wall=p,
+                           p_wall_err=p_err, pxy_z=zx, pyy_z=zy, pxy_rms_over_err=rx, pyy_rms_over_err=ry,
+                           frame=r.frame)
+
+
+# -- 4. heat flux from the energy balance ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class HeatFluxCheck:
+    """The measured q_y against q_y integrated from each wall through the steady energy balance.
+
+    ∂_y q_y = −P_xy ∂_y u_x − χ (docs/physics.md §1, u_y = 0) with P_xy = τ uniform (§4; :func:`momentum_balance`
+    tests it), so ∫ P_xy ∂_y u_x dy = τ Δu_x and no derivative of u_x is needed.  At a wall crest the wall's
+    energy balance (Eq. 31, exact energy conservation for the DEM) gives q_y = τ(u_w − u_x) + sΓ there, so
+    the gas velocity at the crest cancels:
+
+        from the top:     q_top(y) = τ_top (u_top − u_x(y)) + Γ + ∫_y^{Δ/2} χ dy',
+        from the bottom:  q_bot(y) = τ_bot (u_bot − u_x(y)) − Γ − ∫_{−Δ/2}^y χ dy',
+
+    with Γ the measured loss per wall (``SteadyRun.gamma_wall``) and the integrals summed over slabs (a slab's
+    own χ counted over half its width).  ``y`` [σ]; ``qy`` ± ``qy_err`` the measured flux, ``q_top``, ``q_bot``
+    (± err, errors of τ, u_x, Γ and χ in quadrature; correlated along y) [ρ_pU³/8]; ``top_rms_over_err``,
+    ``bot_rms_over_err`` the RMS over slabs of (q_meas − q_int)/√(err_meas² + err_int²); ``balance_residual``
+    [ρ_pU³/8] the global energy balance (docs/physics.md §4) τ_bot u_bot − τ_top u_top − dE/dt − ∫χ dy − 2Γ,
+    the wall power the measured losses and the energy drift leave unaccounted (≈ 0 ± error; in a steady state,
+    dE/dt = 0 and τ_top = τ_bot, it equals −(q_top − q_bot)), and ``dEdt`` the drift per unit length.  The
+    integration assumes a steady state: a ``dEdt`` beyond its error, or a ``balance_residual`` beyond its own,
+    says the windows are not steady.  With friction the measured q_y lacks the couple-stress part of q^c_y
+    (docs/physics.md §8) and the balance ignores the work on the mean spin, so the check is approximate there.
+    """
+
+    label: str
+    seeds: tuple
+    y: np.ndarray
+    qy: np.ndarray
+    qy_err: np.ndarray
+    q_top: np.ndarray
+    q_top_err: np.ndarray
+    q_bot: np.ndarray
+    q_bot_err: np.ndarray
+    gamma_wall: float
+    gamma_wall_err: float
+    top_rms_over_err: float
+    bot_rms_over_err: float
+    balance_residual: float
+    balance_residual_err: float
+    dEdt: float = math.nan
+    dEdt_err: float = math.nan
+
+
+def heat_flux_check(runs, t0: float | None = None, t1: float | None = None, *,
+                    n_batches: int = N_BATCHES) -> HeatFluxCheck:
+    """q_y from the energy balance integrated from each wall, against the measured q_y (seeds combined).
+
+    Needs the dissipation measurement (χ and Γ); raises :class:`InputError` without it.
+    """
+    r = combine_runs(_steady_list(runs, t0, t1, n_batches))
+    if not (np.all(np.isfinite(r.chi)) and np.isfinite(r.gamma_wall)):
+        raise InputError("runs have no dissipation measurement (measure.dissipation = true is needed for χ and Γ)")
+    h = r.h
+    piece = r.chi * h
+    piece_var = (r.chi_err * h) ** 2
+    above = np.concatenate([np.cumsum(piece[::-1])[::-1][1:], [0.0]]) + 0.5 * piece  # ∫_y^{Δ/2} χ
+    below = np.concatenate([[0.0], np.cumsum(piece)[:-1]]) + 0.5 * piece  # ∫_{−Δ/2}^y χ
+    above_var = np.concatenate([np.cumsum(piece_var[::-1])[::-1][1:], [0.0]]) + 0.25 * piece_var
+    below_var = np.concatenate([[0.0], np.cumsum(piece_var)[:-1]]) + 0.25 * piece_var
+    q_top = r.tau_top * (r.u_top - r.ux) + r.gamma_wall + above
+    q_bot = r.tau_bot * (r.u_bot - r.ux) - r.gamma_wall - below
+    e_top = np.sqrt((r.tau_top_err * (r.u_top - r.ux)) ** 2 + (r.tau_top * r.ux_err) ** 2 + r.gamma_wall_err**2
+                    + above_var)
+    e_bot = np.sqrt((r.tau_bot_err * (r.u_bot - r.ux)) ** 2 + (r.tau_bot * r.ux_err) ** 2 + r.gamma_wall_err**2
+                    + below_var)
+    _, top_rms = _rms_pull(r.qy - q_top, np.hypot(r.qy_err, e_top), 0.0, 0.0)
+    _, bot_rms = _rms_pull(r.qy - q_bot, np.hypot(r.qy_err, e_bot), 0.0, 0.0)
+    # the global balance (§4): the walls' input 2|τ|u_w = τ_bot u_bot − τ_top u_top against the measured losses;
+    # it equals −(q_top − q_bot) when τ_top = τ_bot, since ∫_y^{Δ/2} χ + ∫_{−Δ/2}^y χ = ∫χ
+    chi_tot, chi_tot_err = r.bulk_loss
+    power = r.tau_bot * r.u_bot - r.tau_top * r.u_top
+    drift, drift_err = (r.dEdt, r.dEdt_err) if np.isfinite(r.dEdt) else (0.0, 0.0)
+    resid = power - drift - chi_tot - 2.0 * r.gamma_wall
+    resid_err = math.sqrt((r.tau_top_err * r.u_top) ** 2 + (r.tau_bot_err * r.u_bot) ** 2 + chi_tot_err**2
+                          + (2.0 * r.gamma_wall_err) ** 2 + (drift_err if np.isfinite(drift_err) else 0.0) ** 2)
+    return HeatFluxCheck(label=r.label, seeds=r.seeds, y=r.y, qy=r.qy, qy_err=r.qy_err, q_top=q_top, q_top_err=e_top,
+                         q_bot=q_bot, q_bot_err=e_bot, gamma_wall=r.gamma_wall, gamma_wall_err=r.gamma_wall_err,
+                         top_rms_over_err=top_rms, bot_rms_over_err=bot_rms, balance_residual=float(resid),
+                         balance_residual_err=float(resid_err), dEdt=float(r.dEdt), dEdt_err=float(r.dEdt_err))

@@ -1,0 +1,374 @@
+"""One steady run, or several seeds, as slab means in either frame (:mod:`shearstudy.study.local`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from shearstudy.checks import integer, number
+from shearstudy.errors import InputError
+from shearstudy.study.local.slabs import N_BATCHES, window_average
+
+# -- one steady run ----------------------------------------------------------------------------------------
+_SLAB_FIELDS = ("nu", "ux", "theta", "Pxy", "Pyy", "qy", "chi")
+
+
+@dataclass(frozen=True)
+class SteadyRun:
+    """The steady means over [t0, t1] of one run, or of several seeds (:func:`combine_runs`).
+
+    Per slab (arrays over the slabs, bottom to top; each with ``*_err``): ``nu`` [1], ``ux`` [U/2], ``theta``
+    [U²/8] (``profiles.npz``); ``Pxy``, ``Pyy`` [ρ_pU²/4] (kinetic + collisional), ``qy`` [ρ_pU³/8] (kinetic +
+    spin + collisional; ``stress.npz``); ``chi`` [ρ_pU³/(8σ)], the measured loss rate of mobile pairs π D/(2Lh)
+    (``dissipation.npz``; NaN without that measurement).
+
+    Walls: ``u_top``, ``u_bot`` [U/2] the mean wall velocities; ``tau_top``, ``tau_bot``, ``p_top``, ``p_bot``
+    [ρ_pU²/4] the shear and normal stress of the gas on each wall (:func:`~shearstudy.study.measurements.
+    wall_stresses`: τ_top = πf_x,top/(LU²), τ_bot = −πf_x,bot/(LU²), p likewise); ``gamma_wall`` [ρ_pU³/8] the
+    loss of the mobile–wall contacts per wall and unit wall length, ½·π(D_pw + Dt_pw)/(2L) (``dissipation.csv``;
+    the file holds both walls together, so this is their mean); ``wall_power`` [ρ_pU³/8] the power both walls put
+    in per unit length (= 2|τ|u_w) and ``dEdt`` the energy drift per unit length.  Each with ``*_err``.
+
+    ``frame``: ``"x-averaged"`` (slabs of y, the channel from wall crest to wall crest) or ``"band"`` (slabs of
+    the distance ỹ from the band centreline, only those inside the channel; :func:`steady_run`).
+    """
+
+    label: str
+    seeds: tuple
+    e: float
+    tangential: bool
+    nubar: float
+    L: float
+    y_edges: np.ndarray
+    t0: float
+    t1: float
+    n_windows: int
+    nu: np.ndarray
+    nu_err: np.ndarray
+    ux: np.ndarray
+    ux_err: np.ndarray
+    theta: np.ndarray
+    theta_err: np.ndarray
+    Pxy: np.ndarray
+    Pxy_err: np.ndarray
+    Pyy: np.ndarray
+    Pyy_err: np.ndarray
+    qy: np.ndarray
+    qy_err: np.ndarray
+    chi: np.ndarray
+    chi_err: np.ndarray
+    u_top: float = 1.0
+    u_bot: float = -1.0
+    tau_top: float = math.nan
+    tau_top_err: float = math.nan
+    tau_bot: float = math.nan
+    tau_bot_err: float = math.nan
+    p_top: float = math.nan
+    p_top_err: float = math.nan
+    p_bot: float = math.nan
+    p_bot_err: float = math.nan
+    gamma_wall: float = math.nan
+    gamma_wall_err: float = math.nan
+    wall_power: float = math.nan
+    wall_power_err: float = math.nan
+    dEdt: float = math.nan
+    dEdt_err: float = math.nan
+    frame: str = "x-averaged"
+
+    def __post_init__(self):
+        edges = np.asarray(self.y_edges, float)
+        object.__setattr__(self, "y_edges", edges)
+        n = edges.size - 1
+        for name in _SLAB_FIELDS:
+            for key in (name, name + "_err"):
+                arr = np.asarray(getattr(self, key), float)
+                if arr.shape != (n,):
+                    raise InputError(f"{key} must have one value per slab ({n}), got shape {arr.shape}")
+                object.__setattr__(self, key, arr)
+
+    @property
+    def y(self) -> np.ndarray:
+        """Slab centres [σ]."""
+        return 0.5 * (self.y_edges[1:] + self.y_edges[:-1])
+
+    @property
+    def h(self) -> np.ndarray:
+        """Slab widths [σ]."""
+        return np.diff(self.y_edges)
+
+    @property
+    def height(self) -> float:
+        """Channel width Δ between the wall crests [σ]."""
+        return float(self.y_edges[-1] - self.y_edges[0])
+
+    @property
+    def channel_nu(self) -> float:
+        """Channel mean of the steady ν, (1/Δ) Σ ν h (docs/physics.md §4, E16) [1]."""
+        ok = np.isfinite(self.nu)
+        return float(np.sum(self.nu[ok] * self.h[ok]) / np.sum(self.h[ok]))
+
+    @property
+    def bulk_loss(self) -> tuple[float, float]:
+        """∫χ dy over the channel [ρ_pU³/8] and its error (slab sum Σ χ h)."""
+        return float(np.sum(self.chi * self.h)), float(math.sqrt(np.sum((self.chi_err * self.h) ** 2)))
+
+
+def _load_folder(path: Path):
+    """(measurements.Run, e) of a run folder, or a one-line InputError."""
+    from shearstudy.runfolder import RunFolder
+    from shearstudy.study import measurements as meas
+
+    folder = RunFolder(path)
+    if not folder.is_run or not folder.profiles_file.exists():
+        raise InputError(f"run = {str(path)!r} is not a DEM run folder with profiles.npz")
+    return meas.load_run(path), float(folder.theory()["e"])
+
+
+def _match(t_end_a, t_end_b) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the windows two files share (same end time)."""
+    a, b = np.round(np.asarray(t_end_a, float), 6), np.round(np.asarray(t_end_b, float), 6)
+    common = np.intersect1d(a, b)
+    return np.searchsorted(a, common), np.searchsorted(b, common)
+
+
+FRAMES = ("x-averaged", "band")
+
+
+def _on_edges(data: dict, source_edges, target_edges) -> dict:
+    """The per-slab arrays (windows × slabs) of ``data`` moved from ``source_edges`` onto ``target_edges``, both
+    on one lattice of whole slabs (the band frame's), NaN where the source has no slab."""
+    src, tgt = np.asarray(source_edges, float), np.asarray(target_edges, float)
+    h = float(tgt[1] - tgt[0])
+    n_src, n_tgt = src.size - 1, tgt.size - 1
+    shift = int(round((src[0] - tgt[0]) / h))
+    if abs(src[0] - tgt[0] - shift * h) > 1e-6 * h or not np.allclose(np.diff(src), h):
+        raise InputError("the band-frame files do not share one lattice of slabs (measure.bin)")
+    lo, hi = max(shift, 0), min(shift + n_src, n_tgt)  # target slabs the source covers
+    out = {}
+    for k, v in data.items():
+        v = np.asarray(v)
+        if v.ndim == 2 and v.shape[1] == n_src and v.dtype.kind == "f":
+            a = np.full((v.shape[0], n_tgt), np.nan)
+            if hi > lo:
+                a[:, lo:hi] = v[:, lo - shift:hi - shift]
+            out[k] = a
+        else:
+            out[k] = v
+    return out
+
+
+def _frame_files(r, frame: str):
+    """(profiles, stress windows, dissipation windows or None, slab areas of the dissipation [σ²] or None) of a
+    loaded run in ``frame``, every per-slab array on the profiles' slabs."""
+    from shearstudy.dem.measurements import windows
+    from shearstudy.profiles import Profiles
+    from shearstudy.profiles import FIELDS
+    from shearstudy.runfolder import DISSIPATION_BAND_PROFILES, STRESS_BAND_PROFILES, STRESS_PROFILES
+
+    path = Path(r.path)
+    stress_name = STRESS_PROFILES if frame == "x-averaged" else STRESS_BAND_PROFILES
+    if not (path / stress_name).exists():
+        raise InputError(f"run = {str(path)!r} has no {stress_name}: run it with measure.stress = true"
+                         + (" and measure.band = true (or it never formed a band)" if frame == "band" else ""))
+    st = windows.load(path / stress_name)
+    if frame == "x-averaged":
+        d = r.dissipation_profiles
+        area = None if d is None else float(r.scene.length) * np.diff(r.profiles.y_edges)
+        return r.profiles, st, d, area
+    # ν, u and θ from the stress file's own disks: the same frame (the smoothed centreline) as its stresses
+    p = Profiles(y_edges=st["y_edges"], t_start=st["t_start"], t_end=st["t_end"], meta=dict(st["meta"]),
+                 **{k: st[k] for f in FIELDS for k in (f, f + "_err")})
+    d, area = None, None
+    if (path / DISSIPATION_BAND_PROFILES).exists():
+        d = windows.load(path / DISSIPATION_BAND_PROFILES)
+        d = _on_edges(d, d["y_edges"], p.y_edges)
+        area = d["area"]
+    return p, st, d, area
+
+
+def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = None,
+               n_batches: int = N_BATCHES, frame: str = "x-averaged") -> SteadyRun:
+    """The steady means of run folder ``run`` (a path or a loaded :class:`~shearstudy.study.measurements.Run`)
+    over the profile windows inside [``t0``, ``t1``] (``t1`` None: to the end), as a :class:`SteadyRun`.
+
+    ``frame`` (:data:`FRAMES`): ``"x-averaged"`` uses ``profiles.npz``, ``stress.npz`` and ``dissipation.npz``
+    (slabs of y); ``"band"`` the same quantities against the distance ỹ from the band centreline
+    (``stress-band.npz``, which holds ν, u and θ of its own disks, and ``dissipation-band.npz``, both in the
+    time-averaged centreline's frame; docs/physics.md §8–9), on the ỹ slabs whose curves stayed inside the
+    channel, so there is no wall layer.  ``dissipation.*`` is optional (``chi``,
+    ``gamma_wall`` NaN without it).  ``label`` names the case (default: the scene name).  The wall values are
+    frame-free.  Averages and errors: module docstring.
+    """
+    from shearstudy.study import measurements as meas
+
+    t0 = number(t0, "t0", 0.0, math.inf)
+    if t1 is not None:
+        t1 = number(t1, "t1", t0, math.inf, lo_open=True)
+    n_batches = integer(n_batches, "n_batches", 2)
+    if frame not in FRAMES:
+        raise InputError(f"frame = {frame!r} must be one of {', '.join(FRAMES)}")
+    if isinstance(run, meas.Run):
+        r = run
+        from shearstudy.runfolder import RunFolder
+
+        e = float(RunFolder(r.path).theory()["e"])
+    else:
+        r, e = _load_folder(Path(run))
+    p, st, d, area = _frame_files(r, frame)
+    t_last = float(p.t_end[-1])
+    t1 = t_last if t1 is None else t1
+    ip, is_ = _match(p.t_end, st["t_end"])
+    keep = (p.t_start[ip] >= t0 - 1e-9) & (p.t_end[ip] <= t1 + 1e-9)
+    if not keep.any():
+        raise InputError(f"t0, t1 = {t0:g}, {t1:g}: no {frame} profile window of {r.path} lies inside; allowed: an "
+                         f"interval covering windows of [{float(p.t_start[0]):g}, {t_last:g}]")
+    ip, is_ = ip[keep], is_[keep]
+    if not np.allclose(st["y_edges"], p.y_edges):
+        raise InputError(f"run = {str(r.path)!r}: the stress and profile files use different slabs")
+    out = {}
+    out["nu"], out["nu_err"] = window_average(p.nu[ip], p.nu_err[ip], n_batches=n_batches)
+    w = np.where(np.isfinite(p.nu[ip]), p.nu[ip], 0.0)
+    for name in ("ux", "theta"):
+        out[name], out[name + "_err"] = window_average(getattr(p, name)[ip], getattr(p, name + "_err")[ip],
+                                                       weights=w, n_batches=n_batches)
+    for name in ("Pxy", "Pyy", "qy"):
+        err = st[name + "_err"][is_] if name + "_err" in st else None
+        out[name], out[name + "_err"] = window_average(st[name][is_], err, n_batches=n_batches)
+    h = np.diff(p.y_edges)
+    L = float(r.scene.length)
+    nan_slabs = np.full(h.size, np.nan)
+    out["chi"], out["chi_err"] = nan_slabs, nan_slabs.copy()
+    if d is not None:
+        ia, ib = _match(p.t_end[ip], d["t_end"])
+        if ia.size:
+            a = np.asarray(area, float)
+            a = a[ib] if a.ndim == 2 else a
+            with np.errstate(invalid="ignore", divide="ignore"):
+                to_chi = math.pi / (2.0 * np.where(a > 0, a, np.nan))  # slab power -> χ = π D/(2 × slab area)
+            D_err = d["D_err"][ib] if "D_err" in d else None
+            out["chi"], out["chi_err"] = window_average(to_chi * d["D"][ib],
+                                                        None if D_err is None else to_chi * D_err,
+                                                        n_batches=n_batches)
+
+
+    edges = p.y_edges
+    if frame == "band":  # keep the ỹ slabs that hold every field (curves inside the channel, band present)
+        full = np.isfinite(out["nu"]) & np.isfinite(out["Pyy"]) & np.isfinite(out["theta"])
+        if not full.any():
+            raise InputError(f"run = {str(r.path)!r}: no band-frame slab holds both profiles and stresses "
+                             f"in [{t0:g}, {t1:g}]")
+        k0, k1 = int(np.flatnonzero(full)[0]), int(np.flatnonzero(full)[-1]) + 1
+        out = {k: v[k0:k1] for k, v in out.items()}
+        edges = edges[k0:k1 + 1]
+    walls = _wall_values(r, t0, t1)
+    return SteadyRun(label=label if label is not None else str(r.scene.name), seeds=(int(r.seed),), e=e,
+                     tangential=bool(r.scene.contact.tangential), nubar=float(r.scene.box.nubar), L=L,
+                     y_edges=edges, t0=t0, t1=t1, n_windows=int(ip.size), frame=frame, **out, **walls)
+
+
+def _wall_values(r, t0: float, t1: float) -> dict:
+    """The frame-free wall values of :class:`SteadyRun` over (t0, t1] of a loaded run."""
+    from shearstudy.study import measurements as meas
+
+    L = float(r.scene.length)
+    ts = r.ts
+    k = (ts["t"] > t0) & (ts["t"] <= t1 + 1e-9)
+    sliced = replace(r, ts={c: v[k] for c, v in ts.items()},
+                     dissipation=None if r.dissipation is None else
+                     {c: v[(r.dissipation["t"] > t0) & (r.dissipation["t"] <= t1 + 1e-9)]
+                      for c, v in r.dissipation.items()})
+    ws = meas.wall_stresses(sliced, t0)
+    walls = {key: ws[key] for key in ("tau_top", "tau_top_err", "tau_bot", "tau_bot_err", "p_top", "p_top_err",
+                                      "p_bot", "p_bot_err")}
+    U = float(r.scene.walls.U)
+    for c, name in (("vwall_top", "u_top"), ("vwall_bot", "u_bot")):
+        v = ts[c][k] if c in ts else np.zeros(0)
+        if np.isfinite(v).any():  # Eq. (8) walls move with the gas; prescribed walls (empty column) move at ±U/2
+            walls[name] = float(np.nanmean(2.0 * v / U))
+    eb = meas.energy_balance(sliced, t0)
+    walls.update(wall_power=eb["wall_power"], wall_power_err=eb["wall_power_err"], dEdt=eb["dEdt"],
+                 dEdt_err=eb["dEdt_err"])
+    dis = sliced.dissipation
+    if dis is not None and dis["t"].size >= 2:
+        per_wall = 0.5 * math.pi / (2.0 * L)  # (mU²/2)/(2σ/U) of both walls -> ρ_pU³/8 per wall per length
+        tang = dis["Dt_pw"] if "Dt_pw" in dis else np.zeros_like(dis["D_pw"])
+        loss = per_wall * (dis["D_pw"] + np.where(np.isfinite(tang), tang, 0.0))
+        walls["gamma_wall"], walls["gamma_wall_err"] = meas.block_mean(loss)
+    return walls
+
+
+_WALL_SCALARS = ("u_top", "u_bot", "tau_top", "tau_bot", "p_top", "p_bot", "gamma_wall", "wall_power", "dEdt")
+
+
+def combine_runs(runs: Sequence[SteadyRun], label: str | None = None) -> SteadyRun:
+    """The seed mean of steady runs on the same slabs: every slab field and wall value as the mean over seeds ±
+    the larger of the seed-to-seed standard error and the combined within-seed error
+    (:func:`shearstudy.study.measurements.combine`).  One run is returned unchanged."""
+    from shearstudy.study.measurements import combine
+
+    runs = _steady_list(runs)
+    if len(runs) == 1:
+        return runs[0] if label is None else replace(runs[0], label=label)
+    if len({r.frame for r in runs}) > 1:
+        raise InputError("runs must share one frame to be combined (x-averaged or band), got "
+                         + ", ".join(sorted({r.frame for r in runs})))
+    if runs[0].frame == "band":  # each seed keeps the ỹ slabs inside its channel: combine on their union
+        runs = _on_union(runs)
+    ref = runs[0]
+    for r in runs[1:]:
+        if r.y_edges.shape != ref.y_edges.shape or not np.allclose(r.y_edges, ref.y_edges):
+            raise InputError("runs must share one set of slabs (same box.height and measure.bin) to be combined")
+        if abs(r.e - ref.e) > 1e-9:
+            raise InputError(f"runs must share one restitution e to be combined (got {ref.e:g} and {r.e:g})")
+    kw = {}
+    for name in _SLAB_FIELDS:
+        v = np.array([getattr(r, name) for r in runs])
+        e = np.array([getattr(r, name + "_err") for r in runs])
+        pairs = [combine(v[:, k], e[:, k]) for k in range(v.shape[1])]
+        kw[name] = np.array([a for a, _ in pairs])
+        kw[name + "_err"] = np.array([b for _, b in pairs])
+    for name in _WALL_SCALARS:
+        vals = [getattr(r, name) for r in runs]
+        errs = [getattr(r, name + "_err", 0.0) for r in runs]
+        kw[name], err = combine(vals, errs)
+        if hasattr(ref, name + "_err"):
+            kw[name + "_err"] = err
+    return replace(ref, label=label if label is not None else ref.label,
+                   seeds=tuple(s for r in runs for s in r.seeds), n_windows=sum(r.n_windows for r in runs),
+                   t0=min(r.t0 for r in runs), t1=max(r.t1 for r in runs), **kw)
+
+
+def _on_union(runs: list[SteadyRun]) -> list[SteadyRun]:
+    """Band-frame steady runs on the union of their ỹ slabs (one lattice; NaN where a seed has no slab)."""
+    h = float(runs[0].h[0])
+    lo, hi = min(r.y_edges[0] for r in runs), max(r.y_edges[-1] for r in runs)
+    edges = lo + h * np.arange(int(round((hi - lo) / h)) + 1)
+    out = []
+    for r in runs:
+        names = [n for f in _SLAB_FIELDS for n in (f, f + "_err")]
+        moved = _on_edges({n: getattr(r, n)[None, :] for n in names}, r.y_edges, edges)
+        out.append(replace(r, y_edges=edges, **{n: moved[n][0] for n in names}))
+    return out
+
+
+def _steady_list(runs, t0=None, t1=None, n_batches: int = N_BATCHES) -> list[SteadyRun]:
+    """``runs`` (one or a sequence of SteadyRun, run folders or loaded runs) as a list of SteadyRun."""
+    if isinstance(runs, Mapping):
+        raise InputError("runs must be one run or a sequence of runs here (a mapping case -> runs only for wall_laws)")
+    if isinstance(runs, (SteadyRun, str, Path)) or not isinstance(runs, Sequence):
+        runs = [runs]
+    out = []
+    for r in runs:
+        if isinstance(r, SteadyRun):
+            out.append(r)
+            continue
+        if t0 is None:
+            raise InputError("t0 is required when runs are given as run folders (the start of the steady windows)")
+        out.append(steady_run(r, t0, t1, n_batches=n_batches))
+    if not out:
+        raise InputError("runs must name at least one run")
+    return out
