@@ -458,6 +458,11 @@ class BandFrameAccumulator:
         self._skipped = 0
         self._windows: list[dict] = []  # per closed window: t0, t1, fields, errors, area, frames, skipped
 
+    @property
+    def x_grid(self) -> np.ndarray:
+        """The x points (σ) on which accessible areas are integrated (every ``area_dx``)."""
+        return self._xs
+
     # -- one frame ---------------------------------------------------------------------
     def accessible_area(self, cl: Centreline) -> np.ndarray:
         """Area (σ²) of each ỹ slab inside the channel for centreline ``cl``; sums to L Δ."""
