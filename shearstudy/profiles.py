@@ -167,6 +167,20 @@ class Profiles:
         return cls(meta=meta, **kw)
 
 
+def flow_fields(n, jx, jy, kxx, kyy, U: float) -> dict:
+    """Mean flow and temperature of the disks in each slab from their raw moments, in paper units.
+
+    ``n`` count, ``jx``, ``jy`` Σv, ``kxx``, ``kyy`` Σv² (velocities in the simulation's unit, summed over the
+    same frames; unit mass); ``U`` the wall speed in that unit.  Returns ``ux``, ``uy`` [U/2] and ``theta``
+    [U²/8] from Eq. (11): T = (1/2n) Σ (c − v)², half the peculiar kinetic energy per particle (NaN in empty
+    slabs)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vx = jx / n
+        vy = jy / n
+        T = 0.5 * ((kxx - n * vx * vx) + (kyy - n * vy * vy)) / n
+    return {"ux": 2 * vx / U, "uy": 2 * vy / U, "theta": 8 * T / U**2}
+
+
 class ProfileAccumulator:
     """Accumulate raw per-slab moments frame by frame, and derive profiles per window.
 
@@ -244,11 +258,7 @@ class ProfileAccumulator:
         h = np.diff(self.y_edges)
         with np.errstate(invalid="ignore", divide="ignore"):
             nu = n * self.area / (self.length * h * n_frames)
-            vx = jx / n
-            vy = jy / n
-            # Eq. (11): T = (1/2n) Σ (c − v)², i.e. half the peculiar kinetic energy per particle
-            T = 0.5 * ((kxx - n * vx * vx) + (kyy - n * vy * vy)) / n
-        return {"nu": nu, "ux": 2 * vx / self.U, "uy": 2 * vy / self.U, "theta": 8 * T / self.U**2}
+        return {"nu": nu, **flow_fields(n, jx, jy, kxx, kyy, self.U)}
 
     def window_profile(self, sums: np.ndarray, counts: np.ndarray) -> tuple[dict, dict]:
         """Fields of a window (from all its blocks) and standard errors from the block scatter."""

@@ -89,7 +89,7 @@ from scipy.ndimage import gaussian_filter1d
 from shearstudy import stats
 from shearstudy.checks import integer, number
 from shearstudy.errors import InputError
-from shearstudy.profiles import FIELDS, Profiles
+from shearstudy.profiles import FIELDS, Profiles, flow_fields
 
 DEFAULTS = {"column": 6.0, "bin": 1.0, "smooth": 3.0, "modes": 3, "method": "centroid",
             "min_contrast": 2.5, "clip": 3.5}
@@ -543,10 +543,7 @@ class BandFrameAccumulator:
         n, jx, jy, kxx, kyy, area = sums
         with np.errstate(invalid="ignore", divide="ignore"):
             nu = np.where(area > 0, n * self.area / area, np.nan)
-            vx = jx / n
-            vy = jy / n
-            T = 0.5 * ((kxx - n * vx * vx) + (kyy - n * vy * vy)) / n  # Eq. (11)
-        return {"nu": nu, "ux": 2 * vx / self.U, "uy": 2 * vy / self.U, "theta": 8 * T / self.U**2}
+        return {"nu": nu, **flow_fields(n, jx, jy, kxx, kyy, self.U)}
 
     def window_profile(self, sums: np.ndarray, counts: np.ndarray) -> tuple[dict, dict]:
         """Fields of a window and their standard errors from the block scatter."""

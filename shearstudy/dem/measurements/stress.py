@@ -39,6 +39,7 @@ import numpy as np
 from shearstudy.dem.deck import STRESS_COLUMNS, band_stress_bins, stress_bins
 from shearstudy.dem.measurements import Frame, Measurement
 from shearstudy.dem.measurements.windows import WindowStore
+from shearstudy.profiles import flow_fields
 from shearstudy.runfolder import STRESS_BAND_PROFILES, STRESS_PROFILES
 
 COLL = STRESS_COLUMNS  # per-bin columns of the deck's fix ave/chunk stress
@@ -151,12 +152,9 @@ class Stress(Measurement):
         # Σ_{i∈k} f_i (Y_{k+1} − y_i) = Y_{k+1} Σ f − Σ f y
         slab = {a: -(h * below[a][:-1] + top * C["f" + a] - C[f"f{a}y"]) / slab_area for a in ("x", "y")}
         u = s.units
-        U = s.walls.U
-        with np.errstate(invalid="ignore", divide="ignore"):
-            T = 0.5 * ((K["vxx"] - N * ux * ux) + (K["vyy"] - N * uy * uy)) / N  # Eq. (11), per unit mass
         out = {
             "nu": N * math.pi * s.particles.diameter**2 / 4 / norm,
-            "ux": 2 * ux / U, "uy": 2 * uy / U, "theta": 8 * T / U**2,
+            **flow_fields(N, K["vx"], K["vy"], K["vxx"], K["vyy"], s.walls.U),
             "Pxy_k": Pxy_k / u.stress, "Pyy_k": Pyy_k / u.stress, "Pxx_k": Pxx_k / u.stress,
             "Pxy_c": slab["x"][inner] / u.stress, "Pyy_c": slab["y"][inner] / u.stress,
             "Pxx_c": -C["sxx"][inner] / slab_area / u.stress,
