@@ -334,12 +334,20 @@ def _stress_lines(s: Scene) -> list[str]:
         "variable        stfyy atom fy*y",
         "compute         stsa all stress/atom NULL virial",
         "variable        stqc atom -(c_stsa[4]*vx+c_stsa[2]*vy)   # collisional energy flux, half of each contact",
-        f"fix             stress all ave/chunk {E} {S // E} {S} stbin fx fy v_stfxy v_stfyy "
-        "c_stsa[1] c_stsa[2] c_stsa[4] v_stqc norm none",
     ]
-    # one vector-style variable per column, so the sampler reads each column in one call
-    rows += [f"variable        stcol{name} vector f_stress[{k + 3}]" for k, name in enumerate(STRESS_COLUMNS)]
-    return rows
+    return rows + _stress_sums(s, "stress", "stbin", "st", "stcol", first_column=3)
+
+
+def _stress_sums(s: Scene, fix: str, chunk: str, var: str, column_prefix: str, first_column: int) -> list[str]:
+    """The fix averaging the per-bin sums of :data:`STRESS_COLUMNS` between samples, and one vector-style
+    variable per column (``column_prefix`` + name) so the sampler reads each in one call.  ``var`` prefixes the
+    f·y (or f·ỹ) atom variables; ``first_column`` is the fix's column of the first sum (after the chunk's
+    coordinate and count columns)."""
+    E, S = stress_every(s), s.measure.sample_every
+    rows = [f"fix             {fix} all ave/chunk {E} {S // E} {S} {chunk} fx fy v_{var}fxy v_{var}fyy "
+            "c_stsa[1] c_stsa[2] c_stsa[4] v_stqc norm none"]
+    return rows + [f"variable        {column_prefix}{name} vector f_{fix}[{k + first_column}]"
+                   for k, name in enumerate(STRESS_COLUMNS)]
 
 
 def dissipation_lines(s: Scene) -> list[str]:
@@ -371,7 +379,7 @@ def _stress_band_lines(s: Scene) -> list[str]:
     evaluation (``fix store/state``) and shared by the bin index and the f·ỹ sums; evaluating the Fourier
     series itself in an atom-style variable made the run seven times slower (measured)."""
     g = band_stress_bins(s)
-    E, S = stress_every(s), s.measure.sample_every
+    E = stress_every(s)
     rows = [
         "# the same sums in the band's frame (measure.stress with measure.band): binned by the distance from the",
         "# band centreline, which shearstudy stores in every atom at every sample (height, slope, 1/sqrt(1+slope^2),",
@@ -384,12 +392,9 @@ def _stress_band_lines(s: Scene) -> list[str]:
         f"compute         sbchunk all chunk/atom v_sbbin nchunk once limit {g['bins']} exact compress no",
         "variable        sbfxy atom fx*f_sbyt",
         "variable        sbfyy atom fy*f_sbyt",
-        f"fix             stressband all ave/chunk {E} {S // E} {S} sbchunk fx fy v_sbfxy v_sbfyy "
-        "c_stsa[1] c_stsa[2] c_stsa[4] v_stqc norm none",
     ]
     # chunks of an atom-style variable carry no coordinate column: the count is column 1, the sums follow
-    rows += [f"variable        sbcol{name} vector f_stressband[{j + 2}]" for j, name in enumerate(STRESS_COLUMNS)]
-    return rows
+    return rows + _stress_sums(s, "stressband", "sbchunk", "sb", "sbcol", first_column=2)
 
 
 def _checkpoints(s: Scene, restart_path: str | None) -> list[str]:
