@@ -341,8 +341,7 @@ def _local_analysis(case: str, runs: list, steady, out: Path, walls: dict, log) 
         "tau_top_err", "tau_bot", "tau_bot_err", "p_top", "p_top_err", "p_bot", "p_bot_err", "seeds", "t0", "t1")})
     mu = 0.0 if case == "nonrotational" else paper.CONTACT["mu"]
     ct = local.constitutive_test(steady_runs, closures=kinetic.CLOSURES, closure_params={"measured-cooling": {"mu": mu}})
-    out_local["constitutive"] = _clean({cl: {el: {reg: vars(ct.stat(cl, el, reg)) for reg in ("all", "dense", "dilute", "wall")}
-                                             for el in ct.comparisons[cl]} for cl in ct.comparisons})
+    out_local["constitutive"] = _region_stats(ct, ("all", "dense", "dilute", "wall"))
     out_local["constitutive_table"] = ct.table()
     wl = local.wall_laws(steady_runs)
     phi, phi_e = wl.values("phi", case)
@@ -380,6 +379,12 @@ def _local_analysis(case: str, runs: list, steady, out: Path, walls: dict, log) 
     return out_local
 
 
+def _region_stats(ct, regions) -> dict:
+    """``{closure: {element: {region: RegionStat fields}}}`` of a constitutive test, for results.json."""
+    return _clean({cl: {el: {reg: vars(ct.stat(cl, el, reg)) for reg in regions} for el in ct.comparisons[cl]}
+                   for cl in ct.comparisons})
+
+
 def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
     """The momentum balance and constitutive test in the band frame, from the seeds whose runs measured the
     stresses there (``stress-band.npz``) over their steady windows; None without any."""
@@ -401,8 +406,7 @@ def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
     res = {"seeds": [s for r in band_runs for s in r.seeds],
            "momentum_balance": _clean({k: getattr(mb, k) for k in ("pxy_rms_over_err", "pyy_rms_over_err", "tau_wall",
                                                                     "tau_wall_err", "p_wall", "p_wall_err", "t0", "t1")}),
-           "constitutive": _clean({cl: {el: {reg: vars(ct.stat(cl, el, reg)) for reg in ("all", "dense", "dilute")}
-                                        for el in ct.comparisons[cl]} for cl in ct.comparisons}),
+           "constitutive": _region_stats(ct, ("all", "dense", "dilute")),
            "constitutive_table": ct.table()}
     return {"results": res, "mb": mb, "ct": ct}
 
