@@ -71,12 +71,10 @@ class Dissipation(Measurement):
         self.frames: list[np.ndarray] = []
         self.band = None
         if s.measure.band:
-            from shearstudy.dem.band import BandFrameAccumulator
+            from shearstudy.dem.band import BandFrameAccumulator, CentrelineSmoother
 
             if resume_step is None:
                 folder.file(DISSIPATION_BAND_PROFILES).unlink(missing_ok=True)
-            from shearstudy.dem.band import CentrelineSmoother
-
             self.band = BandFrameAccumulator(s.box.height, s.length, bin=s.measure.bin, diameter=s.particles.diameter)
             self.smoother = CentrelineSmoother(s.measure.band_frame_time)
             band_meta = {**meta, "y": "ytilde: normal distance from the band centreline (sigma)", "frame": "band",

@@ -23,10 +23,11 @@ paper's units (stress ρ_pU²/4, heat flux ρ_pU³/8; docs/physics.md §8 derive
 
 Written per window to ``stress.npz`` (arrays over slabs, with block errors ``*_err``; ``P*_plane`` at the slab
 edges); with ``measure.band`` the same quantities against the distance from the band centreline go to
-``stress-band.npz`` (:class:`StressBand`, docs/physics.md §8).  Choice and cost (docs/physics.md §8): ``compute pair/local`` gives each contact's branch vector but
-evaluates the force again through the pair style's ``single()`` with end-of-step velocities (measured: its
-normal + tangential force differs from the force LAMMPS applied by ~0.3 %), and it would have to be read from
-Python at every step; the per-atom route above costs one binned reduction per step inside LAMMPS.
+``stress-band.npz`` (:class:`StressBand`, docs/physics.md §8).  Choice and cost (docs/physics.md §8):
+``compute pair/local`` gives each contact's branch vector but evaluates the force again through the pair
+style's ``single()`` with end-of-step velocities (measured: its normal + tangential force differs from the force
+LAMMPS applied by ~0.3 %), and it would have to be read from Python at every step; the per-atom route above
+costs one binned reduction per step inside LAMMPS.
 """
 
 from __future__ import annotations
@@ -177,8 +178,8 @@ class Stress(Measurement):
         kin, coll = np.array(self.frames_kin), np.array(self.frames_coll)
         area = np.array(self.frames_area) if self.frames_area else None
         nb = min(self.scene.measure.blocks, len(kin))
-        split = (lambda a: [None] * nb) if area is None else (lambda a: np.array_split(a, nb))
-        parts = list(zip(np.array_split(kin, nb), np.array_split(coll, nb), split(area)))
+        areas = [None] * nb if area is None else np.array_split(area, nb)
+        parts = list(zip(np.array_split(kin, nb), np.array_split(coll, nb), areas))
         mean = self._fields_of(kin, coll, area)
         arrays = dict(mean)
         if nb >= 2:
