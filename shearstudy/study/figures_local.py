@@ -21,6 +21,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from shearstudy.study import local
+from shearstudy.theory import kinetic
 
 #: axis labels (mathtext), paper units
 LABEL = {
@@ -34,6 +35,7 @@ LABEL = {
     "viscosity": r"$-P_{xy}/(\theta^{1/2}\partial_y u_x)$ [$\sqrt{2}\rho_p\sigma$]",
     "conductivity": r"$\kappa_{\rm eff}$ [$2\sqrt{2}\rho_p\sigma$]",
     "loss": r"$\Gamma/(\nu^2 g\,\theta^{3/2})$ [$2\sqrt{2}\rho_p/\sigma$]",
+    "contact": r"$g_{\rm eff} = P^c_{yy}/[\frac{1}{2}(1+\bar e)\nu^2\theta]$ [1]",
     "ratio": "measured / closure [1]",
     "phi": r"$\phi$ [1]",
     "Phi": r"$\Phi$ [1]",
@@ -41,7 +43,7 @@ LABEL = {
 }
 #: what the closure side of each element is, for the legends
 CLOSURE_SIDE = {"pressure": r"$p(\nu)/\nu$", "viscosity": r"$\eta/2$", "conductivity": r"$\kappa$",
-                "loss": r"$(1-e^2)\,f_\chi/\sqrt{2\pi}$"}
+                "loss": r"$(1-e^2)\,f_\chi/\sqrt{2\pi}$", "contact": r"$g(\nu)$ of Eq. (24)"}
 REGION_STYLE = {"dense": dict(color="C3", marker="o"), "dilute": dict(color="C0", marker="s"),
                 "wall": dict(color="0.45", marker="^")}
 CLOSURE_COLORS = ("k", "C2", "C4", "C1", "C5", "C6")
@@ -113,8 +115,10 @@ def plot_momentum_balance(mb: "local.MomentumBalance", ax=None):
 
 # -- 2. constitutive test -------------------------------------------------------------------------------------
 def plot_constitutive(test: "local.ConstitutiveTest", ax=None, closures: Sequence[str] | None = None):
-    """The four elements against ν: every used slab (error bars in both ν and the quantity, marker by region) and
-    each closure's curve; four panels (pressure, viscosity, conductivity, loss).
+    """The elements against ν: every used slab (error bars in both ν and the quantity, marker by region) and
+    each closure's curve; one panel per element of :data:`~shearstudy.study.local.ELEMENTS` (pressure,
+    viscosity, conductivity, loss, contact value; the last also with Henderson's g_c alone, the branch of
+    Eq. (24) below its switch to the dense fit).
 
     The measured κ_eff depends on the closure through λ: the first closure's λ is used here.  The ``ekt`` loss is
     drawn at zero shear rate (its ratios use each slab's shear rate)."""
@@ -122,7 +126,7 @@ def plot_constitutive(test: "local.ConstitutiveTest", ax=None, closures: Sequenc
     for c in closures:
         if c not in test.comparisons:
             raise ValueError(f"closure {c!r} was not compared; allowed: {', '.join(test.closures)}")
-    fig, axes = _panels(ax, 4, 2, (8.5, 7.0))
+    fig, axes = _panels(ax, len(local.ELEMENTS), 2, (8.5, 10.0))
     nu_used = test.nu[np.isfinite(test.nu)]
     lo, hi = (0.01, 0.8)
     if nu_used.size:
@@ -131,7 +135,8 @@ def plot_constitutive(test: "local.ConstitutiveTest", ax=None, closures: Sequenc
     curves = local.closure_curves(test, grid)
     first = closures[0]
     titles = {"pressure": "pressure: Eq. (21) at rest", "viscosity": "viscosity: Eq. (21)",
-              "conductivity": f"conductivity: Eq. (22), λ of {first}", "loss": "loss: Eq. (23)"}
+              "conductivity": f"conductivity: Eq. (22), λ of {first}", "loss": "loss: Eq. (23)",
+              "contact": "contact value: collisional part of Eq. (21)"}
     for a, el in zip(axes, local.ELEMENTS):
         comp = test.comparisons[first][el]
         for reg in local.REGIONS:
@@ -143,13 +148,18 @@ def plot_constitutive(test: "local.ConstitutiveTest", ax=None, closures: Sequenc
         for i, c in enumerate(closures):
             a.plot(grid, curves[c][el], color=CLOSURE_COLORS[i % len(CLOSURE_COLORS)], lw=1.2,
                    ls=("-", "--", "-.", ":")[i % 4], label=f"closure {c}")
+        if el == "contact":
+            a.plot(grid, kinetic.g_henderson(grid), color="C1", lw=1.8, ls=(0, (1, 1)),
+                   label=r"Henderson $g_c$ alone (Eq. 24 below $\nu_0$)")
+            a.set_yscale("log")
         if not comp.used.any():
             a.text(0.5, 0.5, "no slab resolved", transform=a.transAxes, ha="center", va="center", fontsize=9)
         a.set_xlabel(LABEL["nu"])
         a.set_ylabel(LABEL[el])
         a.set_title(f"{titles[el]}\nDEM vs {CLOSURE_SIDE[el]}", fontsize=9)
     if ax is None:
-        fig.suptitle(f"Local constitutive test, {test.label} ({test.frame} frame, e = {test.e:.3g})", fontsize=10)
+        fig.suptitle(f"Local constitutive test, {test.label} ({test.frame} frame, closures' e = {test.e:.3g}, "
+                     f"contact law's ē = {test.ebar:.3g})", fontsize=10)
     _legend_outside(fig, axes, ncol=4)
     return fig
 

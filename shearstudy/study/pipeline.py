@@ -343,6 +343,7 @@ def _local_analysis(case: str, runs: list, steady, out: Path, walls: dict, log) 
     ct = local.constitutive_test(steady_runs, closures=kinetic.CLOSURES, closure_params={"measured-cooling": {"mu": mu}})
     out_local["constitutive"] = _region_stats(ct, ("all", "dense", "dilute", "wall"))
     out_local["constitutive_table"] = ct.table()
+    out_local["contact_henderson"] = _henderson_stats(ct)
     wl = local.wall_laws(steady_runs)
     phi, phi_e = wl.values("phi", case)
     Phi, Phi_e = wl.values("Phi", case)
@@ -385,6 +386,13 @@ def _region_stats(ct, regions) -> dict:
                    for cl in ct.comparisons})
 
 
+def _henderson_stats(ct) -> dict:
+    """``{region: RegionStat fields}``: the measured contact value over Henderson's g_c alone, for results.json."""
+    from shearstudy.study import local
+
+    return _clean({reg: vars(st) for reg, st in local.contact_against_henderson(ct).items()})
+
+
 def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
     """The momentum balance and constitutive test in the band frame, from the seeds whose runs measured the
     stresses there (``stress-band.npz``) over their steady windows; None without any."""
@@ -407,7 +415,7 @@ def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
            "momentum_balance": _clean({k: getattr(mb, k) for k in ("pxy_rms_over_err", "pyy_rms_over_err", "tau_wall",
                                                                     "tau_wall_err", "p_wall", "p_wall_err", "t0", "t1")}),
            "constitutive": _region_stats(ct, ("all", "dense", "dilute")),
-           "constitutive_table": ct.table()}
+           "constitutive_table": ct.table(), "contact_henderson": _henderson_stats(ct)}
     return {"results": res, "mb": mb, "ct": ct}
 
 

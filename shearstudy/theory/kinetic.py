@@ -122,6 +122,15 @@ def g(nu, e):
     return nu2g(nu, e) / (nu * nu)
 
 
+def g_henderson(nu):
+    """Henderson's g_c(ν) = (1 − 7ν/16)/(1 − ν)² alone, the branch of Eq. (24) below the switch at ν₀
+    (dimensionless).  Eq. (24) leaves it for the dense fit g_f, which diverges at ν_c = 0.82; the local
+    constitutive test draws g_c beside Eq. (24) so that a measured contact value can tell the two apart
+    (docs/physics.md §8)."""
+    nu = np.asarray(nu, dtype=float)
+    return _nu2_gc(nu) / (nu * nu)
+
+
 def dnu2g(nu, e):
     """d(ν² g)/dν, analytic (see :func:`nu2g_and_derivative`)."""
     return nu2g_and_derivative(nu, e)[1]

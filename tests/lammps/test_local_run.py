@@ -76,6 +76,20 @@ def test_local_constitutive_elements(frictionless):
     assert "pressure" in t.table()
 
 
+def test_collisional_pressure_gives_the_contact_value_of_eq_24(frictionless, frictional):
+    # P^c_yy = ½(1+ē)ν²gθ for hard disks; these slabs (ν ≲ 0.35) are where Eq. (24) is Henderson's g_c and
+    # holds, so the DEM's contact value agrees with it, with and without friction (the normal impulse is ē's)
+    for runs in (frictionless, frictional):
+        t = local.constitutive_test(runs, closures=("paper",), wall_layer=WALL_LAYER)
+        for reg in ("dense", "dilute"):
+            s = t.stat("paper", "contact", reg)
+            assert s.n >= 3 and abs(s.mean - 1) < max(0.1, 3 * s.mean_err), (reg, s)
+        assert local.contact_against_henderson(t)["all"].mean == pytest.approx(t.stat("paper", "contact").mean,
+                                                                                rel=1e-3)
+        assert t.ebar == pytest.approx(0.8, abs=0.01)  # contact.target_e sets ē; with friction the closures' e is lower
+        assert runs[0].e < t.ebar - 0.01 if runs is frictional else runs[0].e == pytest.approx(t.ebar)
+
+
 def test_wall_constants_of_eqs_29_to_32(frictionless, frictional):
     wl = local.wall_laws({"frictionless": frictionless, "frictional": frictional})
     assert len(wl.points) == 6

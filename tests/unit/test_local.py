@@ -25,7 +25,7 @@ E = 0.8
 def _run(y_edges, **kw) -> local.SteadyRun:
     """A SteadyRun on ``y_edges``: fields default to harmless constants, errors to 1 % of |value| (or 1e-6)."""
     n = len(y_edges) - 1
-    base = {"nu": 0.2, "ux": 0.0, "theta": 0.2, "Pxy": -0.01, "Pyy": 0.03, "qy": 0.0, "chi": 1e-3}
+    base = {"nu": 0.2, "ux": 0.0, "theta": 0.2, "Pxy": -0.01, "Pyy": 0.03, "qy": 0.0, "chi": 1e-3, "Pyy_c": 0.01}
     fields = {}
     for name, default in base.items():
         v = np.broadcast_to(np.asarray(kw.pop(name, default), float), (n,)).copy()
@@ -35,7 +35,7 @@ def _run(y_edges, **kw) -> local.SteadyRun:
                                  else np.broadcast_to(np.asarray(e, float), (n,)).copy())
     args = dict(label=kw.pop("label", "synthetic"), seeds=(kw.pop("seed", 1),), e=kw.pop("e", E), tangential=False,
                 nubar=kw.pop("nubar", 0.2), L=kw.pop("L", 40.0), y_edges=np.asarray(y_edges, float), t0=0.0, t1=1.0,
-                n_windows=10)
+                n_windows=10, ebar=kw.pop("ebar", E))
     return local.SteadyRun(**args, **fields, **kw)
 
 
@@ -132,7 +132,9 @@ def _closure_state(closure: str, n: int = 20, height: float = 20.0):
     Pxy = kinetic.P_xy(nu, theta, dux, E, coeffs=c)
     qy = kinetic.q_y(nu, theta, dth, dnu, E, coeffs=c)
     chi = kinetic.chi(nu, theta, 0.0, E, closure=closure, coeffs=c)
-    return _run(edges, nu=nu, theta=theta, ux=ux, Pyy=Pyy, Pxy=Pxy, qy=qy, chi=chi, theta_err=1e-3 * theta), c
+    Pyy_c = 0.5 * (1 + E) * c.nu2g * theta  # the collisional part of pθ = ½[ν + (1+e)ν²g]θ
+    return _run(edges, nu=nu, theta=theta, ux=ux, Pyy=Pyy, Pxy=Pxy, qy=qy, chi=chi, Pyy_c=Pyy_c,
+                theta_err=1e-3 * theta), c
 
 
 @pytest.mark.parametrize("closure", ["paper", "enskog", "garzo-dufty"])
@@ -145,6 +147,9 @@ def test_slabs_built_from_a_closure_return_its_coefficients(closure):
     assert comp["conductivity"].measured == pytest.approx(c.kappa, rel=1e-9)
     loss = (1 - E**2) / math.sqrt(2 * math.pi) * c.chi_factor  # Eq. (23) over ν²gθ^{3/2}
     assert comp["loss"].measured == pytest.approx(np.full(run.y.size, loss), rel=1e-9)
+    assert comp["contact"].measured == pytest.approx(c.g, rel=1e-9)
+    # below the switch of Eq. (24) its g is Henderson's g_c alone
+    assert local.contact_against_henderson(t)["all"].mean == pytest.approx(1.0, rel=1e-9)
     for el in local.ELEMENTS:
         assert comp[el].ratio == pytest.approx(np.ones(run.y.size), rel=1e-9)
         assert comp[el].used.all()
@@ -152,6 +157,24 @@ def test_slabs_built_from_a_closure_return_its_coefficients(closure):
             s = t.stat(closure, el, reg)
             assert s.n > 0 and s.mean == pytest.approx(1.0, rel=1e-9) and s.verdict == "consistent"
     assert sorted(set(t.region)) == ["dense", "dilute", "wall"]
+
+
+def test_contact_value_by_hand_uses_the_normal_restitution():
+    # one dense slab: P^c_yy = 0.0123, ν = 0.5, θ = 0.01 and ē = 0.9 (the closures' e = 0.8 plays no part)
+    edges = np.arange(-3.0, 4.0)
+    run = _run(edges, nu=0.5, theta=0.01, Pyy_c=0.0123, ebar=0.9)
+    t = local.constitutive_test(run, closures=["paper"], wall_layer=1.0, nu_dense=0.4)
+    g_eff = 0.0123 / (0.5 * 1.9 * 0.25 * 0.01)  # P^c_yy/[½(1+ē)ν²θ] = 5.1789
+    assert t.comparisons["paper"]["contact"].measured == pytest.approx(np.full(6, g_eff), rel=1e-12)
+    henderson = (1 - 7 * 0.5 / 16) / 0.5**2  # g_c(0.5) = 3.125
+    assert kinetic.g_henderson(0.5) == pytest.approx(henderson, rel=1e-12)
+    assert local.contact_against_henderson(t)["dense"].mean == pytest.approx(g_eff / henderson, rel=1e-9)
+    # Eq. (24) leaves g_c for its dense fit g_f = 1/[(1+e)ν(√(ν_c/ν) − 1)] above ν₀ = 0.7006 (width 0.0111)
+    assert float(kinetic.g(0.3, 0.9)) == pytest.approx(float(kinetic.g_henderson(0.3)), rel=1e-12)
+    nu = 0.78
+    g_f = 1 / (1.9 * nu * (math.sqrt(0.82 / nu) - 1))
+    s = 1 / (1 + math.exp(-(nu - 0.7006) / 0.0111))
+    assert float(kinetic.g(nu, 0.9)) == pytest.approx(s * g_f + (1 - s) * float(kinetic.g_henderson(nu)), rel=1e-12)
 
 
 def test_slabs_of_one_closure_analysed_with_another_give_the_ratio_of_their_coefficients():

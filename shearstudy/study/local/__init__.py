@@ -16,7 +16,11 @@ Four checks, each on the steady windows [t0, t1] of one or several runs (seeds):
    ``conductivity``  κ_eff := −(q_y + λθ^{3/2}∂_yν)/(θ^½∂_yθ) against κ(ν) (Eq. 22), λ the closure's own;
    ``loss``          Γ/(ν²gθ^{3/2}) with Γ = χ measured (``dissipation.npz``) against the closure's χ at
                      ∂_y u_y = 0 over ν²gθ^{3/2}, i.e. (1−e²)/√(2π) × ``chi_factor`` (Eq. 23; for ``ekt``
-                     also its correlation-length reduction at the slab's shear rate, docs/closures.md §4).
+                     also its correlation-length reduction at the slab's shear rate, docs/closures.md §4);
+   ``contact``       g_eff := P^c_yy/(½(1+ē)ν²θ), the contact value of the pair distribution implied by the
+                     collisional part of P_yy (ē the contact law's normal restitution, docs/physics.md §8),
+                     against the closure's g(ν) of Eq. (24): it tells whether a pressure that misses is the
+                     equation of state's g or the kinetic part.
 
    The viscosity is tested only where |∂_y u_x| and the conductivity only where |∂_y θ| exceed ``n_sigma``
    times their errors; the other elements in every slab with 0 < ν < ν_c.  Slabs are classed
@@ -56,7 +60,7 @@ Modules: :mod:`~shearstudy.study.local.slabs` (the elementary slab operations an
 
 from shearstudy.study.local.balance import HeatFluxCheck, MomentumBalance, heat_flux_check, momentum_balance
 from shearstudy.study.local.constitutive import (ConstitutiveTest, ElementComparison, closure_curves,
-                                                 constitutive_test)
+                                                 constitutive_test, contact_against_henderson)
 from shearstudy.study.local.slabs import (CONSTANT_P, DEFAULT_CLOSURES, DENSE_FACTOR, ELEMENTS, N_BATCHES, N_SIGMA,
                                           PULL_LIMIT, REGIONS, WALL_LAYER, RegionStat, classify_slabs, propagate,
                                           region_stat, slab_gradient, window_average)
@@ -66,5 +70,6 @@ from shearstudy.study.local.walls import Constancy, WallLaws, WallPoint, constan
 __all__ = ["CONSTANT_P", "DEFAULT_CLOSURES", "DENSE_FACTOR", "ELEMENTS", "FRAMES", "N_BATCHES", "N_SIGMA",
            "PULL_LIMIT", "REGIONS", "WALL_LAYER", "Constancy", "ConstitutiveTest", "ElementComparison",
            "HeatFluxCheck", "MomentumBalance", "RegionStat", "SteadyRun", "WallLaws", "WallPoint", "classify_slabs",
-           "closure_curves", "combine_runs", "constancy", "constitutive_test", "heat_flux_check", "momentum_balance",
-           "propagate", "region_stat", "slab_gradient", "steady_run", "wall_laws", "window_average"]
+           "closure_curves", "combine_runs", "constancy", "constitutive_test", "contact_against_henderson",
+           "heat_flux_check", "momentum_balance", "propagate", "region_stat", "slab_gradient", "steady_run",
+           "wall_laws", "window_average"]

@@ -29,8 +29,9 @@ def _coefficients(model: kinetic.Closure, nu, e: float) -> kinetic.Coefficients:
     return replace(c, nu=nu, **masked)
 
 
-def _element_functions(model: kinetic.Closure, e: float) -> dict:
-    """Per element: (measured(**inputs), closure(**inputs)), the quantities of the module docstring."""
+def _element_functions(model: kinetic.Closure, e: float, ebar: float) -> dict:
+    """Per element: (measured(**inputs), closure(**inputs)), the quantities of the module docstring; ``e`` the
+    closure's restitution, ``ebar`` the contact law's normal one (the contact value's impulse)."""
 
     def co(nu):
         return _coefficients(model, nu, e)
@@ -55,11 +56,17 @@ def _element_functions(model: kinetic.Closure, e: float) -> dict:
                              lambda nu, **_: co(nu).kappa),
             # Eq. (23): Γ = χ measured over ν²g θ^{3/2}
             "loss": (lambda chi, nu, theta, **_: chi / (co(nu).nu2g * theta**1.5), loss_closure),
+            # the collisional part of Eq. (21)'s P_yy = pθ, ½(1+e)ν²gθ, solved for g with the contact law's
+            # normal ē (docs/physics.md §8): the contact value of the pair distribution the DEM's own collisions
+            # imply, against the closure's g(ν) of Eq. (24)
+            "contact": (lambda Pyy_c, nu, theta, **_: Pyy_c / (0.5 * (1.0 + ebar) * nu * nu * theta),
+                        lambda nu, **_: co(nu).g),
         }
 
 
 _INPUTS = {"pressure": ("Pyy", "nu", "theta"), "viscosity": ("Pxy", "dux", "theta", "nu"),
-           "conductivity": ("qy", "nu", "theta", "dtheta", "dnu"), "loss": ("chi", "nu", "theta", "dux")}
+           "conductivity": ("qy", "nu", "theta", "dtheta", "dnu"), "loss": ("chi", "nu", "theta", "dux"),
+           "contact": ("Pyy_c", "nu", "theta")}
 
 
 @dataclass(frozen=True)
@@ -122,6 +129,8 @@ class ConstitutiveTest:
     qy_err: np.ndarray
     chi: np.ndarray
     chi_err: np.ndarray
+    Pyy_c: np.ndarray
+    Pyy_c_err: np.ndarray
     dux: np.ndarray
     dux_err: np.ndarray
     dtheta: np.ndarray
@@ -131,6 +140,7 @@ class ConstitutiveTest:
     comparisons: dict = field(repr=False)
     models: dict = field(repr=False, default_factory=dict)
     frame: str = "x-averaged"  # the steady runs' (SteadyRun.frame)
+    ebar: float = math.nan  # the contact law's normal restitution ē (SteadyRun.ebar)
 
     def stat(self, closure: str, element: str, region: str = "all") -> RegionStat:
         """The :class:`RegionStat` of ``element`` against ``closure`` in ``region`` (or ``"all"``)."""
@@ -193,6 +203,7 @@ def constitutive_test(runs, t0: float | None = None, t1: float | None = None, *,
     if any(abs(r.e - e) > 1e-9 for r in steady):
         raise InputError("runs must share one restitution e (one case at a time); got "
                          + ", ".join(f"{r.e:g}" for r in steady))
+    ebar = steady[0].ebar
     n_sigma = number(n_sigma, "n_sigma", 0.0, math.inf, lo_open=True)
     half = min(r.height for r in steady) / 2
     wall_layer = number(wall_layer, "wall_layer", 0.0, half)
@@ -214,7 +225,7 @@ def constitutive_test(runs, t0: float | None = None, t1: float | None = None, *,
                "region": classify_slabs(r.y, r.nu, r.height, wall_layer, thr,
                                         centre=0.5 * (r.y_edges[0] + r.y_edges[-1])),
                "dux": dux, "dux_err": dux_err, "dtheta": dth, "dtheta_err": dth_err, "dnu": dnu, "dnu_err": dnu_err}
-        for name in ("nu", "theta", "Pxy", "Pyy", "qy", "chi"):
+        for name in ("nu", "theta", "Pxy", "Pyy", "qy", "chi", "Pyy_c"):
             per[name], per[name + "_err"] = getattr(r, name), getattr(r, name + "_err")
         for k, v in per.items():
             cols.setdefault(k, []).append(np.asarray(v))
@@ -226,7 +237,7 @@ def constitutive_test(runs, t0: float | None = None, t1: float | None = None, *,
                 "conductivity": np.abs(data["dtheta"]) > n_sigma * data["dtheta_err"]}
     comparisons = {}
     for key, model in models.items():
-        fns = _element_functions(model, e)
+        fns = _element_functions(model, e, ebar)
         comparisons[key] = {}
         for el in ELEMENTS:
             meas_fn, th_fn = fns[el]
@@ -252,7 +263,28 @@ def constitutive_test(runs, t0: float | None = None, t1: float | None = None, *,
     return ConstitutiveTest(label=steady[0].label, seeds=tuple(s for r in steady for s in r.seeds), e=e,
                             wall_layer=wall_layer, nu_dense=tuple(thresholds), n_sigma=n_sigma,
                             closures=tuple(models), seed=seed, y=y, region=region, comparisons=comparisons,
-                            models=models, frame=steady[0].frame, **data)
+                            models=models, frame=steady[0].frame, ebar=ebar, **data)
+
+
+def contact_against_henderson(test: ConstitutiveTest) -> dict:
+    """The measured contact value over Henderson's g_c(ν) alone (:func:`~shearstudy.theory.kinetic.g_henderson`,
+    the branch of Eq. (24) below its switch to the dense fit), per region of :data:`REGIONS` and ``"all"``:
+    ``{region: RegionStat}`` on the slabs the ``contact`` element uses (ν's error included).  Eq. (24) and g_c
+    are the same below ν ≈ 0.65, so the two ratios differ only in the dense band."""
+    first = test.comparisons[test.closures[0]]["contact"]
+    ebar = test.ebar
+
+    def ratio(Pyy_c, nu, theta):
+        return Pyy_c / (0.5 * (1.0 + ebar) * nu * nu * theta) / kinetic.g_henderson(nu)
+
+    values = {"Pyy_c": test.Pyy_c, "nu": test.nu, "theta": test.theta}
+    errors = {"Pyy_c": test.Pyy_c_err, "nu": test.nu_err, "theta": test.theta_err}
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r, r_err = propagate(ratio, values, errors)
+    used = first.used & np.isfinite(r) & np.isfinite(r_err)
+    out = {reg: region_stat(r[used & (test.region == reg)], r_err[used & (test.region == reg)]) for reg in REGIONS}
+    out["all"] = region_stat(r[used], r_err[used])
+    return out
 
 
 def closure_curves(test: ConstitutiveTest, nu=None) -> dict:
@@ -262,7 +294,7 @@ def closure_curves(test: ConstitutiveTest, nu=None) -> dict:
     out = {"nu": grid}
     for key in test.closures:
         model = test.models[key]
-        fns = _element_functions(model, test.e)
+        fns = _element_functions(model, test.e, test.ebar)
         values = {"nu": grid, "theta": np.ones_like(grid), "dux": None}
         out[key] = {el: np.asarray(fns[el][1](**values), float) * np.ones_like(grid) for el in ELEMENTS}
     return out

@@ -15,7 +15,7 @@ from shearstudy.errors import InputError
 
 
 #: the constitutive elements :func:`constitutive_test` compares
-ELEMENTS = ("pressure", "viscosity", "conductivity", "loss")
+ELEMENTS = ("pressure", "viscosity", "conductivity", "loss", "contact")
 #: the slab classes of :func:`classify_slabs`
 REGIONS = ("dense", "dilute", "wall")
 #: closures compared by default (names of :data:`shearstudy.theory.kinetic.CLOSURES`)

@@ -14,7 +14,7 @@ from shearstudy.errors import InputError
 from shearstudy.study.local.slabs import N_BATCHES, window_average
 
 # -- one steady run ----------------------------------------------------------------------------------------
-_SLAB_FIELDS = ("nu", "ux", "theta", "Pxy", "Pyy", "qy", "chi")
+_SLAB_FIELDS = ("nu", "ux", "theta", "Pxy", "Pyy", "qy", "chi", "Pyy_c")
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,11 @@ class SteadyRun:
 
     ``frame``: ``"x-averaged"`` (slabs of y, the channel from wall crest to wall crest) or ``"band"`` (slabs of
     the distance ỹ from the band centreline, only those inside the channel; :func:`steady_run`).
+
+    ``Pyy_c`` [ρ_pU²/4] the collisional part of ``Pyy`` (``stress.npz``; NaN where not given), and ``ebar`` the
+    particle–particle normal restitution ē of the contact law, which sets the normal impulse of a collision
+    with or without friction (``e`` is the one the closures use, Eq. (12) with friction): together they give
+    the measured contact value of the pair distribution (docs/physics.md §8).
     """
 
     label: str
@@ -78,6 +83,9 @@ class SteadyRun:
     dEdt: float = math.nan
     dEdt_err: float = math.nan
     frame: str = "x-averaged"
+    Pyy_c: np.ndarray | None = None
+    Pyy_c_err: np.ndarray | None = None
+    ebar: float = math.nan
 
     def __post_init__(self):
         edges = np.asarray(self.y_edges, float)
@@ -85,7 +93,8 @@ class SteadyRun:
         n = edges.size - 1
         for name in _SLAB_FIELDS:
             for key in (name, name + "_err"):
-                arr = np.asarray(getattr(self, key), float)
+                value = getattr(self, key)
+                arr = np.full(n, np.nan) if value is None else np.asarray(value, float)
                 if arr.shape != (n,):
                     raise InputError(f"{key} must have one value per slab ({n}), got shape {arr.shape}")
                 object.__setattr__(self, key, arr)
@@ -118,14 +127,14 @@ class SteadyRun:
 
 
 def _load_folder(path: Path):
-    """(measurements.Run, e) of a run folder, or a one-line InputError."""
+    """The :class:`~shearstudy.study.measurements.Run` of a run folder, or a one-line InputError."""
     from shearstudy.runfolder import RunFolder
     from shearstudy.study import measurements as meas
 
     folder = RunFolder(path)
     if not folder.is_run or not folder.profiles_file.exists():
         raise InputError(f"run = {str(path)!r} is not a DEM run folder with profiles.npz")
-    return meas.load_run(path), float(folder.theory()["e"])
+    return meas.load_run(path)
 
 
 def _match(t_end_a, t_end_b) -> tuple[np.ndarray, np.ndarray]:
@@ -211,13 +220,11 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
     n_batches = integer(n_batches, "n_batches", 2)
     if frame not in FRAMES:
         raise InputError(f"frame = {frame!r} must be one of {', '.join(FRAMES)}")
-    if isinstance(run, meas.Run):
-        r = run
-        from shearstudy.runfolder import RunFolder
+    from shearstudy.runfolder import RunFolder
 
-        e = float(RunFolder(r.path).theory()["e"])
-    else:
-        r, e = _load_folder(Path(run))
+    r = run if isinstance(run, meas.Run) else _load_folder(Path(run))
+    restitution = RunFolder(r.path).theory()  # e of the closures and the contact law's ē
+    e = float(restitution["e"])
     p, st, d, area = _frame_files(r, frame)
     t_last = float(p.t_end[-1])
     t1 = t_last if t1 is None else t1
@@ -235,7 +242,10 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
     for name in ("ux", "theta"):
         out[name], out[name + "_err"] = window_average(getattr(p, name)[ip], getattr(p, name + "_err")[ip],
                                                        weights=w, n_batches=n_batches)
-    for name in ("Pxy", "Pyy", "qy"):
+    for name in ("Pxy", "Pyy", "qy", "Pyy_c"):
+        if name not in st:  # Pyy_c: stress files of every version hold it; kept optional for hand-made ones
+            out[name], out[name + "_err"] = np.full(p.y_edges.size - 1, np.nan), np.full(p.y_edges.size - 1, np.nan)
+            continue
         err = st[name + "_err"][is_] if name + "_err" in st else None
         out[name], out[name + "_err"] = window_average(st[name][is_], err, n_batches=n_batches)
     h = np.diff(p.y_edges)
@@ -267,7 +277,8 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
     walls = _wall_values(r, t0, t1)
     return SteadyRun(label=label if label is not None else str(r.scene.name), seeds=(int(r.seed),), e=e,
                      tangential=bool(r.scene.contact.tangential), nubar=float(r.scene.box.nubar), L=L,
-                     y_edges=edges, t0=t0, t1=t1, n_windows=int(ip.size), frame=frame, **out, **walls)
+                     y_edges=edges, t0=t0, t1=t1, n_windows=int(ip.size), frame=frame,
+                     ebar=float(restitution.get("ebar", e)), **out, **walls)
 
 
 def _wall_values(r, t0: float, t1: float) -> dict:
