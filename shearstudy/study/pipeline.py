@@ -268,9 +268,26 @@ def run_dem(cfg: Config, runs: Path, usweep_runs: Path, what: str = "all", log=p
 
 
 # -- analysis -----------------------------------------------------------------------------------------------
-def _case_runs(runs: Path, case: str) -> list:
-    folders = sorted(runs.glob(f"{case}-seed*"), key=lambda p: int(p.name.rsplit("seed", 1)[1]))
-    return dem.load_runs(folders)
+def case_folders(runs: Path, case: str, seeds=None, log=print) -> list[Path]:
+    """The finished run folders of ``case`` in ``runs`` to analyse, by seed: those of the study's ``seeds`` (its
+    plan), or with None every seed folder there (``--dem none``/``usweep``: an ensemble made elsewhere).  Other
+    seeds of a shared runs folder, and runs not finished (still running, interrupted, stopped), are left out and
+    named in the log."""
+    def seed_of(p: Path):
+        tail = p.name.rsplit("seed", 1)[1]
+        return int(tail) if tail.isdigit() else None
+
+    folders = sorted((p for p in runs.glob(f"{case}-seed*") if seed_of(p) is not None), key=seed_of)
+    if seeds is not None:
+        folders = [p for p in folders if seed_of(p) in set(seeds)]
+    unfinished = [p for p in folders if not RunFolder(p).finished]
+    if unfinished:
+        log(f"  {case}: left out, not finished: " + ", ".join(f"{p.name} ({RunFolder(p).status})" for p in unfinished))
+    return [p for p in folders if p not in unfinished]
+
+
+def _case_runs(runs: Path, case: str, seeds=None, log=print) -> list:
+    return dem.load_runs(case_folders(runs, case, seeds, log))
 
 
 def _save_profiles(prof: Profiles | None, path: Path) -> str | None:
@@ -653,7 +670,7 @@ def _run_study(cfg, out, runs, dem_runs, sensitivity, log, progress, t_start, fi
 
     def analyse(case):
         t0 = time.perf_counter()
-        found = _case_runs(runs, case)
+        found = _case_runs(runs, case, cfg.seeds_of(case) if dem_runs == "all" else None, log)
         if not found:
             log(f"  {case}: no runs in {runs}")
             return

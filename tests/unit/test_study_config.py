@@ -71,3 +71,21 @@ def test_a_study_killed_before_its_results_can_be_run_again_into_its_folder(tmp_
     (stranger / "profiles").mkdir(parents=True)
     with pytest.raises(ShearstudyError, match="holds no study"):
         pipeline._prepare_out(stranger)
+
+
+def test_a_study_analyses_its_own_finished_seeds_of_a_shared_runs_folder(tmp_path):
+    # a runs folder shared with a larger ensemble: seeds 1, 2 finished, 3 interrupted, 4 still running, 10
+    # finished; a study of 2 seeds analyses 1 and 2; one that runs no DEM analyses every finished seed
+    for seed, status in ((1, "finished"), (2, "finished"), (3, "interrupted"), (10, "finished")):
+        (tmp_path / f"rotational-seed{seed}").mkdir()
+        (tmp_path / f"rotational-seed{seed}" / "summary.json").write_text(json.dumps({"status": status}))
+    (tmp_path / "rotational-seed4").mkdir()
+    (tmp_path / "rotational-seed4" / "timeseries.csv").write_text("t\n0\n")
+    lines = []
+    got = pipeline.case_folders(tmp_path, "rotational", (1, 2), lines.append)
+    assert [p.name for p in got] == ["rotational-seed1", "rotational-seed2"] and not lines
+    got = pipeline.case_folders(tmp_path, "rotational", (1, 2, 3, 4), lines.append)
+    assert [p.name for p in got] == ["rotational-seed1", "rotational-seed2"]
+    assert "rotational-seed3 (interrupted)" in lines[0] and "rotational-seed4 (running)" in lines[0]
+    got = pipeline.case_folders(tmp_path, "rotational", None, lines.append)
+    assert [p.name for p in got] == ["rotational-seed1", "rotational-seed2", "rotational-seed10"]
