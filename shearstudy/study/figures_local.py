@@ -57,7 +57,7 @@ def _panels(ax, n: int, ncols: int, size: tuple[float, float]):
         fig, axes = plt.subplots(nrows, ncols, figsize=size, squeeze=False, layout="constrained")
         axes = list(axes.ravel())
         for a in axes[n:]:
-            a.set_visible(False)
+            fig.delaxes(a)
         return fig, axes[:n]
     axes = [ax] if n == 1 and not isinstance(ax, (Sequence, np.ndarray)) else list(np.ravel(ax))
     if len(axes) != n:
@@ -241,3 +241,45 @@ def plot_heat_flux(hf: "local.HeatFluxCheck", ax=None):
                 f"bottom {hf.bot_rms_over_err:.2f}", fontsize=9)
     _legend_outside(fig, [a])
     return a
+
+
+# -- 5. pairs at contact ------------------------------------------------------------------------------------------
+def plot_contact_pairs(cp: "local.ContactPairs", e: float, g_eff=None, g_eff_err=None, label: str = "", ax=None):
+    """Two panels against ν, per band-frame slab of the snapshots: the contact value g(σ⁺) counted in pairs,
+    the stress's g_eff and the pairs' prediction of it g(σ⁺)R₂, beside Eq. (24) (at the closures' ``e``) and
+    Henderson's g_c; and the approaching pairs' R₂, R₃ (1 for molecular chaos)."""
+    fig, (a, b) = _panels(ax, 2, 2, (10.5, 4.6))
+    ok = np.isfinite(cp.nu) & np.isfinite(cp.g_contact)
+    grid = np.linspace(0.05, 0.805, 300)
+    a.plot(grid, kinetic.g(grid, e), color="k", lw=1.2, label="Eq. (24), every closure")
+    a.plot(grid, kinetic.g_henderson(grid), color="C1", lw=1.8, ls=(0, (1, 1)), label=r"Henderson $g_c$ alone")
+    a.errorbar(cp.nu[ok], cp.g_contact[ok], xerr=cp.nu_err[ok], yerr=cp.g_contact_err[ok], color="C0", marker="o",
+               label=r"$g(\sigma^+)$, pairs in snapshots", **_ERR)
+    prod = cp.g_contact * cp.R2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        prod_err = np.abs(prod) * np.hypot(cp.g_contact_err / cp.g_contact, cp.R2_err / cp.R2)
+    a.errorbar(cp.nu[ok], prod[ok], yerr=prod_err[ok], color="C2", marker="s",
+               label=r"$g(\sigma^+)R_2$, pairs: the stress they imply", **_ERR)
+    if g_eff is not None and np.isfinite(g_eff).any():
+        m = ok & np.isfinite(g_eff)
+        a.errorbar(cp.nu[m], np.asarray(g_eff)[m], yerr=np.asarray(g_eff_err)[m], color="C3", marker="^",
+                   label=r"$g_{\rm eff}=P^c_{yy}/[\frac{1}{2}(1+\bar e)\nu^2\theta]$, stress", **_ERR)
+    a.set_yscale("log")
+    a.set_xlabel(LABEL["nu"])
+    a.set_ylabel(r"contact value of the pair distribution [1]")
+    a.set_title("pairs at contact and the collisional pressure", fontsize=9)
+    for name, color, mark, text in (("R2", "C0", "o", r"$R_2=\langle g_n^2\rangle/2T$ (pressure)"),
+                                    ("R3", "C4", "D", r"$R_3=\langle|g_n|^3\rangle/[2\sqrt{2/\pi}(2T)^{3/2}]$ (loss)")):
+        v, err = getattr(cp, name), getattr(cp, name + "_err")
+        m = np.isfinite(cp.nu) & np.isfinite(v)
+        b.errorbar(cp.nu[m], v[m], xerr=cp.nu_err[m], yerr=err[m], color=color, marker=mark, label=text, **_ERR)
+    b.axhline(1.0, color="0.3", lw=0.8, ls=":", label="molecular chaos")
+    b.set_xlabel(LABEL["nu"])
+    b.set_ylabel("measured / molecular chaos [1]")
+    b.set_title(f"normal speeds of pairs about to collide (σ ≤ r < {1 + local.pairs.SHELL:g}σ)", fontsize=9)
+    if ax is None:
+        seeds = ", ".join(map(str, cp.seeds))
+        fig.suptitle(f"Pairs at contact, {label} (band frame; seeds {seeds}; {len(cp.times)} steady snapshots; "
+                     f"{cp.slab:g}σ slabs)", fontsize=10)
+    _legend_outside(fig, [a, b], ncol=3)
+    return fig

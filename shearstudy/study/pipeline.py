@@ -384,6 +384,11 @@ def _local_analysis(case: str, runs: list, steady, out: Path, walls: dict, log) 
     if band:
         draws["momentum_balance_band"] = lambda: figures_local.plot_momentum_balance(band["mb"])
         draws["constitutive_band"] = lambda: figures_local.plot_constitutive(band["ct"])
+    pairs = _contact_pairs(case, runs, steady, band["steady"] if band else None, log)
+    out_local["contact_pairs"] = pairs["results"] if pairs else None
+    if pairs:
+        draws["contact_pairs"] = lambda: figures_local.plot_contact_pairs(pairs["cp"], pairs["e"], *pairs["g_eff"],
+                                                                          label=case)
     import matplotlib.pyplot as plt
 
     from shearstudy.study.figures import agg_backend
@@ -433,7 +438,33 @@ def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
                                                                     "tau_wall_err", "p_wall", "p_wall_err", "t0", "t1")}),
            "constitutive": _region_stats(ct, ("all", "dense", "dilute")),
            "constitutive_table": ct.table(), "contact_henderson": _henderson_stats(ct)}
-    return {"results": res, "mb": mb, "ct": ct}
+    return {"results": res, "mb": mb, "ct": ct, "steady": local.combine_runs(band_runs)}
+
+
+def _contact_pairs(case: str, runs: list, steady, band_steady, log) -> dict | None:
+    """The pairs at contact in the steady snapshots of every seed (band frame), with the stress's g_eff on the
+    same slabs where the seeds measured the band-frame stress; None without steady snapshots."""
+    from shearstudy.study import local
+    from shearstudy.study.local import pairs
+
+    try:
+        cp = local.contact_pairs(runs, [(s.t_from, s.t_end) for s in steady.seeds])
+    except ShearstudyError as exc:
+        log(f"  {case}: no pairs at contact ({exc})")
+        return None
+    e = theory_e(runs)
+    g_eff, g_eff_err = pairs.stress_contact_value(cp, band_steady)
+    has = np.isfinite(g_eff).any()
+    regions = {"dense": local.DENSE_FACTOR * float(runs[0].scene.box.nubar), "core": kinetic.NU_0}
+    summ = {name: {k: (vars(v) if isinstance(v, local.RegionStat) else v)
+                   for k, v in pairs.region_summary(cp, e, nu_min, g_eff if has else None, g_eff_err).items()}
+            for name, nu_min in regions.items()}
+    res = {"frame": "band", "seeds": list(cp.seeds), "times": list(cp.times), "slab": cp.slab,
+           "shell": pairs.SHELL, "y": cp.y.tolist(), "g_eff_seeds": list(band_steady.seeds) if band_steady else [],
+           **{k: getattr(cp, k).tolist() for k in ("nu", "nu_err", "g_contact", "g_contact_err", "R2", "R2_err",
+                                                   "R3", "R3_err", "n_pairs")},
+           "g_eff": g_eff.tolist(), "g_eff_err": g_eff_err.tolist(), "regions": summ}
+    return {"results": _clean(res), "cp": cp, "e": e, "g_eff": (g_eff if has else None, g_eff_err)}
 
 
 def _wmean(v, e) -> tuple[float, float]:

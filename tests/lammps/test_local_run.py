@@ -113,3 +113,41 @@ def test_heat_flux_from_the_energy_balance(frictionless, frictional):
         assert abs(hf.balance_residual) < 3 * hf.balance_residual_err, (hf.balance_residual, hf.balance_residual_err)
         # heat flows from the walls into the channel (q_y > 0 at the bottom, < 0 at the top), measured and integrated
         assert hf.qy[0] > 0 > hf.qy[-1] and hf.q_bot[0] > 0 > hf.q_top[-1]
+
+
+@pytest.fixture(scope="module")
+def dense(tmp_path_factory):
+    """A moderately dense, mildly inelastic sheared gas (600 disks, Δ = 20σ, ν̄ = 0.4, e = 0.9, frictionless),
+    steady after t ≈ 10, with a snapshot every 2 time units."""
+    folder = tmp_path_factory.mktemp("dense") / "run"
+    values = {"particles.n": 600, "box.height": 20.0, "box.nubar": 0.4, "contact.target_e": 0.9,
+              "contact.tangential": False, "initial.theta": 0.3, "time.t_end": 40.0, "measure.window": 5.0,
+              "measure.stress": True, "measure.snapshots": ", ".join(str(t) for t in range(12, 41, 2)),
+              "time.seed": 3}
+    run_scene(scene_mod.shipped("quick").with_values(values), folder, progress=False)
+    return folder
+
+
+def test_pairs_at_contact_agree_with_the_collisional_stress(dense):
+    # three independent measurements of the same collisions: pairs counted at contact g(σ⁺), the normal speeds of
+    # the approaching ones R₂ (snapshots), and the collisional P_yy measured inside LAMMPS at every step (g_eff);
+    # in this mild gas molecular chaos holds, so g(σ⁺) is Eq. (24)'s, R₂ = 1 and g_eff = g(σ⁺)R₂
+    from shearstudy.dem.band import Centreline
+    from shearstudy.study import measurements as meas
+    from shearstudy.study.local import pairs
+
+    r = meas.load_run(dense)
+    st = local.steady_run(dense, T0)
+    L, H = float(r.scene.length), float(r.scene.box.height)
+    snap = r.snapshots
+    edges = np.arange(-H / 2, H / 2 + 1e-9, 2.0)
+    sums = [pairs.snapshot_sums(snap["x"][k], snap["y"][k], snap["ux"][k], snap["uy"][k], L, H,
+                                Centreline.flat(0.0, L, H), edges) for k in range(snap["t"].size) if snap["t"][k] > T0]
+    assert len(sums) == 15
+    cp = pairs.combine_sums(sums)
+    g_eff, g_eff_err = pairs.stress_contact_value(cp, st)
+    summary = pairs.region_summary(cp, st.e, 0.3, g_eff, g_eff_err)
+    assert summary["n"] >= 6
+    for name in ("g_over_eq24", "R2", "identity"):
+        s = summary[name]
+        assert s.mean_err < 0.25 and abs(s.mean - 1) < 3 * s.mean_err, (name, s)

@@ -152,9 +152,13 @@ def test_slabs_built_from_a_closure_return_its_coefficients(closure):
     assert local.contact_against_henderson(t)["all"].mean == pytest.approx(1.0, rel=1e-9)
     for el in local.ELEMENTS:
         assert comp[el].ratio == pytest.approx(np.ones(run.y.size), rel=1e-9)
-        assert comp[el].used.all()
+        # the contact value is not defined in the wall layer (its P^c_yy holds the wall disks' contacts)
+        assert np.array_equal(comp[el].used, t.region != "wall") if el == "contact" else comp[el].used.all()
         for reg in local.REGIONS:
             s = t.stat(closure, el, reg)
+            if el == "contact" and reg == "wall":
+                assert s.n == 0
+                continue
             assert s.n > 0 and s.mean == pytest.approx(1.0, rel=1e-9) and s.verdict == "consistent"
     assert sorted(set(t.region)) == ["dense", "dilute", "wall"]
 
@@ -424,7 +428,7 @@ def test_figures_label_units_show_errors_and_keep_legends_off_the_data(plt):
     _legend_off_the_data(fig)
     t = local.constitutive_test(run, closures=["paper", "enskog"], wall_layer=3.0)
     fig = fl.plot_constitutive(t)
-    assert len(fig.axes) == 4
+    assert len(fig.axes) == len(local.ELEMENTS)
     for a in fig.axes:
         _check_axes(a)
         assert len(a.lines) >= 2  # the closure curves
@@ -435,6 +439,20 @@ def test_figures_label_units_show_errors_and_keep_legends_off_the_data(plt):
     fig = fl.plot_wall_laws(local.wall_laws([_jj_run(0.2, 0.24), _jj_run(0.2, 0.24, seed=2)]))
     for a in fig.axes:
         assert "[" in a.get_ylabel() and a.get_title().count("\n") <= 1
+    _legend_off_the_data(fig)
+    # pairs at contact: an ideal gas of Gaussian velocities in a flat band frame (tests/unit/test_pairs.py)
+    from shearstudy.dem.band import Centreline
+
+    sums = []
+    for _ in range(2):
+        x, y = rng.uniform(0, 100, 20000), rng.uniform(-20, 20, 20000)
+        sums.append(local.pairs.snapshot_sums(x, y, rng.normal(size=x.size), rng.normal(size=x.size), 100.0, 40.0,
+                                              Centreline.flat(0.0, 100.0, 40.0), np.arange(-10.0, 10.5, 2.0)))
+    cp = local.pairs.combine_sums(sums)
+    fig = fl.plot_contact_pairs(cp, E, g_eff=cp.g_contact, g_eff_err=cp.g_contact_err, label="ideal gas")
+    assert len(fig.axes) == 2
+    for a in fig.axes:
+        _check_axes(a)
     _legend_off_the_data(fig)
     energy, _ = _energy_state(noise=True, rng=rng)
     _, given = plt.subplots()

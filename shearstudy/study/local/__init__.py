@@ -20,7 +20,8 @@ Four checks, each on the steady windows [t0, t1] of one or several runs (seeds):
    ``contact``       g_eff := P^c_yy/(½(1+ē)ν²θ), the contact value of the pair distribution implied by the
                      collisional part of P_yy (ē the contact law's normal restitution, docs/physics.md §8),
                      against the closure's g(ν) of Eq. (24): it tells whether a pressure that misses is the
-                     equation of state's g or the kinetic part.
+                     equation of state's g or the kinetic part (not in the wall layer, whose P^c_yy holds the
+                     wall disks' contacts too).
 
    The viscosity is tested only where |∂_y u_x| and the conductivity only where |∂_y θ| exceed ``n_sigma``
    times their errors; the other elements in every slab with 0 < ν < ν_c.  Slabs are classed
@@ -33,6 +34,9 @@ Four checks, each on the steady windows [t0, t1] of one or several runs (seeds):
 4. :func:`heat_flux_check` — q_y integrated from each wall through the steady energy balance
    ∂_y q_y = −P_xy ∂_y u_x − χ (docs/physics.md §1, u_y = 0) against the measured q_y (a consistency check of the
    half-split collisional q^c_y, docs/physics.md §8).
+5. :func:`contact_pairs` — from the steady snapshots, per band-frame slab, the contact value g(σ⁺) counted in
+   pairs and the normal speeds of the pairs about to collide (R₂, R₃; 1 for molecular chaos), the two factors of
+   the stress's g_eff = g(σ⁺)R₂ (:mod:`shearstudy.study.local.pairs`).
 
 Units (the paper's, Eqs. 19–20): y [σ], t [2σ/U], u [U/2], θ [U²/8], stresses [ρ_pU²/4], heat flux and
 power per unit wall length [ρ_pU³/8], loss rate χ [ρ_pU³/(8σ)]; φ, Φ, ratios [1].
@@ -61,6 +65,8 @@ Modules: :mod:`~shearstudy.study.local.slabs` (the elementary slab operations an
 from shearstudy.study.local.balance import HeatFluxCheck, MomentumBalance, heat_flux_check, momentum_balance
 from shearstudy.study.local.constitutive import (ConstitutiveTest, ElementComparison, closure_curves,
                                                  constitutive_test, contact_against_henderson)
+from shearstudy.study.local import pairs
+from shearstudy.study.local.pairs import ContactPairs, contact_pairs
 from shearstudy.study.local.slabs import (CONSTANT_P, DEFAULT_CLOSURES, DENSE_FACTOR, ELEMENTS, N_BATCHES, N_SIGMA,
                                           PULL_LIMIT, REGIONS, WALL_LAYER, RegionStat, classify_slabs, propagate,
                                           region_stat, slab_gradient, window_average)
@@ -68,8 +74,8 @@ from shearstudy.study.local.steady import FRAMES, SteadyRun, combine_runs, stead
 from shearstudy.study.local.walls import Constancy, WallLaws, WallPoint, constancy, wall_laws
 
 __all__ = ["CONSTANT_P", "DEFAULT_CLOSURES", "DENSE_FACTOR", "ELEMENTS", "FRAMES", "N_BATCHES", "N_SIGMA",
-           "PULL_LIMIT", "REGIONS", "WALL_LAYER", "Constancy", "ConstitutiveTest", "ElementComparison",
-           "HeatFluxCheck", "MomentumBalance", "RegionStat", "SteadyRun", "WallLaws", "WallPoint", "classify_slabs",
-           "closure_curves", "combine_runs", "constancy", "constitutive_test", "contact_against_henderson",
-           "heat_flux_check", "momentum_balance", "propagate", "region_stat", "slab_gradient", "steady_run",
-           "wall_laws", "window_average"]
+           "PULL_LIMIT", "REGIONS", "WALL_LAYER", "Constancy", "ConstitutiveTest", "ContactPairs",
+           "ElementComparison", "HeatFluxCheck", "MomentumBalance", "RegionStat", "SteadyRun", "WallLaws",
+           "WallPoint", "classify_slabs", "closure_curves", "combine_runs", "constancy", "constitutive_test",
+           "contact_against_henderson", "contact_pairs", "heat_flux_check", "momentum_balance", "pairs",
+           "propagate", "region_stat", "slab_gradient", "steady_run", "wall_laws", "window_average"]

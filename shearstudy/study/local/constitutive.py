@@ -234,7 +234,9 @@ def constitutive_test(runs, t0: float | None = None, t1: float | None = None, *,
     seed, y = data.pop("seed"), data.pop("y")
     valid_nu = (data["nu"] > 0) & (data["nu"] < kinetic.NU_C)
     resolved = {"viscosity": np.abs(data["dux"]) > n_sigma * data["dux_err"],
-                "conductivity": np.abs(data["dtheta"]) > n_sigma * data["dtheta_err"]}
+                "conductivity": np.abs(data["dtheta"]) > n_sigma * data["dtheta_err"],
+                # the wall layer's P^c_yy carries the wall disks' contacts, which ν (mobile disks) does not count
+                "contact": region != "wall"}
     comparisons = {}
     for key, model in models.items():
         fns = _element_functions(model, e, ebar)
