@@ -130,9 +130,12 @@ def config(quick: bool, preset: str = "", seeds: int | None = None) -> Config:
         # a preset scene is the whole recipe (δt, sampling, measurements, stop at the steady state); the study
         # spends its averaging where it is cheapest: FAST_AVERAGE time units of steady state per case, in one
         # long seed of the slower case and in two seeds of the faster one (README, "Presets")
+        seeds_given = seeds is not None
         n = {case: seeds or FAST_SEEDS[case] for case in scenes}
         seeds = {case: tuple(range(1, n[case] + 1)) for case in scenes}
-        over = {case: {"time.average": ENSEMBLE_AVERAGE if n[case] >= 4 else FAST_AVERAGE / n[case]} for case in scenes}
+        # --seeds N: every seed averages ENSEMBLE_AVERAGE after its own onset, as documented (FAST_AVERAGE/N would
+        # not be a whole number of windows for N = 3)
+        over = {case: {"time.average": ENSEMBLE_AVERAGE if seeds_given else FAST_AVERAGE / n[case]} for case in scenes}
         u_sweep["u_overrides"] |= {"time.stop": "end", "measure.snapshots": "", "measure.stress": False,
                                    "measure.dissipation": False, "measure.band": False}
         return Config(quick=False, scenes=scenes, overrides={}, seeds=(1,), times=(20.0, 60.0, 380.0), width=8.0,

@@ -51,6 +51,18 @@ def test_the_fast_plan_averages_the_same_steady_time_per_case_as_the_design_says
     assert usweep and all(s.time.stop == "end" and not s.measure.stress for s in usweep)
 
 
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
+def test_an_ensemble_of_n_seeds_averages_each_seed_for_the_ensemble_time(n):
+    # every plan must be valid scenes (time.average a whole number of windows): --seeds 3 once planned 2000/3
+    cfg = pipeline.config(False, "fast", n)
+    plan = pipeline.dem_plan(cfg, Path("runs"), Path("usweep"))
+    seeds = [(s, f) for s, f in plan if "-seed" in f.name]
+    assert len(seeds) == 2 * n
+    for scene, folder in seeds:
+        assert scene.time.average == pytest.approx(pipeline.ENSEMBLE_AVERAGE)
+        assert scene.time.seed == int(folder.name.rsplit("seed", 1)[1])
+
+
 def test_the_literal_plan_keeps_four_seeds_of_the_literal_scenes():
     _, plan = _plan("")
     seeds = [f.name for _, f in plan if "-seed" in f.name]
