@@ -621,15 +621,18 @@ def analyse_usweep(cfg: Config, runs: Path, out: Path) -> dict:
     return _clean(res)
 
 
-def _provenance(cfg: Config, runs: Path) -> dict:
-    """What made this study: the command, versions, machine, start time, and each run's own record."""
+def _provenance(cfg: Config, runs: Path, analysed: dict | None = None) -> dict:
+    """What made this study: the command, versions, machine, start time, and the own record of each run it
+    analysed (``analysed``: case -> seeds; None: every seed folder in ``runs``)."""
     from shearstudy.dem.run import provenance
 
     info = provenance(None)
     info["cores"] = cfg.jobs
     info["runs_folder"] = str(Path(runs).resolve())
     info["runs"] = {}
-    for folder in sorted(Path(runs).glob("*-seed*")):
+    folders = (sorted(Path(runs).glob("*-seed*")) if analysed is None else
+               [Path(runs) / f"{case}-seed{seed}" for case, seeds in analysed.items() for seed in seeds])
+    for folder in folders:
         rf = RunFolder(folder)
         if rf.is_run:
             ri = rf.run_info()
@@ -734,7 +737,7 @@ def _run_study(cfg, out, runs, dem_runs, sensitivity, log, progress, t_start, fi
     results["cases"] = {c: results["cases"][c] for c in cfg.scenes if c in results["cases"]}
     results["usweep"] = analyse_usweep(cfg, out / "runs", out)
     timings["usweep_analysis_s"] = time.perf_counter() - t0
-    results["provenance"] = _clean(_provenance(cfg, runs))
+    results["provenance"] = _clean(_provenance(cfg, runs, {c: v["seeds"] for c, v in results["cases"].items()}))
     shutil.copy(calibration.path(), out / "calibration.json")  # the measured constants this study used
     if sensitivity is not None:  # committed reference results, copied only when asked for (--sensitivity)
         sensitivity = Path(sensitivity)
