@@ -173,6 +173,19 @@ class Centreline:
         """dy_c/dx at ``x`` (dimensionless)."""
         return self.evaluate_with_slope(x)[1]
 
+    def ytilde(self, x, y) -> np.ndarray:
+        """Normal distance ỹ (σ) of the points (x, y) from the centreline: (y − y_c)/√(1 + y_c′²)."""
+        yc, dy = self.evaluate_with_slope(x)
+        return (np.asarray(y, float) - yc) / np.sqrt(1.0 + dy**2)
+
+    def edges_inside(self, edges, xs) -> np.ndarray:
+        """Whether each curve y = y_c + ỹ √(1 + y_c′²) of the ỹ values ``edges`` (σ) stays inside the channel
+        −Δ/2 ≤ y ≤ Δ/2 at every x of ``xs`` (σ); a slab between two edges is inside when both are."""
+        yc, dy = self.evaluate_with_slope(xs)
+        y = yc[None, :] + np.asarray(edges, float)[:, None] * np.sqrt(1.0 + dy**2)[None, :]
+        half = self.height / 2
+        return np.all((y >= -half) & (y <= half), axis=1)
+
     @property
     def mean(self) -> float:
         """Mean height ȳ of the centreline over x, σ."""
@@ -477,9 +490,8 @@ class BandFrameAccumulator:
         return np.diff(F)
 
     def ytilde(self, x, y, cl: Centreline) -> np.ndarray:
-        """Normal distance ỹ (σ) of the points (x, y) from the centreline ``cl``."""
-        yc, dy = cl.evaluate_with_slope(x)
-        return (np.asarray(y, float) - yc) / np.sqrt(1.0 + dy**2)
+        """Normal distance ỹ (σ) of the points (x, y) from the centreline ``cl`` (:meth:`Centreline.ytilde`)."""
+        return cl.ytilde(x, y)
 
     def moments(self, x, y, vx, vy, cl: Centreline) -> np.ndarray:
         """Raw moments of one frame: (6, n_bins) = count, Σvx, Σvy, Σvx², Σvy², accessible area (σ²)."""

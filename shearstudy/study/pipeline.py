@@ -340,9 +340,10 @@ def _theory_entries(comps: dict, pdir: Path, case: str, suffix: str = "") -> dic
     return out
 
 
-def _local_analysis(case: str, runs: list, steady, out: Path, walls: dict, log) -> dict:
+def _local_analysis(case: str, runs: list, steady, e: float, out: Path, walls: dict, log) -> dict:
     """Momentum balance, local constitutive test, wall laws and heat flux of a case's steady seeds (runs that
-    measured the stresses); adds the DEM-measured wall law to ``walls``.  Figures go to ``out/figures``."""
+    measured the stresses); adds the DEM-measured wall law to ``walls``.  ``e`` the case's theory restitution
+    (:func:`theory_e`).  Figures go to ``out/figures``."""
     from shearstudy.study import figures_local, local
 
     steady_runs = []
@@ -387,7 +388,7 @@ def _local_analysis(case: str, runs: list, steady, out: Path, walls: dict, log) 
     if band:
         draws["momentum_balance_band"] = lambda: figures_local.plot_momentum_balance(band["mb"])
         draws["constitutive_band"] = lambda: figures_local.plot_constitutive(band["ct"])
-    pairs = _contact_pairs(case, runs, steady, band["steady"] if band else None, log)
+    pairs = _contact_pairs(case, runs, steady, e, band["steady"] if band else None, log)
     out_local["contact_pairs"] = pairs["results"] if pairs else None
     if pairs:
         draws["contact_pairs"] = lambda: figures_local.plot_contact_pairs(pairs["cp"], pairs["e"], *pairs["g_eff"],
@@ -444,7 +445,7 @@ def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
     return {"results": res, "mb": mb, "ct": ct, "steady": local.combine_runs(band_runs)}
 
 
-def _contact_pairs(case: str, runs: list, steady, band_steady, log) -> dict | None:
+def _contact_pairs(case: str, runs: list, steady, e: float, band_steady, log) -> dict | None:
     """The pairs at contact in the steady snapshots of every seed (band frame), with the stress's g_eff on the
     same slabs where the seeds measured the band-frame stress; None without steady snapshots."""
     from shearstudy.study import local
@@ -455,7 +456,6 @@ def _contact_pairs(case: str, runs: list, steady, band_steady, log) -> dict | No
     except ShearstudyError as exc:
         log(f"  {case}: no pairs at contact ({exc})")
         return None
-    e = theory_e(runs)
     g_eff, g_eff_err = pairs.stress_contact_value(cp, band_steady)
     has = np.isfinite(g_eff).any()
     regions = {"dense": local.DENSE_FACTOR * float(runs[0].scene.box.nubar), "core": kinetic.NU_0}
@@ -519,7 +519,7 @@ def analyse_case(cfg: Config, case: str, runs: list, out: Path, log=print) -> di
     res["theory_s"] = time.perf_counter() - t0
     # local measurements: momentum balance, constitutive elements, wall laws, heat flux (shearstudy.study.local)
     walls = {"paper": (paper.PHI, paper.PHI_HARD)}
-    res.update(_local_analysis(case, runs, steady, out, walls, log))
+    res.update(_local_analysis(case, runs, steady, e, out, walls, log))
     if cfg.agreement:
         t0 = time.perf_counter()
         frames = {"xavg": steady_prof, "band": band_ch}

@@ -235,10 +235,7 @@ class StressBand(Stress):
 
     def _inside(self, cl) -> np.ndarray:
         """Whether each ỹ edge's curve y = y_c + ỹ √(1 + y_c′²) stays inside the channel at every x."""
-        yc, dy = cl.evaluate_with_slope(self.frame_acc.x_grid)
-        y = yc[None, :] + self.edges[:, None] * np.sqrt(1.0 + dy**2)[None, :]
-        half = self.scene.box.height / 2
-        return np.all((y >= -half) & (y <= half), axis=1)
+        return cl.edges_inside(self.edges, self.frame_acc.x_grid)
 
     def _set_frame(self, cl) -> None:
         """Store the centreline in this rank's atoms for the next interval: its height, slope and 1/√(1 + slope²)

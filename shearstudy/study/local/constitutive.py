@@ -12,8 +12,8 @@ import numpy as np
 from shearstudy.checks import number
 from shearstudy.errors import InputError
 from shearstudy.study.local.slabs import (DEFAULT_CLOSURES, DENSE_FACTOR, ELEMENTS, N_BATCHES, N_SIGMA, REGIONS,
-                                         WALL_LAYER, RegionStat, classify_slabs, propagate, region_stat,
-                                         slab_gradient)
+                                         WALL_LAYER, RegionStat, classify_slabs, contact_scale, propagate,
+                                         region_stat, slab_gradient)
 from shearstudy.study.local.steady import _steady_list
 from shearstudy.theory import kinetic
 
@@ -59,7 +59,7 @@ def _element_functions(model: kinetic.Closure, e: float, ebar: float) -> dict:
             # the collisional part of Eq. (21)'s P_yy = pθ, ½(1+e)ν²gθ, solved for g with the contact law's
             # normal ē (docs/physics.md §8): the contact value of the pair distribution the DEM's own collisions
             # imply, against the closure's g(ν) of Eq. (24)
-            "contact": (lambda Pyy_c, nu, theta, **_: Pyy_c / (0.5 * (1.0 + ebar) * nu * nu * theta),
+            "contact": (lambda Pyy_c, nu, theta, **_: Pyy_c / contact_scale(nu, theta, ebar),
                         lambda nu, **_: co(nu).g),
         }
 
@@ -277,7 +277,7 @@ def contact_against_henderson(test: ConstitutiveTest) -> dict:
     ebar = test.ebar
 
     def ratio(Pyy_c, nu, theta):
-        return Pyy_c / (0.5 * (1.0 + ebar) * nu * nu * theta) / kinetic.g_henderson(nu)
+        return Pyy_c / contact_scale(nu, theta, ebar) / kinetic.g_henderson(nu)
 
     values = {"Pyy_c": test.Pyy_c, "nu": test.nu, "theta": test.theta}
     errors = {"Pyy_c": test.Pyy_c_err, "nu": test.nu_err, "theta": test.theta_err}

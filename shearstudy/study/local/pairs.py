@@ -104,16 +104,14 @@ def snapshot_sums(x, y, vx, vy, L: float, height: float, centreline, y_edges, di
         raise InputError("x, y, vx and vy must have one value per disk")
     edges = np.asarray(y_edges, float)
     nb = edges.size - 1
-    yc, slope = centreline.evaluate_with_slope(x)
-    yt = (y - yc) / np.sqrt(1.0 + slope**2)
+    yt = centreline.ytilde(x, y)
     cx, cy, T = _local_flow(yt, vx, vy, height)
-    # a slab is usable where its curves y = y_c + ỹ√(1 + y_c′²) stay inside the channel (the band frame's rule,
-    # docs/physics.md §8); its area is h ∫√(1 + y_c′²) dx (a vertical strip of height h√(1 + y_c′²) at each x)
+    # a slab is usable where its curves stay inside the channel (the band frame's rule, docs/physics.md §8);
+    # its area is h ∫√(1 + y_c′²) dx (a vertical strip of height h√(1 + y_c′²) at each x)
     xs = np.linspace(0.0, L, 256, endpoint=False)
-    ycs, ss = centreline.evaluate_with_slope(xs)
-    stretch = np.sqrt(1.0 + ss**2)
-    inside = (np.min(ycs[None, :] + edges[:-1, None] * stretch, axis=1) >= -height / 2) & \
-             (np.max(ycs[None, :] + edges[1:, None] * stretch, axis=1) <= height / 2)
+    edge_in = centreline.edges_inside(edges, xs)
+    inside = edge_in[:-1] & edge_in[1:]
+    stretch = np.sqrt(1.0 + centreline.slope(xs) ** 2)
     area = np.where(inside, np.diff(edges) * L * float(np.mean(stretch)), np.nan)
     ks = np.searchsorted(edges, yt, side="right") - 1
     ok = (ks >= 0) & (ks < nb)
@@ -291,7 +289,9 @@ def stress_contact_value(cp: ContactPairs, run) -> tuple[np.ndarray, np.ndarray]
     g, err = np.full(cp.y.size, np.nan), np.full(cp.y.size, np.nan)
     if run is None:
         return g, err
-    base = 0.5 * (1.0 + run.ebar) * run.nu**2 * run.theta
+    from shearstudy.study.local.slabs import contact_scale
+
+    base = contact_scale(run.nu, run.theta, run.ebar)
     for k in range(cp.y.size):
         inside = (run.y > cp.y_edges[k]) & (run.y < cp.y_edges[k + 1])
         if inside.sum() != int(round(cp.slab / float(run.h[0]))) or not np.all(np.isfinite(run.Pyy_c[inside])):

@@ -76,6 +76,14 @@ def window_average(x, err=None, weights=None, n_batches: int = N_BATCHES) -> tup
     return mean, np.fmax(scatter, within)
 
 
+def contact_scale(nu, theta, ebar):
+    """½(1+ē)ν²θ [ρ_pU²/4]: the collisional P_yy of hard disks per unit contact value g (the collisional part
+    of Eq. (21)'s pθ with the contact law's normal restitution ē; docs/physics.md §8), so that
+    g_eff = P^c_yy / contact_scale."""
+    nu = np.asarray(nu, float)
+    return 0.5 * (1.0 + ebar) * nu * nu * np.asarray(theta, float)
+
+
 def slab_gradient(f, f_err, y) -> tuple[np.ndarray, np.ndarray]:
     """∂_y f on the slab centres ``y`` and its error (central difference of Eq. (28); module docstring).
 

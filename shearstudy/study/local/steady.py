@@ -242,10 +242,7 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
     for name in ("ux", "theta"):
         out[name], out[name + "_err"] = window_average(getattr(p, name)[ip], getattr(p, name + "_err")[ip],
                                                        weights=w, n_batches=n_batches)
-    for name in ("Pxy", "Pyy", "qy", "Pyy_c"):
-        if name not in st:  # Pyy_c: stress files of every version hold it; kept optional for hand-made ones
-            out[name], out[name + "_err"] = np.full(p.y_edges.size - 1, np.nan), np.full(p.y_edges.size - 1, np.nan)
-            continue
+    for name in ("Pxy", "Pyy", "qy", "Pyy_c"):  # Pyy_c: the collisional part, in every stress file
         err = st[name + "_err"][is_] if name + "_err" in st else None
         out[name], out[name + "_err"] = window_average(st[name][is_], err, n_batches=n_batches)
     h = np.diff(p.y_edges)
