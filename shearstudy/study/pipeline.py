@@ -40,7 +40,7 @@ from shearstudy import calibration, paper, scene as scene_mod
 from shearstudy.runfolder import RunFolder
 from shearstudy.errors import RunInterrupted, ShearstudyError
 from shearstudy.profiles import Profiles
-from shearstudy.dem.run import resume_run, run_scene
+from shearstudy.dem.run import branch_run, resume_run, run_scene
 from shearstudy.study import agreement, compare, measurements as dem
 from shearstudy.theory import kinetic
 
@@ -187,6 +187,56 @@ def _needs_more(folder: Path) -> str | None:
     return None
 
 
+#: a run folder's measurement branch sits beside it, named ``<run>`` + this (``case_folders`` never takes it
+#: for a seed of its own)
+BRANCH_SUFFIX = "-branch"
+
+
+def branch_folder(folder: Path) -> Path:
+    """Where the measurement branch of the run in ``folder`` lives (:func:`measurement_branch`)."""
+    return folder.parent / f"{folder.name}{BRANCH_SUFFIX}"
+
+
+def lacks_band_stress(folder: Path) -> bool:
+    """Whether a finished run measured the stresses and the band but, run before the band-frame stress
+    existed, not the stresses in the band's frame (``stress-band.npz``)."""
+    from shearstudy.runfolder import STRESS_BAND_PROFILES
+
+    rf = RunFolder(folder)
+    s = rf.scene()
+    return bool(s.measure.stress and s.measure.band and rf.finished and not rf.has(STRESS_BAND_PROFILES))
+
+
+def measurement_branch(folder: Path, log=print) -> Path:
+    """Continue a finished steady run from its newest checkpoint, as a branch with every measurement of today's
+    code on, for the band-frame local tests the run predates; return the branch folder.
+
+    The branch keeps the run's scene (its physics and seed) and starts its own clock at 0 from the run's final
+    state, which its own steadiness criterion judged steady; it stops once it has been steady (by the same
+    criterion, :mod:`shearstudy.dem.steadiness`) for ``time.average``, with ``2 · time.average`` as its cap.
+    The state is continued, not refreshed, so the branch is the same trajectory an unbroken run would have
+    had; its samples are new.  A finished branch is reused, an interrupted one resumed.
+    """
+    bdir = branch_folder(folder)
+    rf, bf = RunFolder(folder), RunFolder(bdir)
+    if bf.finished:
+        return bdir
+    if bf.is_run and bf.restarts():
+        resume_run(bdir, progress=False)
+        return bdir
+    restarts = rf.restarts()
+    if not restarts:
+        raise ShearstudyError(f"{folder} keeps no checkpoint to branch from: run it afresh for the band-frame "
+                              "stress, or analyse it without")
+    s = rf.scene()
+    scene = s.with_values({"time.t_end": 2.0 * s.time.average})
+    log(f"  {folder.name}: no band-frame stress (run before it was measured): branching from its newest "
+        f"checkpoint into {bdir.name}")
+    branch_run(scene, restarts[max(restarts)], bdir, force=True, progress=False,
+               command=[sys.executable, "-m", "shearstudy", "study", f"(branch of {folder.name})"])
+    return bdir
+
+
 def _run_one(scene, folder: Path, log) -> Path:
     summary = folder / "summary.json"
     if summary.exists() and json.loads(summary.read_text()).get("status") == "finished":
@@ -194,10 +244,11 @@ def _run_one(scene, folder: Path, log) -> Path:
         if diff:  # reused as it ran: say so, so that a changed plan never hides behind an old run
             log(f"  {folder.name}: reused, although its scene differs from this study's plan ({'; '.join(diff)})")
         why = _needs_more(folder)
-        if why is None:
-            return folder
-        log(f"  {folder.name}: stopped at its steady state, but {why}: continuing from its last checkpoint")
-        resume_run(folder, progress=False, reopen=True)
+        if why is not None:
+            log(f"  {folder.name}: stopped at its steady state, but {why}: continuing from its last checkpoint")
+            resume_run(folder, progress=False, reopen=True)
+        if lacks_band_stress(folder):
+            measurement_branch(folder, log)
         return folder
     if (folder / "scene.toml").exists() and any(folder.glob("restart.*")):
         try:
