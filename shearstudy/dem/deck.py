@@ -369,6 +369,15 @@ def band_stress_bins(s: Scene) -> dict:
     return {"y0": -n * h, "y1": n * h, "h": h, "bins": 2 * n}
 
 
+#: the fix that holds the band centreline in every atom: a deck measures the band-frame stress iff it defines it
+BAND_FRAME_FIX = "sbframe"
+
+
+def measures_band_stress(deck_text: str) -> bool:
+    """Whether a deck (its text) measures the stress in the band's frame (:func:`_stress_band_lines`)."""
+    return f"fix             {BAND_FRAME_FIX} " in deck_text
+
+
 def _stress_band_lines(s: Scene) -> list[str]:
     """The stress sums of :func:`_stress_lines` again, binned by the distance ỹ from the band centreline.
 
@@ -384,7 +393,7 @@ def _stress_band_lines(s: Scene) -> list[str]:
         "# the same sums in the band's frame (measure.stress with measure.band): binned by the distance from the",
         "# band centreline, which shearstudy stores in every atom at every sample (height, slope, 1/sqrt(1+slope^2),",
         f"# unwrapped x), continued along its tangent until the next; bins of {_f(g['h'])} sigma",
-        "fix             sbframe all property/atom d_sbyc d_sbsl d_sbis d_sbx0 ghost no",
+        f"fix             {BAND_FRAME_FIX} all property/atom d_sbyc d_sbsl d_sbis d_sbx0 ghost no",
         "compute         sbxu all property/atom xu",
         "variable        sbytv atom (y-d_sbyc-d_sbsl*(c_sbxu-d_sbx0))*d_sbis",
         f"fix             sbyt all store/state {E} v_sbytv",

@@ -198,13 +198,17 @@ def branch_folder(folder: Path) -> Path:
 
 
 def lacks_band_stress(folder: Path) -> bool:
-    """Whether a finished run measured the stresses and the band but, run before the band-frame stress
-    existed, not the stresses in the band's frame (``stress-band.npz``)."""
-    from shearstudy.runfolder import STRESS_BAND_PROFILES
+    """Whether a finished run with the stress and band measurements on predates the band-frame stress: its deck
+    did not measure it and no resumption added it (``stress-band.npz`` absent).  A run whose deck measured it
+    but never found a band has nothing to add and is not branched."""
+    from shearstudy.dem.deck import measures_band_stress
+    from shearstudy.runfolder import DECK, STRESS_BAND_PROFILES
 
     rf = RunFolder(folder)
     s = rf.scene()
-    return bool(s.measure.stress and s.measure.band and rf.finished and not rf.has(STRESS_BAND_PROFILES))
+    if not (s.measure.stress and s.measure.band and rf.finished) or rf.has(STRESS_BAND_PROFILES):
+        return False
+    return not (rf.has(DECK) and measures_band_stress(rf.file(DECK).read_text()))
 
 
 def measurement_branch(folder: Path, log=print) -> Path:
@@ -470,25 +474,48 @@ def _henderson_stats(ct) -> dict:
     return _clean({reg: vars(st) for reg, st in local.contact_against_henderson(ct).items()})
 
 
+def band_stress_source(folder: Path, t0: float, t1: float) -> tuple[Path, float, float] | None:
+    """Where a seed's band-frame stress over a steady window comes from: ``(folder, t0, t1)``, the run itself
+    over its steady window [t0, t1] when it measured it, else its finished measurement branch
+    (:func:`measurement_branch`) over the branch's own steady window by the same criterion; None without."""
+    from shearstudy.dem import steadiness
+    from shearstudy.runfolder import STRESS_BAND_PROFILES
+
+    if RunFolder(folder).has(STRESS_BAND_PROFILES):
+        return folder, t0, t1
+    bf = RunFolder(branch_folder(folder))
+    if not (bf.finished and bf.has(STRESS_BAND_PROFILES)):
+        return None
+    v = steadiness.of_run(bf)
+    if v.t_steady is None:
+        return None
+    return bf.path, float(v.t_steady), float(v.t_end)
+
+
 def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
     """The momentum balance and constitutive test in the band frame, from the seeds whose runs measured the
     stresses there (``stress-band.npz``) over their steady windows; None without any."""
     from shearstudy.runfolder import STRESS_BAND_PROFILES
     from shearstudy.study import local
 
-    band_runs = []
+    band_runs, sources = [], {}
     for r, s in zip(runs, steady.seeds):
-        if (Path(r.path) / STRESS_BAND_PROFILES).exists():
-            try:
-                band_runs.append(local.steady_run(r, s.t_from, s.t_end, label=case, frame="band"))
-            except ShearstudyError as exc:
-                log(f"  {case}: seed {r.seed} has no band-frame local data ({exc})")
+        src = band_stress_source(Path(r.path), s.t_from, s.t_end)
+        if src is None:
+            continue
+        folder, t0, t1 = src
+        try:
+            band_runs.append(local.steady_run(folder, t0, t1, label=case, frame="band"))
+        except ShearstudyError as exc:
+            log(f"  {case}: seed {r.seed} has no band-frame local data ({exc})")
+            continue
+        sources[str(r.seed)] = {"folder": folder.name, "t0": t0, "t1": t1}
     if not band_runs:
         return None
     mb = local.momentum_balance(band_runs)
     ct = local.constitutive_test(band_runs, closures=kinetic.CLOSURES,
                                  closure_params={"measured-cooling": {"mu": mu}})
-    res = {"seeds": [s for r in band_runs for s in r.seeds],
+    res = {"seeds": [s for r in band_runs for s in r.seeds], "sources": sources,
            "momentum_balance": _clean({k: getattr(mb, k) for k in ("pxy_rms_over_err", "pyy_rms_over_err", "tau_wall",
                                                                     "tau_wall_err", "p_wall", "p_wall_err", "t0", "t1")}),
            "constitutive": _region_stats(ct, ("all", "dense", "dilute")),
@@ -683,6 +710,8 @@ def _provenance(cfg: Config, runs: Path, analysed: dict | None = None) -> dict:
     info["runs"] = {}
     folders = (sorted(Path(runs).glob("*-seed*")) if analysed is None else
                [Path(runs) / f"{case}-seed{seed}" for case, seeds in analysed.items() for seed in seeds])
+    folders += [branch_folder(f) for f in folders if not f.name.endswith(BRANCH_SUFFIX)
+                and branch_folder(f) not in folders and branch_folder(f).is_dir()]
     for folder in folders:
         rf = RunFolder(folder)
         if rf.is_run:
