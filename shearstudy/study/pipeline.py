@@ -18,7 +18,9 @@ commits of a study:
 DEM runs of the two cases go to ``runs`` (default ``out/runs``), one folder per case and seed; finished runs
 are reused, interrupted ones resumed.  In the full study every run stops once its steady state (judged by its
 energy balance, order parameters and profiles, :mod:`shearstudy.dem.steadiness`) has lasted the averaging
-time.  The DEM runs share a pool sized to the usable cores, and a case is analysed as soon as its runs are
+time.  A finished run that predates a measurement the local tests need (the stress in the band's frame) is
+continued from its final checkpoint as a measurement branch (``<run>-branch``, :func:`measurement_branch`)
+rather than run again.  The DEM runs share a pool sized to the usable cores, and a case is analysed as soon as its runs are
 done, while the other case's still run.  ``dem`` says what is run: "all", "usweep" (only the U sweep: analyse
 an ensemble someone else is producing) or "none".
 """
@@ -474,22 +476,24 @@ def _henderson_stats(ct) -> dict:
     return _clean({reg: vars(st) for reg, st in local.contact_against_henderson(ct).items()})
 
 
-def band_stress_source(folder: Path, t0: float, t1: float) -> tuple[Path, float, float] | None:
-    """Where a seed's band-frame stress over a steady window comes from: ``(folder, t0, t1)``, the run itself
-    over its steady window [t0, t1] when it measured it, else its finished measurement branch
-    (:func:`measurement_branch`) over the branch's own steady window by the same criterion; None without."""
+def band_stress_source(folder: Path, t0: float, t1: float) -> dict | None:
+    """Where a seed's band-frame stress over a steady window comes from: ``{"folder", "t0", "t1"}``, the run
+    itself over its steady window [t0, t1] when it measured it, else its finished measurement branch
+    (:func:`measurement_branch`) over the branch's own steady window by the same criterion, with that window's
+    ``energy_ratio`` and ``energy_ratio_err`` (|dE/dt| / loss); None without either."""
     from shearstudy.dem import steadiness
     from shearstudy.runfolder import STRESS_BAND_PROFILES
 
     if RunFolder(folder).has(STRESS_BAND_PROFILES):
-        return folder, t0, t1
+        return {"folder": Path(folder), "t0": t0, "t1": t1}
     bf = RunFolder(branch_folder(folder))
     if not (bf.finished and bf.has(STRESS_BAND_PROFILES)):
         return None
     v = steadiness.of_run(bf)
     if v.t_steady is None:
         return None
-    return bf.path, float(v.t_steady), float(v.t_end)
+    return {"folder": bf.path, "t0": float(v.t_steady), "t1": float(v.t_end), "energy_ratio": v.energy_ratio,
+            "energy_ratio_err": v.energy_ratio_err}
 
 
 def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
@@ -503,13 +507,12 @@ def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
         src = band_stress_source(Path(r.path), s.t_from, s.t_end)
         if src is None:
             continue
-        folder, t0, t1 = src
         try:
-            band_runs.append(local.steady_run(folder, t0, t1, label=case, frame="band"))
+            band_runs.append(local.steady_run(src["folder"], src["t0"], src["t1"], label=case, frame="band"))
         except ShearstudyError as exc:
             log(f"  {case}: seed {r.seed} has no band-frame local data ({exc})")
             continue
-        sources[str(r.seed)] = {"folder": folder.name, "t0": t0, "t1": t1}
+        sources[str(r.seed)] = {**src, "folder": Path(src["folder"]).name}
     if not band_runs:
         return None
     mb = local.momentum_balance(band_runs)
