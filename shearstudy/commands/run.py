@@ -16,6 +16,9 @@ def register(sub) -> None:
     p.add_argument("--threads", type=int, default=1, help="OpenMP threads (OPENMP package styles, default 1)")
     p.add_argument("--force", action="store_true", help="overwrite a finished run folder")
     p.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR from its last checkpoint")
+    p.add_argument("--t-end", type=float, metavar="T",
+                   help="with --resume: raise the run's cap time.t_end to T (2σ/U) and continue it, also when it "
+                        "finished at its old cap")
     p.add_argument("--json", action="store_true", help="print one JSON object when done")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
@@ -29,8 +32,11 @@ def main(args) -> int:
     if args.resume:
         if args.scene or args.out:
             raise ShearstudyError("--resume DIR takes the scene and folder from DIR; give no SCENE or --out")
-        summary = resume_run(args.resume, np=args.np, threads=args.threads, progress=not args.no_progress)
+        summary = resume_run(args.resume, np=args.np, threads=args.threads, progress=not args.no_progress,
+                             t_end=args.t_end)
     else:
+        if args.t_end is not None:
+            raise ShearstudyError("--t-end raises the cap of a run being resumed: give it with --resume DIR")
         scene = scene_mod.load(args.scene)
         summary = run_scene(scene, args.out, np=args.np, threads=args.threads, force=args.force,
                             progress=not args.no_progress, command=["shearstudy"] + sys.argv[1:])

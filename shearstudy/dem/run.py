@@ -10,6 +10,7 @@ what was kept and how to resume.  The worker also stops by itself if this proces
 
 from __future__ import annotations
 
+import math
 import os
 import platform
 import shlex
@@ -186,21 +187,45 @@ def branch_run(scene: Scene, restart_file: str | Path, run_dir: str | Path, np: 
 
 
 def resume_run(run_dir: str | Path, np: int = 1, threads: int = 1, progress: bool = True,
-               reopen: bool = False) -> dict:
+               reopen: bool = False, t_end: float | None = None) -> dict:
     """Continue an interrupted run from its last checkpoint to its planned end; return the summary.
 
     ``reopen``: also continue a run that finished early because it was judged steady (``time.stop =
     "steady"``, stopped before ``time.t_end``), from its newest checkpoint: for when the steadiness verdict
     of the present criterion wants more averaging than the run got (the trajectory is the one an unbroken run
     would have had: the checkpoints hold the whole state).
+
+    ``t_end`` (scene time units): raise the run's cap ``time.t_end`` to this and continue it from its newest
+    checkpoint, also when it finished at its old cap (a run steady only shortly before its cap, with less than
+    ``time.average`` averaged).  The folder's scene records the new cap and ``run.json`` the old one.
     """
     folder = RunFolder(run_dir).require()
+    if t_end is not None:
+        _raise_cap(folder, t_end)
+        reopen = True
     if folder.finished:
         s, summ = folder.scene(), folder.summary() or {}
-        early = s.time.stop == "steady" and float(summ.get("t_end", s.time.t_end)) < s.time.t_end - 1e-9
+        early = ((s.time.stop == "steady" or t_end is not None)
+                 and float(summ.get("t_end", s.time.t_end)) < s.time.t_end - 1e-9)
         if not (reopen and early):
             raise ShearstudyError(f"{folder.path} is already finished; nothing to resume")
     return _launch(folder.path, np, threads, progress, resume=True)
+
+
+def _raise_cap(folder: RunFolder, t_end: float) -> None:
+    """Write ``time.t_end`` = ``t_end`` into the run folder's scene (it must exceed the sampled end and the old
+    cap), keeping the old caps in ``run.json`` under ``caps``."""
+    from shearstudy.checks import number
+
+    s, summ = folder.scene(), folder.summary() or {}
+    sampled = float(summ.get("t_end", 0.0))
+    t_end = number(t_end, "--t-end", max(s.time.t_end, sampled), math.inf, lo_open=True)
+    if not folder.restarts():
+        raise ShearstudyError(f"{folder.path} keeps no checkpoint: it cannot be continued to t = {t_end:g}")
+    folder.scene_file.write_text(s.with_values({"time.t_end": t_end}).to_toml())
+    info = folder.run_info()
+    info["caps"] = [*info.get("caps", []), s.time.t_end]
+    write_json(folder.file(RUN_INFO), info)
 
 
 def _check_resources(np: int, threads: int) -> None:

@@ -13,6 +13,7 @@ from shearstudy.errors import RunAborted, ShearstudyError
 from shearstudy.profiles import Profiles
 from shearstudy.dem.run import prepare, resume_run, run_scene, worker_command
 from shearstudy.dem.sampling import read_timeseries
+from shearstudy.runfolder import RunFolder
 
 
 def _quick(**over):
@@ -64,6 +65,33 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
     assert abs(pb.ux[late].mean(0)[-1] - pa.ux[late].mean(0)[-1]) < 0.15
     assert B["E"][~before].mean() == pytest.approx(A["E"][~before].mean(), rel=0.1)
     assert ref["n_samples"] == len(A["step"])
+
+
+def test_a_run_at_its_cap_continues_to_a_raised_cap(tmp_path):
+    """``resume_run(DIR, t_end=T)`` (``shearstudy run --resume DIR --t-end T``) continues a run that finished at
+    its cap from its newest checkpoint to the new cap: the samples then run on without a gap or a repeat, the
+    ones before are untouched, the trajectory continues the unbroken run's, and the folder records both caps."""
+    s = _quick(**{"time.t_end": 20.0, "measure.window": 4.0, "time.checkpoint": 8.0})
+    ref = s.with_values({"time.t_end": 28.0})
+    run_scene(ref, tmp_path / "ref", progress=False)
+    run_scene(s, tmp_path / "run", progress=False)
+    with pytest.raises(ShearstudyError, match="--t-end"):  # a cap below the sampled end
+        resume_run(tmp_path / "run", t_end=12.0, progress=False)
+    newest = max(RunFolder(tmp_path / "run").restarts())  # t = 16: the samples after it are taken again
+    done = resume_run(tmp_path / "run", t_end=28.0, progress=False)
+    assert done["steps"] == ref.n_steps and done["resumed_from_step"] == newest
+    A, B = read_timeseries(tmp_path / "ref"), read_timeseries(tmp_path / "run")
+    S = s.measure.sample_every
+    np.testing.assert_array_equal(B["step"], np.arange(S, ref.n_steps + 1, S))
+    before = A["step"] <= newest
+    np.testing.assert_array_equal(B["E"][before], A["E"][before])
+    first_after = np.flatnonzero(~before)[0]
+    assert B["E"][first_after] == pytest.approx(A["E"][first_after], rel=1e-3)
+    np.testing.assert_array_equal(Profiles.load(tmp_path / "run").t_end, Profiles.load(tmp_path / "ref").t_end)
+    folder = RunFolder(tmp_path / "run")
+    assert folder.scene().time.t_end == 28.0 and folder.run_info()["caps"] == [20.0]
+    with pytest.raises(ShearstudyError, match="already finished"):  # and at its new cap it is done
+        resume_run(tmp_path / "run", progress=False)
 
 
 def test_monitor_stops_a_run_whose_time_step_is_too_large(tmp_path):
