@@ -29,11 +29,12 @@ Definitions (Saitoh & Hayakawa 2007, Sec. II C):
 from __future__ import annotations
 
 import json
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from shearstudy.stats import nansem
 
 FIELDS = ("nu", "ux", "uy", "theta")
 
@@ -267,12 +268,7 @@ class ProfileAccumulator:
         if len(counts) >= 2:
             blk = [self.fields(s, int(c)) for s, c in zip(sums, counts)]
             for k in FIELDS:
-                b = np.array([x[k] for x in blk])
-                nfin = np.sum(np.isfinite(b), axis=0)
-                with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
-                    warnings.simplefilter("ignore", RuntimeWarning)  # slabs empty in all but one block
-                    sd = np.nanstd(b, axis=0, ddof=1)
-                errs[k] = np.where(nfin >= 2, sd / np.sqrt(np.maximum(nfin, 1)), np.nan)
+                errs[k] = nansem(np.array([x[k] for x in blk]))  # slabs may be empty in some blocks
         return vals, errs
 
     def profiles(self, meta: dict | None = None) -> Profiles:

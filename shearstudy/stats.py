@@ -182,6 +182,18 @@ def _ols(t: np.ndarray, x: np.ndarray) -> tuple[float, float, float]:
     return float(x.mean()), slope, sxx
 
 
+def nansem(a) -> np.ndarray:
+    """Standard error of the mean along axis 0 over the finite entries: std (ddof = 1) / √n_finite, NaN where
+    fewer than two are finite (slabs empty in all but one block, for example), without warnings."""
+    a = np.asarray(a, float)
+    n = np.sum(np.isfinite(a), axis=0)
+    ok = n >= 2
+    mean = np.nansum(a, axis=0) / np.maximum(n, 1)
+    dev = np.where(np.isfinite(a), a - mean, 0.0)
+    var = np.sum(dev * dev, axis=0) / np.maximum(n - 1, 1)
+    return np.where(ok, np.sqrt(var / np.maximum(n, 1)), np.nan)
+
+
 def trend(t, x, n_batches: int = DEFAULT_BATCHES) -> tuple[float, float]:
     """Least-squares slope dx/dt of ``x`` against ``t`` and its error from batch residuals.
 

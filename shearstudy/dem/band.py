@@ -567,12 +567,7 @@ class BandFrameAccumulator:
         if counts.size >= 2:
             blk = [self.fields(s) for s in sums]
             for k in FIELDS:
-                b = np.array([x[k] for x in blk])
-                nfin = np.sum(np.isfinite(b), axis=0)
-                with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
-                    warnings.simplefilter("ignore", RuntimeWarning)
-                    sd = np.nanstd(b, axis=0, ddof=1)
-                errs[k] = np.where(nfin >= 2, sd / np.sqrt(np.maximum(nfin, 1)), np.nan)
+                errs[k] = stats.nansem(np.array([x[k] for x in blk]))
         return vals, errs
 
     def _keep(self) -> np.ndarray:
@@ -617,14 +612,6 @@ def _average_windows(nu: np.ndarray, vals: dict) -> dict:
     return out
 
 
-def _nansem(a: np.ndarray) -> np.ndarray:
-    n = np.sum(np.isfinite(a), axis=0)
-    with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
-        warnings.simplefilter("ignore", RuntimeWarning)
-        sd = np.nanstd(a, axis=0, ddof=1)
-    return np.where(n >= 2, sd / np.sqrt(np.maximum(n, 1)), np.nan)
-
-
 def average_band_frame(profiles: list[Profiles], t0: float | None = None, t1: float | None = None,
                        n_blocks: int = 5, seed_weighting: str = "plain") -> Profiles:
     """Seed-ensemble average of band-frame profiles over the windows inside [t0, t1] (module docstring).
@@ -667,7 +654,7 @@ def average_band_frame(profiles: list[Profiles], t0: float | None = None, t1: fl
         if nb >= 2:
             parts = [_average_windows(grid["nu"][b], {k: grid[k][b] for k in ("ux", "uy", "theta")})
                      for b in np.array_split(np.arange(keep.size), nb)]
-            err = {k: _nansem(np.array([q[k] for q in parts])) for k in FIELDS}
+            err = {k: stats.nansem(np.array([q[k] for q in parts])) for k in FIELDS}
         else:
             err = {k: grid[k + "_err"][0] for k in FIELDS}
         per.append((p, mean, err))
@@ -683,7 +670,7 @@ def average_band_frame(profiles: list[Profiles], t0: float | None = None, t1: fl
     else:
         out = _average_windows(nus, {k: np.array([m[k] for _, m, _ in per]) for k in ("ux", "uy", "theta")})
     for k in FIELDS:
-        err[k] = _nansem(np.array([m[k] for _, m, _ in per])) if len(per) >= 2 else per[0][2][k]
+        err[k] = stats.nansem(np.array([m[k] for _, m, _ in per])) if len(per) >= 2 else per[0][2][k]
     first = per[0][0].meta
     meta = {k: v for k, v in first.items() if k not in ("frames", "skipped")}
     meta.update(frame="band", source="dem-ensemble-band", n_seeds=len(per),

@@ -79,7 +79,8 @@ import numpy as np
 
 from shearstudy import stats
 from shearstudy.checks import number
-from shearstudy.dem.band import _average_windows, _nansem
+from shearstudy.dem.band import _average_windows
+from shearstudy.stats import nansem
 from shearstudy.errors import InputError
 from shearstudy.profiles import Profiles
 
@@ -238,11 +239,11 @@ class SteadinessTracker:
         nb = min(self.profile_subblocks or (i1 - i0), i1 - i0)
         if nb == i1 - i0:  # one sub-block per window: its averages are the window's own values
             th = np.where(np.isfinite(b) & np.isfinite(a) & (a > 0), b, np.nan)
-            return {"nu": mean["nu"], "theta": mean["theta"], "nu_err": _nansem(a), "theta_err": _nansem(th)}
+            return {"nu": mean["nu"], "theta": mean["theta"], "nu_err": nansem(a), "theta_err": nansem(th)}
         parts = [_average_windows(a[s], {"theta": b[s]}) for s in np.array_split(np.arange(i1 - i0), nb)]
         return {"nu": mean["nu"], "theta": mean["theta"],
-                "nu_err": _nansem(np.array([p["nu"] for p in parts])),
-                "theta_err": _nansem(np.array([p["theta"] for p in parts]))}
+                "nu_err": nansem(np.array([p["nu"] for p in parts])),
+                "theta_err": nansem(np.array([p["theta"] for p in parts]))}
 
     @staticmethod
     def _profile_call(fn, t0: float, t1: float) -> dict:

@@ -42,6 +42,7 @@ import numpy as np
 
 from shearstudy import scene as scene_mod
 from shearstudy.profiles import FIELDS, Profiles
+from shearstudy.stats import nansem
 from shearstudy.dem.sampling import read_dissipation_profiles, read_timeseries
 
 N_BLOCKS = 10
@@ -243,7 +244,7 @@ def _block_profiles(prof: Profiles, keep, n_blocks: int) -> dict:
     if nb >= 2:
         parts = [average_windows(prof, b) for b in np.array_split(idx, nb)]
         for k in FIELDS:
-            errs[k] = np.nanstd([p[k] for p in parts], axis=0, ddof=1) / math.sqrt(nb)
+            errs[k] = nansem([p[k] for p in parts])  # over the blocks in which the slab holds disks
     else:
         errs = {k: np.asarray(getattr(prof, k + "_err")[idx[0]]) for k in FIELDS}
     return {"mean": mean, "err": errs}

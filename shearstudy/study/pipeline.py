@@ -498,8 +498,8 @@ def band_stress_source(folder: Path, t0: float, t1: float) -> dict | None:
 
 def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
     """The momentum balance and constitutive test in the band frame, from the seeds whose runs measured the
-    stresses there (``stress-band.npz``) over their steady windows; None without any."""
-    from shearstudy.runfolder import STRESS_BAND_PROFILES
+    stresses there (``stress-band.npz``) over their steady windows, or whose measurement branches did over
+    theirs (:func:`band_stress_source`); None without any."""
     from shearstudy.study import local
 
     band_runs, sources = [], {}

@@ -158,3 +158,18 @@ def test_bad_input_raises_input_error(call, word):
     with pytest.raises(InputError, match=word) as exc:
         call()
     assert "\n" not in str(exc.value)
+
+
+def test_nansem_by_hand_and_against_numpy():
+    """Column 0: finite 1, 3 → std √2, error √2/√2 = 1; column 1: one finite value → NaN; all finite → numpy's."""
+    import warnings
+
+    from shearstudy.stats import nansem
+
+    a = np.array([[1.0, np.nan], [3.0, 5.0], [np.nan, np.nan]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "degrees of freedom" warning for the lone value
+        got = nansem(a)
+    assert got[0] == pytest.approx(1.0) and np.isnan(got[1])
+    b = np.random.default_rng(2).normal(size=(7, 4))
+    np.testing.assert_allclose(nansem(b), b.std(axis=0, ddof=1) / np.sqrt(7), rtol=1e-12)
