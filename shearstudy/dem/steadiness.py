@@ -601,6 +601,12 @@ ORDER_NAMES = ("nu_peak", "y_peak", "cluster_width")
 POSITION_NAMES = ("y_peak", "band_centre")
 
 
+def structure_order(order: Mapping[str, np.ndarray]) -> dict:
+    """The order parameters of the band's structure only, without its position (:data:`POSITION_NAMES`): what the
+    criterion watches in the band's own frame, which follows the band wherever it goes."""
+    return {k: v for k, v in order.items() if k not in POSITION_NAMES}
+
+
 def _structure_ok(record, n_sigma: float) -> bool:
     """(b) for a block's stretch on the order parameters of the band's structure only (not its position)."""
     return all(not np.isfinite(c) or abs(c) <= n_sigma * s for name, (c, s) in record.trend.items()
@@ -647,9 +653,20 @@ def tracker_for(scene) -> SteadinessTracker:
     return SteadinessTracker(windows_per_block=max(2, round(scene.time.steady_block / scene.measure.window)))
 
 
-def run_inputs(folder, scene=None) -> dict:
+#: the frames a run's steadiness is judged in (:func:`of_run`)
+FRAMES = ("channel", "band")
+
+
+def run_inputs(folder, scene=None, frame: str = "channel") -> dict:
     """The criterion's inputs from a run folder: t, E (kinetic + elastic when the run measured it), P, the
-    windows' end times, their order parameters and the x-averaged profiles."""
+    windows' end times, their order parameters and the x-averaged profiles.
+
+    ``frame = "band"``: the state as the band's own frame sees it, for measurements made in that frame (the
+    band-frame stress): the order parameters of the band's structure only (peak ν and width in its frame, not
+    the centre's height, which the frame removes) and the band-frame profiles for test (c); the energy balance
+    is the same.  It needs the band measurement on every window (else InputError)."""
+    if frame not in FRAMES:
+        raise InputError(f"frame = {frame!r} must be one of {', '.join(FRAMES)}")
     from shearstudy.dem.order import order_parameters
 
     scene = scene or folder.scene()
@@ -665,8 +682,17 @@ def run_inputs(folder, scene=None) -> dict:
     if band is not None:
         order = band
     n = min(int(np.searchsorted(ts["t"], prof.t_end[-1] + 1e-9)), ts["t"].size)
+    profiles = prof
+    if frame == "band":
+        from shearstudy.runfolder import BAND_PROFILES
+
+        if band is None:
+            raise InputError(f"{folder.path}: no band-frame profiles on every window (measure.band), so no "
+                             "steadiness in the band's frame")
+        order = structure_order(band)
+        profiles = Profiles.load(folder.file(BAND_PROFILES))
     return {"t": ts["t"][:n], "E": E[:n], "P": wall_power(ts, scene)[:n], "window_end": prof.t_end,
-            "window_start": prof.t_start, "order": order, "profiles": prof}
+            "window_start": prof.t_start, "order": order, "profiles": profiles}
 
 
 def _band_order_of(folder, prof) -> dict | None:
@@ -683,7 +709,8 @@ def _band_order_of(folder, prof) -> dict | None:
     return band_order(bp, line["mean_window"])
 
 
-def of_run(folder, scene=None, tracker: SteadinessTracker | None = None) -> Steadiness:
-    """Steadiness of a run folder (:func:`run_inputs`), with the scene's block length unless a tracker is given."""
+def of_run(folder, scene=None, tracker: SteadinessTracker | None = None, frame: str = "channel") -> Steadiness:
+    """Steadiness of a run folder (:func:`run_inputs`; ``frame`` "channel", the run's own stop rule, or "band"),
+    with the scene's block length unless a tracker is given."""
     scene = scene or folder.scene()
-    return (tracker or tracker_for(scene)).update(**run_inputs(folder, scene))
+    return (tracker or tracker_for(scene)).update(**run_inputs(folder, scene, frame))

@@ -479,8 +479,13 @@ def _henderson_stats(ct) -> dict:
 def band_stress_source(folder: Path, t0: float, t1: float) -> dict | None:
     """Where a seed's band-frame stress over a steady window comes from: ``{"folder", "t0", "t1"}``, the run
     itself over its steady window [t0, t1] when it measured it, else its finished measurement branch
-    (:func:`measurement_branch`) over the branch's own steady window by the same criterion, with that window's
-    ``energy_ratio`` and ``energy_ratio_err`` (|dE/dt| / loss); None without either."""
+    (:func:`measurement_branch`) over the branch's own steady window, with that window's ``energy_ratio`` and
+    ``energy_ratio_err`` (|dE/dt| / loss); None without either.
+
+    A branch is judged in the band's frame (``steadiness.of_run(..., frame="band")``: energy balance, the band's
+    peak ν and width, band-frame profiles), which is the frame its stress is measured in: a band whose
+    structure holds still while its centre drifts across the channel is steady there, though not in the
+    channel (docs/physics.md §9)."""
     from shearstudy.dem import steadiness
     from shearstudy.runfolder import STRESS_BAND_PROFILES
 
@@ -489,11 +494,14 @@ def band_stress_source(folder: Path, t0: float, t1: float) -> dict | None:
     bf = RunFolder(branch_folder(folder))
     if not (bf.finished and bf.has(STRESS_BAND_PROFILES)):
         return None
-    v = steadiness.of_run(bf)
+    try:
+        v = steadiness.of_run(bf, frame="band")
+    except ShearstudyError:  # the branch's band measurement misses windows: no band frame to judge it in
+        return None
     if v.t_steady is None:
         return None
-    return {"folder": bf.path, "t0": float(v.t_steady), "t1": float(v.t_end), "energy_ratio": v.energy_ratio,
-            "energy_ratio_err": v.energy_ratio_err}
+    return {"folder": bf.path, "t0": float(v.t_steady), "t1": float(v.t_end), "frame": "band",
+            "energy_ratio": v.energy_ratio, "energy_ratio_err": v.energy_ratio_err}
 
 
 def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:

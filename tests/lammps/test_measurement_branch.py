@@ -18,6 +18,7 @@ import pytest
 from shearstudy import scene as scene_mod
 from shearstudy.dem import steadiness
 from shearstudy.dem.deck import measures_band_stress
+from shearstudy.errors import InputError
 from shearstudy.dem.run import run_scene
 from shearstudy.runfolder import DECK, RunFolder
 from shearstudy.study import pipeline
@@ -84,4 +85,6 @@ def test_a_branch_without_a_band_gives_no_band_frame_data_and_is_no_seed(old_run
     pipeline._run_one(s, folder, lambda m: None)
     assert pipeline.branch_folder(folder).is_dir()
     assert pipeline.band_stress_source(folder, 10.0, 30.0) is None  # no band formed, in the branch either
+    with pytest.raises(InputError, match="band-frame profiles"):  # nor a band frame to judge its steadiness in
+        steadiness.of_run(RunFolder(pipeline.branch_folder(folder)), frame="band")
     assert pipeline.case_folders(folder.parent, "case", log=lambda m: None) == [folder]

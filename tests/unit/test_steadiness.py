@@ -144,6 +144,18 @@ def test_drifting_band_position_is_unsteady(rng):
     assert res_p.t_steady is None and all(r.chi2 > 2 for r in res_p.blocks[:-1])
 
 
+def test_a_drifting_band_of_steady_structure_is_steady_in_its_own_frame(rng):
+    """The band moves by 0.8σ per block while its peak and width hold still: unsteady in the channel, steady in
+    the band's frame, whose criterion watches the structure only (``structure_order``, ``frame="band"``)."""
+    ops = dict(STATIONARY_OPS, y_peak=(lambda t: 10.0 + 0.02 * t, 0.3))
+    run = synthetic_run(rng, 2000, order=ops, y_band=lambda t: 10.0 + 0.02 * t)
+    assert st.steadiness(*run[:4], order=run[4]).t_steady is None
+    own = st.structure_order(run[4])
+    assert set(own) == set(run[4]) - set(st.POSITION_NAMES) and own
+    res = st.steadiness(*run[:4], order=own)
+    assert res.steady and res.t_steady is not None and res.t_steady <= 2 * BLOCK
+
+
 def test_early_transient_ends_at_the_right_block(rng):
     """ν_peak and the profile amplitude grow linearly to t = 400 then stay (E relaxes by t ≈ 100):
     t_steady is the end of the transient within one block."""
