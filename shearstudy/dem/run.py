@@ -200,13 +200,11 @@ def resume_run(run_dir: str | Path, np: int = 1, threads: int = 1, progress: boo
     ``time.average`` averaged).  The folder's scene records the new cap and ``run.json`` the old one.
     """
     folder = RunFolder(run_dir).require()
-    if t_end is not None:
+    if t_end is not None:  # the new cap lies beyond what was sampled: there is always more to run
         _raise_cap(folder, t_end)
-        reopen = True
-    if folder.finished:
+    elif folder.finished:
         s, summ = folder.scene(), folder.summary() or {}
-        early = ((s.time.stop == "steady" or t_end is not None)
-                 and float(summ.get("t_end", s.time.t_end)) < s.time.t_end - 1e-9)
+        early = s.time.stop == "steady" and float(summ.get("t_end", s.time.t_end)) < s.time.t_end - 1e-9
         if not (reopen and early):
             raise ShearstudyError(f"{folder.path} is already finished; nothing to resume")
     return _launch(folder.path, np, threads, progress, resume=True)

@@ -80,7 +80,6 @@ import numpy as np
 from shearstudy import stats
 from shearstudy.checks import number
 from shearstudy.dem.band import _average_windows
-from shearstudy.stats import nansem
 from shearstudy.errors import InputError
 from shearstudy.profiles import Profiles
 
@@ -239,11 +238,11 @@ class SteadinessTracker:
         nb = min(self.profile_subblocks or (i1 - i0), i1 - i0)
         if nb == i1 - i0:  # one sub-block per window: its averages are the window's own values
             th = np.where(np.isfinite(b) & np.isfinite(a) & (a > 0), b, np.nan)
-            return {"nu": mean["nu"], "theta": mean["theta"], "nu_err": nansem(a), "theta_err": nansem(th)}
+            return {"nu": mean["nu"], "theta": mean["theta"], "nu_err": stats.nansem(a), "theta_err": stats.nansem(th)}
         parts = [_average_windows(a[s], {"theta": b[s]}) for s in np.array_split(np.arange(i1 - i0), nb)]
         return {"nu": mean["nu"], "theta": mean["theta"],
-                "nu_err": nansem(np.array([p["nu"] for p in parts])),
-                "theta_err": nansem(np.array([p["theta"] for p in parts]))}
+                "nu_err": stats.nansem(np.array([p["nu"] for p in parts])),
+                "theta_err": stats.nansem(np.array([p["theta"] for p in parts]))}
 
     @staticmethod
     def _profile_call(fn, t0: float, t1: float) -> dict:
@@ -678,25 +677,23 @@ def run_inputs(folder, scene=None, frame: str = "channel") -> dict:
     prof = folder.profiles()
     op = order_parameters(prof, nubar=scene.box.nubar)
     order = {k: np.asarray(op[k], float) for k in ORDER_NAMES}
-    band = _band_order_of(folder, prof)
+    band = _band_of(folder, prof)
     if band is not None:
-        order = band
+        order = band[0]
     n = min(int(np.searchsorted(ts["t"], prof.t_end[-1] + 1e-9)), ts["t"].size)
     profiles = prof
     if frame == "band":
-        from shearstudy.runfolder import BAND_PROFILES
-
         if band is None:
             raise InputError(f"{folder.path}: no band-frame profiles on every window (measure.band), so no "
                              "steadiness in the band's frame")
-        order = structure_order(band)
-        profiles = Profiles.load(folder.file(BAND_PROFILES))
+        order, profiles = structure_order(band[0]), band[1]
     return {"t": ts["t"][:n], "E": E[:n], "P": wall_power(ts, scene)[:n], "window_end": prof.t_end,
             "window_start": prof.t_start, "order": order, "profiles": profiles}
 
 
-def _band_order_of(folder, prof) -> dict | None:
-    """The band-frame order parameters of a run folder on the x-averaged windows, or None without them."""
+def _band_of(folder, prof) -> tuple[dict, Profiles] | None:
+    """The band-frame order parameters of a run folder on the x-averaged windows and its band-frame profiles,
+    or None without them."""
     from shearstudy.dem.measurements.windows import load
     from shearstudy.runfolder import BAND_LINE, BAND_PROFILES
 
@@ -706,7 +703,7 @@ def _band_order_of(folder, prof) -> dict | None:
     line = load(folder.file(BAND_LINE))
     if bp.n_windows != prof.n_windows or np.asarray(line["t_end"]).size != prof.n_windows:
         return None
-    return band_order(bp, line["mean_window"])
+    return band_order(bp, line["mean_window"]), bp
 
 
 def of_run(folder, scene=None, tracker: SteadinessTracker | None = None, frame: str = "channel") -> Steadiness:

@@ -721,8 +721,8 @@ def _provenance(cfg: Config, runs: Path, analysed: dict | None = None) -> dict:
     info["runs"] = {}
     folders = (sorted(Path(runs).glob("*-seed*")) if analysed is None else
                [Path(runs) / f"{case}-seed{seed}" for case, seeds in analysed.items() for seed in seeds])
-    folders += [branch_folder(f) for f in folders if not f.name.endswith(BRANCH_SUFFIX)
-                and branch_folder(f) not in folders and branch_folder(f).is_dir()]
+    if analysed is not None:  # the glob above holds the measurement branches already
+        folders += [b for b in map(branch_folder, folders) if b.is_dir()]
     for folder in folders:
         rf = RunFolder(folder)
         if rf.is_run:
