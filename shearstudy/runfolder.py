@@ -80,8 +80,13 @@ class Claimed(ShearstudyError):
 
     def __init__(self, folder, holder: dict):
         self.holder = holder
-        super().__init__(f"{folder} is being run by process {holder.get('pid')} on {holder.get('host')} "
-                         f"since {holder.get('started')}")
+        if holder.get("pid") is not None:
+            text = (f"{folder} is being run by process {holder.get('pid')} on {holder.get('host')} "
+                    f"since {holder.get('started')}")
+        else:  # the claim's folder exists but its claim.json is not written yet (or was lost)
+            text = (f"{folder} was claimed by another process a moment ago (its claim does not name it yet; "
+                    "a claim that stays unnamed for a minute is taken over as stale)")
+        super().__init__(text)
 
 
 def _pid_alive(pid: int) -> bool:

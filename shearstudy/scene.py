@@ -370,21 +370,22 @@ def _check_value(key: str, value, f: dataclasses.Field, problems: list[str]):
             problems.append(f"{key} = {value!r}: must be one of {', '.join(map(repr, meta['choices']))}")
             return None
         return value
+    unit = f" {meta['units']}" if meta["units"] else ""
+    allowed = f"{_describe_range(meta)}{unit}"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        problems.append(f"{key} = {value!r}: must be a {'whole number' if want_int else 'number'}")
+        problems.append(f"{key} = {value!r}: must be a {'whole number' if want_int else 'number'}, allowed range {allowed}")
         return None
     if want_int and not (isinstance(value, int) or float(value).is_integer()):
-        problems.append(f"{key} = {value!r}: must be a whole number")
+        problems.append(f"{key} = {value!r}: must be a whole number, allowed range {allowed}")
         return None
     if not math.isfinite(value):
-        problems.append(f"{key} = {value!r}: must be finite")
+        problems.append(f"{key} = {value!r}: must be finite, allowed range {allowed}")
         return None
     lo, hi = meta["lo"], meta["hi"]
     bad = ((lo is not None and (value < lo or (meta["lo_open"] and value == lo))) or
            (hi is not None and (value > hi or (meta["hi_open"] and value == hi))))
     if bad:
-        unit = f" {meta['units']}" if meta["units"] else ""
-        problems.append(f"{key} = {value!r}: allowed range is {_describe_range(meta)}{unit} ({meta['doc']})")
+        problems.append(f"{key} = {value!r}: allowed range is {allowed} ({meta['doc']})")
         return None
     return int(value) if want_int else float(value)
 

@@ -16,7 +16,9 @@ def register(sub) -> None:
                    help="a dotted scene key and its values (repeatable)")
     p.add_argument("--zip", action="append", default=[], metavar="KEY=V1,V2,...",
                    help="keys that vary together (value i of each), as one axis crossed with the --vary keys")
-    p.add_argument("--seeds", type=int, default=1, help="seeds per parameter set (time.seed = 1..N)")
+    p.add_argument("--seeds", type=int, default=None,
+                   help="seeds per parameter set: time.seed = s..s+N-1, s the scene's seed (default 1 seed); "
+                        "or give time.seed with --vary/--zip instead, not both")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="points run at once (default: cores)")
     p.add_argument("--out", required=True, help="sweep folder")
     p.add_argument("--json", action="store_true", help="print the per-point results as JSON")
@@ -41,8 +43,7 @@ def main(args) -> int:
         print(f"{len(results)} points: {ran} run, {skipped} already finished, {len(claimed)} being run by another "
               f"process (skipped), {len(failed)} stopped early")
         for r in claimed:
-            h = r.get("claimed_by") or {}
-            print(f"  {r['run_dir']}: running in process {h.get('pid')} on {h.get('host')}")
+            print(f"  {r['reason']}")
         for r in failed:
             print(f"  {r['run_dir']}: {r.get('reason', '')[:200]}")
         print(f"summary: shearstudy sweep-summary {args.out}")

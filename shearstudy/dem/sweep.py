@@ -15,6 +15,7 @@ progress bar.  :func:`summarize` gathers the points and groups them over seeds.
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import itertools
 import json
@@ -95,20 +96,49 @@ def _axes(vary: dict[str, list], zipped: dict[str, list] | None) -> list[list[di
     return axes
 
 
-def points(base: Scene, vary: dict[str, list], seeds: int, zipped: dict[str, list] | None = None) -> list[Point]:
-    """Every state point, validated before anything runs (one message per bad point)."""
-    if seeds < 1:
-        raise ShearstudyError(f"--seeds must be >= 1 (got {seeds})")
-    out, problems = [], []
-    for combo in itertools.product(*_axes(vary, zipped)):
+SEED = "time.seed"
+#: more points than this in one sweep is a typo, not a plan (each point is a run folder)
+MAX_POINTS = 100_000
+
+
+def points(base: Scene, vary: dict[str, list], seeds: int | None = None,
+           zipped: dict[str, list] | None = None) -> list[Point]:
+    """Every state point, validated before anything runs (one message per bad point).
+
+    Seeds come one of two ways, never both: ``seeds = N`` runs time.seed = s, s+1, …, s+N−1 for every
+    parameter set, s the base scene's seed (1 unless it sets one); or ``time.seed`` is a ``--vary``/``--zip``
+    key like any other, validated and run as given (then ``seeds`` must be None).  Two points that give the
+    same scene (e.g. ``time.seed=1,1.0``) are refused rather than run once under two names.
+    """
+    seed_axis = SEED in vary or SEED in (zipped or {})
+    if seed_axis and seeds is not None:
+        raise ShearstudyError(f"--seeds {seeds} and {SEED} as a --vary/--zip key: give the seeds one way "
+                              f"(--seeds N runs {SEED} = s..s+N-1 from the scene's seed s)")
+    seeds = 1 if seeds is None else seeds
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or not 1 <= seeds <= 2**31 - base.time.seed:
+        raise ShearstudyError(f"--seeds = {seeds!r}: allowed range is [1, {2**31 - base.time.seed}] "
+                              f"(seeds {base.time.seed}..{base.time.seed}+N-1 must stay within {SEED}'s [1, 2147483647])")
+    axes = _axes(vary, zipped)
+    n_points = math.prod(len(a) for a in axes) * seeds
+    if n_points > MAX_POINTS:
+        raise ShearstudyError(f"the sweep has {n_points} points: at most {MAX_POINTS} in one sweep (split it)")
+    out, problems, seen = [], [], {}
+    for combo in itertools.product(*axes):
         overrides = {k: v for part in combo for k, v in part.items()}
-        for seed in range(1, seeds + 1):
+        for offset in range(1 if seed_axis else seeds):
+            given = overrides if seed_axis else {**overrides, SEED: base.time.seed + offset}
             try:
-                scene = base.with_values({**overrides, "time.seed": seed})
+                scene = base.with_values(given)
             except SceneError as exc:
                 problems.extend(f"{overrides}: {p}" for p in exc.problems)
                 break
-            out.append(Point(overrides, seed, scene))
+            point = Point(overrides, scene.time.seed, scene)
+            if point.key in seen:
+                problems.append(f"{overrides} gives the same scene as {seen[point.key]} (point {point.key}): "
+                                "give each value once")
+                continue
+            seen[point.key] = overrides if seed_axis else {**overrides, SEED: scene.time.seed}
+            out.append(point)
     if problems:
         raise SceneError(problems, f"sweep of {base.name!r}")
     return out
@@ -150,14 +180,34 @@ def run_point(point: Point, out: Path, np_ranks: int = 1, command: list[str] | N
     return {**summary, "skipped": False}
 
 
-def write_manifest(base: Scene, vary: dict[str, list], seeds: int, out: str | Path,
+def write_manifest(base: Scene, vary: dict[str, list], seeds: int | None, out: str | Path,
                    zipped: dict[str, list] | None = None) -> list[Point]:
-    """Validate every point of one sweep and record it in ``out/sweep.json``; returns the points."""
+    """Validate every point of one sweep and record it in ``out/sweep.json``; returns the points.
+
+    Sweeps of one base scene into one folder (e.g. the tasks of a scheduler array, each with its own
+    ``--vary time.seed=ID``) add their points to the manifest instead of replacing it; a manifest of
+    another base scene is replaced.  The read-and-write is serialised with an exclusive lock.
+    """
     pts = points(base, vary, seeds, zipped)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "sweep.json").write_text(json.dumps({"base": base.to_dict(), "vary": vary, "zip": zipped or {},
-                                                "seeds": seeds, "points": [p.key for p in pts]}, indent=2) + "\n")
+    path = out / "sweep.json"
+    with open(out / ".sweep.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            old = json.loads(path.read_text()) if path.exists() else {}
+        except json.JSONDecodeError:
+            old = {}
+        keys = [p.key for p in pts]
+        if old.get("base") == base.to_dict():
+            keys = list(dict.fromkeys([*old.get("points", []), *keys]))
+            runs = [*old.get("runs", [{"vary": old.get("vary", {}), "zip": old.get("zip", {}),
+                                       "seeds": old.get("seeds")}])]
+        else:
+            runs = []
+        runs.append({"vary": vary, "zip": zipped or {}, "seeds": seeds})
+        write_json(path, {"base": base.to_dict(), "vary": vary, "zip": zipped or {}, "seeds": seeds,
+                          "runs": runs, "points": keys})
     return pts
 
 
@@ -185,7 +235,7 @@ def run_points(work: list[tuple[Point, Path]], jobs: int = 1, progress: bool = T
     return results
 
 
-def run_sweep(base: Scene, vary: dict[str, list], seeds: int, out: str | Path, jobs: int = 1,
+def run_sweep(base: Scene, vary: dict[str, list], seeds: int | None, out: str | Path, jobs: int = 1,
               progress: bool = True, zipped: dict[str, list] | None = None,
               command: list[str] | None = None) -> list[dict]:
     """Run every state point (``jobs`` at a time); returns one result per point, in point order."""

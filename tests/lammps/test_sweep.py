@@ -1,15 +1,22 @@
 """Sweeps on tiny scenes, and the clustering order parameters on profiles of known shape."""
 
 import json
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
+from repo_paths import ANALYSIS
 
 from shearstudy import scene as scene_mod
 from shearstudy.errors import SceneError, ShearstudyError
 from shearstudy.dem.order import order_parameters, smoothed
 from shearstudy.profiles import Profiles
 from shearstudy.dem.sweep import parse_vary, points, run_sweep, summarize
+from shearstudy.runfolder import Claimed, RunFolder
+
+SHEARSTUDY = str(Path(sys.executable).parent / "shearstudy")
 
 TINY = {"name": "tiny", "particles": {"n": 60}, "box": {"height": 10.0, "nubar": 0.1},
         "time": {"t_end": 4.0}, "measure": {"window": 2.0}}
@@ -117,3 +124,77 @@ def test_zipped_keys_vary_together_as_one_axis():
         {(0.5, 0.5), (0.5, 2), (1.5, 0.5), (1.5, 2)}
     with pytest.raises(ShearstudyError, match="equal numbers of values"):
         points(base, {}, 1, zipped={"walls.diameter": [0.5, 1.5], "walls.spacing": [0.5]})
+
+
+# -- a seed is a scene value like any other (time.seed given with --vary/--zip) ----------------------------
+def test_a_varied_seed_is_validated_written_hashed_and_run(tmp_path):
+    base = scene_mod.from_dict(TINY)
+    results = run_sweep(base, parse_vary(["time.seed=2,3"]), None, tmp_path, jobs=2, progress=False)
+    assert [r["status"] for r in results] == ["finished", "finished"] and not any(r["skipped"] for r in results)
+    folders = sorted({r["run_dir"] for r in results})
+    assert len(folders) == 2  # two seeds, two folders
+    first = {}
+    for folder in map(Path, folders):
+        seed = scene_mod.load(folder / "scene.toml").time.seed
+        assert json.loads((folder / "statepoint.json").read_text())["seed"] == seed
+        deck = (folder / "deck.lmp").read_text()
+        assert f"random 60 {seed} inner" in deck
+        assert any(line.startswith("velocity") and f" {seed} dist gaussian" in line for line in deck.splitlines())
+        first[seed] = RunFolder(folder).timeseries()["E"][0]
+    assert sorted(first) == [2, 3] and first[2] != first[3]  # different seeds, different first samples
+
+
+def test_seed_values_are_refused_as_the_scene_refuses_them():
+    base = scene_mod.from_dict(TINY)
+    for bad, why in (("1.5", "whole number"), ("0", "allowed range is \\[1, 2147483647\\]"), ("nan", "whole number"),
+                     ("true", "whole number"), ("'2'", "whole number")):
+        with pytest.raises(SceneError, match=f"time.seed = .*{why}"):
+            points(base, parse_vary([f"time.seed={bad}"]))
+    with pytest.raises(ShearstudyError, match="--seeds 2 and time.seed"):
+        points(base, parse_vary(["time.seed=2,3"]), 2)
+    with pytest.raises(SceneError, match="gives the same scene"):
+        points(base, parse_vary(["time.seed=2,2.0"]))
+    with pytest.raises(ShearstudyError, match="--seeds = 0: allowed range"):
+        points(base, {}, 0)
+
+
+def test_seeds_count_up_from_the_scenes_own_seed():
+    base = scene_mod.from_dict({**TINY, "time": {**TINY["time"], "seed": 7}})
+    assert [p.seed for p in points(base, {}, 3)] == [7, 8, 9]
+    assert [p.seed for p in points(scene_mod.from_dict(TINY), {}, 2)] == [1, 2]  # the committed sweeps' seeds
+    assert [p.seed for p in points(base, {})] == [7]
+
+
+def test_the_cluster_array_line_gives_one_point_per_task(tmp_path):
+    """analysis/benchmarks/CLUSTER.md's array line, run for three task IDs at once into one folder."""
+    line = next(ln for ln in (ANALYSIS / "benchmarks" / "CLUSTER.md").read_text().splitlines()
+                if "SLURM_ARRAY_TASK_ID" in ln and ln.lstrip().startswith(".venv/bin/shearstudy sweep"))
+    scene_file = tmp_path / "tiny.toml"
+    scene_file.write_text(scene_mod.to_toml(TINY))
+    words = line.split()
+    assert words[:3] == [".venv/bin/shearstudy", "sweep", "inputs/paper-rotational.toml"]
+    out = tmp_path / "ensemble"
+    args = [SHEARSTUDY, "sweep", str(scene_file), *[w for w in words[3:] if w != "runs/ensemble"]]
+    args[args.index("--out") + 1:args.index("--out") + 1] = [str(out)]
+    procs = [subprocess.Popen([a.replace("$SLURM_ARRAY_TASK_ID", str(task)) for a in args], text=True,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE) for task in (1, 2, 3)]
+    for p in procs:
+        stdout, stderr = p.communicate(timeout=300)
+        assert p.returncode == 0, stderr[-2000:]
+        assert "None" not in stdout and "1 points: 1 run" in stdout
+    table = summarize(out)
+    assert sorted(r["seed"] for r in table["points"]) == [1, 2, 3]
+    assert all(r["status"] == "finished" for r in table["points"])
+    manifest = json.loads((out / "sweep.json").read_text())
+    assert sorted(manifest["points"]) == sorted(r["hash"] for r in table["points"])  # every task's point recorded
+    summary = subprocess.run([SHEARSTUDY, "sweep-summary", str(out), "--json"], capture_output=True, text=True)
+    assert summary.returncode == 0 and sorted(r["seed"] for r in json.loads(summary.stdout)["points"]) == [1, 2, 3]
+
+
+def test_a_claim_not_yet_named_is_reported_plainly(tmp_path):
+    folder = RunFolder(tmp_path / "point")
+    (folder.path / ".claim").mkdir(parents=True)  # another process made the claim, has not written claim.json
+    with pytest.raises(Claimed) as exc:
+        with folder.claim():
+            pass
+    assert "None" not in str(exc.value) and "claimed by another process" in str(exc.value)
