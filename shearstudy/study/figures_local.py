@@ -91,21 +91,31 @@ def _band(a, value: float, err: float, color: str, label: str):
 
 # -- 1. momentum balance ------------------------------------------------------------------------------------
 def plot_momentum_balance(mb: "local.MomentumBalance", ax=None):
-    """P_xy(y) and P_yy(y) (slab means ± error) with the stresses on both walls as bands; two panels."""
+    """P_xy(y) and P_yy(y) (slab means ± error) with the stresses on both walls as bands, and, where the storage
+    term S was measured, P + S (the momentum the state still moved, :func:`~shearstudy.study.local.steady.
+    momentum_storage`), which balances the walls in any state; two panels."""
     fig, (a1, a2) = _panels(ax, 2, 2, (8.0, 3.8))
-    for a, name, top, top_e, bot, bot_e, rms in (
-            (a1, "Pxy", mb.tau_top, mb.tau_top_err, mb.tau_bot, mb.tau_bot_err, mb.pxy_rms_over_err),
-            (a2, "Pyy", mb.p_top, mb.p_top_err, mb.p_bot, mb.p_bot_err, mb.pyy_rms_over_err)):
+    for a, name, top, top_e, bot, bot_e, rms, steady_rms in (
+            (a1, "Pxy", mb.tau_top, mb.tau_top_err, mb.tau_bot, mb.tau_bot_err, mb.pxy_rms_over_err,
+             mb.pxy_steady_rms_over_err),
+            (a2, "Pyy", mb.p_top, mb.p_top_err, mb.p_bot, mb.p_bot_err, mb.pyy_rms_over_err,
+             mb.pyy_steady_rms_over_err)):
         _band(a, top, top_e, "C1", "top wall (wall forces)")
         _band(a, bot, bot_e, "C2", "bottom wall (wall forces)")
-        a.errorbar(mb.y, getattr(mb, name), yerr=getattr(mb, name + "_err"), color="C0", marker="o",
-                   label="slab, kinetic + collisional", **_ERR)
+        P, P_err = getattr(mb, name), getattr(mb, name + "_err")
+        a.errorbar(mb.y, P, yerr=P_err, color="C0", marker="o", label="slab, kinetic + collisional", **_ERR)
+        S = getattr(mb, "S" + name[1:])
+        storage = S is not None and np.all(np.isfinite(S))
+        if storage:
+            a.errorbar(mb.y, P + S, yerr=np.hypot(P_err, getattr(mb, "S" + name[1:] + "_err")), color="C3",
+                       marker="s", label="slab + storage (momentum still moving)", **_ERR)
         band = mb.frame == "band"
         a.set_xlabel(LABEL["ytilde" if band else "y"])
         a.set_ylabel(LABEL[name])
         sym = r"$P_{xy}$" if name == "Pxy" else r"$P_{yy}$"
-        a.set_title(f"{sym} across the {'band (per unit x-length)' if band else 'channel'}\n"
-                    f"RMS pull against the walls {rms:.2f}", fontsize=9)
+        pulls = (f"RMS pull vs walls {rms:.2f} with storage, {steady_rms:.2f} without" if storage
+                 else f"RMS pull against the walls {rms:.2f} (storage not measured)")
+        a.set_title(f"{sym} across the {'band (per unit x-length)' if band else 'channel'}\n{pulls}", fontsize=9)
     if ax is None:
         fig.suptitle(f"Momentum balance, {mb.label} ({mb.frame} frame): seeds {', '.join(map(str, mb.seeds))}, "
                      f"t = {mb.t0:g}–{mb.t1:g}", fontsize=10)

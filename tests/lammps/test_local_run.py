@@ -151,3 +151,20 @@ def test_pairs_at_contact_agree_with_the_collisional_stress(dense):
     for name in ("g_over_eq24", "R2", "identity"):
         s = summary[name]
         assert s.mean_err < 0.25 and abs(s.mean - 1) < 3 * s.mean_err, (name, s)
+
+
+def test_the_storage_term_closes_the_momentum_balance_of_a_state_still_changing(tmp_path):
+    """From rest (u_x = 0 at t = 0) the walls set a channel of 30σ in motion: over t = 0–12 the x-averaged slab
+    stresses are far from the walls' (the steady balance fails), and the momentum the state gains, S(y),
+    accounts for the difference (docs/physics.md §8), for P_xy and P_yy alike."""
+    values = {"particles.n": 150, "box.height": 30.0, "box.nubar": 0.1, "contact.target_e": 0.8,
+              "contact.tangential": False, "initial.theta": 0.3, "time.t_end": 12.0, "measure.window": 2.0,
+              "measure.stress": True, "time.seed": 3}
+    run_scene(scene_mod.shipped("quick").with_values(values), tmp_path / "run", progress=False)
+    mb = local.momentum_balance(tmp_path / "run", 0.0, 12.0)
+    for P, S, wall in ((mb.Pxy, mb.Sxy, mb.tau_wall), (mb.Pyy, mb.Syy, mb.p_wall)):
+        deviation = math.sqrt(np.mean((P - wall) ** 2))
+        residual = math.sqrt(np.mean((P + S - wall) ** 2))
+        assert residual < deviation / 3, (residual, deviation)  # storage explains most of the deviation
+    assert mb.pxy_steady_rms_over_err > 2.0 and mb.pxy_rms_over_err < 2.0 and mb.pyy_rms_over_err < 2.0
+    assert mb.pxy_storage_rms == pytest.approx(math.sqrt(np.mean(mb.Sxy**2)))

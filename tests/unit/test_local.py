@@ -466,3 +466,24 @@ def test_importing_the_figures_selects_no_backend():
             "assert matplotlib.get_backend().lower() == 'svg', matplotlib.get_backend()")
     env = {**os.environ, "MPLBACKEND": "svg"}
     subprocess.run([sys.executable, "-c", code], check=True, env=env)
+
+
+def test_momentum_storage_by_hand():
+    """Two slabs of width 2σ; ν u goes from (0.1, 0.3) to (0.3, 0.3) over three windows spanning T = 6.
+
+    M_below at the slab centres = (½·0.2, 0.2 + ½·0.6) → (½·0.6, 0.6 + ½·0.6); M_above = (½·0.2 + 0.6, ½·0.6) →
+    (½·0.6 + 0.6, ½·0.6).  D = below − above: (−0.6, 0.2) → (−0.6, 0.6), so S = ½ΔD/T = (0, 0.4/12)."""
+    from shearstudy.study.local.steady import momentum_storage
+
+    nu = np.array([[0.1, 0.3], [0.2, 0.3], [0.3, 0.3]])
+    u = np.ones_like(nu)
+    S, err = momentum_storage(nu, u, np.array([2.0, 2.0]), 6.0)
+    assert S == pytest.approx([0.0, 0.4 / 12])
+    # D steps by (0, 0.2) per window: no scatter about the trend in slab 0, a constant step in slab 1
+    assert err == pytest.approx([0.0, 0.0], abs=1e-15)
+    # an empty slab (NaN) holds no momentum; one window gives no storage
+    S_nan, _ = momentum_storage(np.array([[np.nan, 0.3], [0.2, 0.3]]), np.ones((2, 2)), np.array([2.0, 2.0]), 4.0)
+    assert np.all(np.isfinite(S_nan))
+    assert np.all(np.isnan(momentum_storage(nu[:1], u[:1], np.array([2.0, 2.0]), 2.0)[0]))
+    # a steady state stores nothing
+    assert momentum_storage(np.full((4, 3), 0.2), np.ones((4, 3)), np.ones(3), 8.0)[0] == pytest.approx(np.zeros(3))

@@ -20,9 +20,14 @@ class MomentumBalance:
 
     ``y`` slab centres [σ]; ``Pxy``, ``Pyy`` (± ``*_err``) the seed-mean slab stresses [ρ_pU²/4];
     ``tau_top``, ``tau_bot``, ``p_top``, ``p_bot`` (± err) each wall's stress and ``tau_wall``, ``p_wall`` their
-    mean (½(top + bottom), error ½√(err_top² + err_bot²)); ``pxy_z``, ``pyy_z`` the pulls
-    (P(y) − P_wall)/√(err(y)² + err_wall²) and ``pxy_rms_over_err``, ``pyy_rms_over_err`` their RMS over the
-    slabs (≈ 1 for a correct, uniform stress with correct errors).  ``seeds``, ``t0``, ``t1``, ``label``:
+    mean (½(top + bottom), error ½√(err_top² + err_bot²)); ``Sxy``, ``Syy`` (± err) the storage terms
+    (:func:`~shearstudy.study.local.steady.momentum_storage`: the momentum the state still moves, per unit time);
+    ``pxy_z``, ``pyy_z`` the pulls of the residual (P(y) − P_wall + S(y))/√(err(y)² + err_wall² + err_S(y)²) and
+    ``pxy_rms_over_err``, ``pyy_rms_over_err`` their RMS over the slabs (≈ 1 for a measurement that carries all
+    the momentum flux, with correct errors); ``pxy_storage_rms``, ``pyy_storage_rms`` [ρ_pU²/4] the RMS of S
+    over the slabs, and ``pxy_steady_rms_over_err``, ``pyy_steady_rms_over_err`` the pulls without it (the
+    steady balance, S = 0).  In the band frame S is not measured (NaN): the pulls are the steady ones there.
+    ``seeds``, ``t0``, ``t1``, ``label``:
     what was averaged; ``frame`` the steady runs' (in the band frame ``y`` is ỹ and the stresses are forces
     across the curves ỹ = const per unit x-length, which the same balance makes uniform, docs/physics.md §8).
     """
@@ -53,6 +58,14 @@ class MomentumBalance:
     pxy_rms_over_err: float
     pyy_rms_over_err: float
     frame: str = "x-averaged"
+    Sxy: np.ndarray | None = None
+    Sxy_err: np.ndarray | None = None
+    Syy: np.ndarray | None = None
+    Syy_err: np.ndarray | None = None
+    pxy_storage_rms: float = math.nan
+    pyy_storage_rms: float = math.nan
+    pxy_steady_rms_over_err: float = math.nan
+    pyy_steady_rms_over_err: float = math.nan
 
 
 def _rms_pull(values, errors, ref, ref_err) -> tuple[np.ndarray, float]:
@@ -71,14 +84,24 @@ def momentum_balance(runs, t0: float | None = None, t1: float | None = None, *,
     r = combine_runs(_steady_list(runs, t0, t1, n_batches))
     tau, tau_err = 0.5 * (r.tau_top + r.tau_bot), 0.5 * math.hypot(r.tau_top_err, r.tau_bot_err)
     p, p_err = 0.5 * (r.p_top + r.p_bot), 0.5 * math.hypot(r.p_top_err, r.p_bot_err)
-    zx, rx = _rms_pull(r.Pxy, r.Pxy_err, tau, tau_err)
-    zy, ry = _rms_pull(r.Pyy, r.Pyy_err, p, p_err)
+    _, rx_steady = _rms_pull(r.Pxy, r.Pxy_err, tau, tau_err)
+    _, ry_steady = _rms_pull(r.Pyy, r.Pyy_err, p, p_err)
+    with_storage = np.all(np.isfinite(r.Sxy)) and np.all(np.isfinite(r.Syy))
+    if with_storage:
+        zx, rx = _rms_pull(r.Pxy + r.Sxy, np.hypot(r.Pxy_err, r.Sxy_err), tau, tau_err)
+        zy, ry = _rms_pull(r.Pyy + r.Syy, np.hypot(r.Pyy_err, r.Syy_err), p, p_err)
+    else:
+        zx, rx = _rms_pull(r.Pxy, r.Pxy_err, tau, tau_err)
+        zy, ry = _rms_pull(r.Pyy, r.Pyy_err, p, p_err)
+    rms = (lambda a: float(math.sqrt(np.mean(a**2)))) if with_storage else (lambda a: math.nan)
     return MomentumBalance(label=r.label, seeds=r.seeds, t0=r.t0, t1=r.t1, y=r.y, Pxy=r.Pxy, Pxy_err=r.Pxy_err,
                            Pyy=r.Pyy, Pyy_err=r.Pyy_err, tau_top=r.tau_top, tau_top_err=r.tau_top_err,
                            tau_bot=r.tau_bot, tau_bot_err=r.tau_bot_err, p_top=r.p_top, p_top_err=r.p_top_err,
                            p_bot=r.p_bot, p_bot_err=r.p_bot_err, tau_wall=tau, tau_wall_err=tau_err, p_wall=p,
                            p_wall_err=p_err, pxy_z=zx, pyy_z=zy, pxy_rms_over_err=rx, pyy_rms_over_err=ry,
-                           frame=r.frame)
+                           frame=r.frame, Sxy=r.Sxy, Sxy_err=r.Sxy_err, Syy=r.Syy, Syy_err=r.Syy_err,
+                           pxy_storage_rms=rms(r.Sxy), pyy_storage_rms=rms(r.Syy),
+                           pxy_steady_rms_over_err=rx_steady, pyy_steady_rms_over_err=ry_steady)
 
 
 # -- 4. heat flux from the energy balance ---------------------------------------------------------------------

@@ -14,7 +14,7 @@ from shearstudy.errors import InputError
 from shearstudy.study.local.slabs import N_BATCHES, window_average
 
 # -- one steady run ----------------------------------------------------------------------------------------
-_SLAB_FIELDS = ("nu", "ux", "theta", "Pxy", "Pyy", "qy", "chi", "Pyy_c")
+_SLAB_FIELDS = ("nu", "ux", "theta", "Pxy", "Pyy", "qy", "chi", "Pyy_c", "Sxy", "Syy")
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,10 @@ class SteadyRun:
 
     ``frame``: ``"x-averaged"`` (slabs of y, the channel from wall crest to wall crest) or ``"band"`` (slabs of
     the distance ỹ from the band centreline, only those inside the channel; :func:`steady_run`).
+
+    ``Sxy``, ``Syy`` [ρ_pU²/4] the storage terms of the momentum balance (:func:`momentum_storage`): what the x-
+    and y-momentum content of the channel on either side of each slab gained over [t0, t1], per unit time,
+    which the slab stress minus the wall stress must cancel (docs/physics.md §8); NaN in the band frame.
 
     ``Pyy_c`` [ρ_pU²/4] the collisional part of ``Pyy`` (``stress.npz``; NaN where not given), and ``ebar`` the
     particle–particle normal restitution ē of the contact law, which sets the normal impulse of a collision
@@ -86,6 +90,10 @@ class SteadyRun:
     Pyy_c: np.ndarray | None = None
     Pyy_c_err: np.ndarray | None = None
     ebar: float = math.nan
+    Sxy: np.ndarray | None = None
+    Sxy_err: np.ndarray | None = None
+    Syy: np.ndarray | None = None
+    Syy_err: np.ndarray | None = None
 
     def __post_init__(self):
         edges = np.asarray(self.y_edges, float)
@@ -248,6 +256,12 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
     h = np.diff(p.y_edges)
     L = float(r.scene.length)
     nan_slabs = np.full(h.size, np.nan)
+    for a, name in (("ux", "Sxy"), ("uy", "Syy")):
+        if frame == "x-averaged":
+            span = float(p.t_end[ip[-1]] - p.t_start[ip[0]])
+            out[name], out[name + "_err"] = momentum_storage(p.nu[ip], getattr(p, a)[ip], h, span)
+        else:  # the curves ỹ = const move with the band and do not reach the walls (docs/physics.md §8)
+            out[name], out[name + "_err"] = nan_slabs, nan_slabs.copy()
     out["chi"], out["chi_err"] = nan_slabs, nan_slabs.copy()
     if d is not None:
         ia, ib = _match(p.t_end[ip], d["t_end"])
@@ -276,6 +290,37 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
                      tangential=bool(r.scene.contact.tangential), nubar=float(r.scene.box.nubar), L=L,
                      y_edges=edges, t0=t0, t1=t1, n_windows=int(ip.size), frame=frame,
                      ebar=float(restitution.get("ebar", e)), **out, **walls)
+
+
+def momentum_storage(nu, u, h, span: float) -> tuple[np.ndarray, np.ndarray]:
+    """The storage term S(y) of the x-averaged momentum balance over one averaging interval, per slab.
+
+    Momentum conservation averaged over x (periodic) and over an interval of length T (docs/physics.md §8) is
+    exact in any state: the content below a plane y, M_below(y) = ∫_{−Δ/2}^y ν u dy', changes only by the wall
+    stress and the stress across the plane, T [P(y) − P_bot] = −ΔM_below(y), and likewise from the top,
+    T [P(y) − P_top] = +ΔM_above(y).  Their mean is  P(y) − ½(P_bot + P_top) + S(y) = 0  with
+    S(y) = ½ [ΔM_below(y) − ΔM_above(y)] / T, which this returns (the steady balance drops it).
+
+    ``nu`` [1], ``u`` [U/2] (one velocity component): the windows (axis 0) × slabs of the interval, in time
+    order; ``h`` the slab widths [σ]; ``span`` = T [2σ/U], from the first window's start to the last one's end.
+    ν u is the momentum density in units ρ_p U/2 (ρ = ν ρ_p), so S comes in ρ_pU²/4, the stresses' unit.  At a
+    slab's centre its own content counts half to each side.  ΔM is estimated from the first and last windows'
+    means (their centres lie one window inside the interval: a bias of the order of the window over T); its
+    error is the window-to-window scatter of M, std(diff M)/√2 for each of the two, so err S = ½ std(diff D)/T
+    with D = M_below − M_above.  Empty slabs (NaN) hold no momentum.  Fewer than two windows: NaN.
+    """
+    nu, u = np.atleast_2d(np.asarray(nu, float)), np.atleast_2d(np.asarray(u, float))
+    n = nu.shape[1]
+    if nu.shape[0] < 2:
+        return np.full(n, np.nan), np.full(n, np.nan)
+    piece = np.where(np.isfinite(nu) & np.isfinite(u), nu * u, 0.0) * np.asarray(h, float)
+    cum = np.cumsum(piece, axis=1)
+    below = cum - 0.5 * piece
+    above = cum[:, -1:] - cum + 0.5 * piece
+    d = below - above
+    storage = 0.5 * (d[-1] - d[0]) / span
+    err = 0.5 * np.std(np.diff(d, axis=0), axis=0, ddof=1) / span if d.shape[0] > 2 else np.full(n, np.nan)
+    return storage, err
 
 
 def _wall_values(r, t0: float, t1: float) -> dict:
