@@ -168,6 +168,22 @@ class Profiles:
         return cls(meta=meta, **kw)
 
 
+def momentum_split(nu, u, h) -> np.ndarray:
+    """D(y) = M_below(y) − M_above(y) per window: the momentum content per unit length on either side of each
+    slab's centre, M_below(y) = ∫_{bottom}^{y} ν u dy' and M_above(y) = ∫_{y}^{top} ν u dy' (its own slab half
+    to each side), whose change over an interval is the storage term of the momentum balance
+    (docs/physics.md §8).
+
+    ``nu`` [1] and ``u`` [U/2] (one velocity component), windows × slabs; ``h`` the slab widths [σ].  Units
+    ρ_p (U/2) σ (ρ = ν ρ_p).  Empty slabs (NaN) hold no momentum."""
+    nu, u = np.atleast_2d(np.asarray(nu, float)), np.atleast_2d(np.asarray(u, float))
+    piece = np.where(np.isfinite(nu) & np.isfinite(u), nu * u, 0.0) * np.asarray(h, float)
+    cum = np.cumsum(piece, axis=1)
+    below = cum - 0.5 * piece
+    above = cum[:, -1:] - cum + 0.5 * piece
+    return below - above
+
+
 def flow_fields(n, jx, jy, kxx, kyy, U: float) -> dict:
     """Mean flow and temperature of the disks in each slab from their raw moments, in paper units.
 

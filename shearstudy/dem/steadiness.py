@@ -600,6 +600,23 @@ ORDER_NAMES = ("nu_peak", "y_peak", "cluster_width")
 POSITION_NAMES = ("y_peak", "band_centre")
 
 
+#: the x-momentum content the criterion watches (:func:`momentum_order`)
+MOMENTUM_NAME = "x_momentum"
+
+
+def momentum_order(prof: Profiles) -> dict:
+    """Per window: ½[M_below − M_above] of x-momentum at the channel's centre y_mid, ρ_p (U/2) σ per unit length,
+    with M_below = ∫_{bottom}^{y_mid} ν u_x dy and M_above = ∫_{y_mid}^{top} ν u_x dy (empty slabs hold none).
+    Its change over an interval, divided by the interval, is the storage term at the centre, which the momentum
+    balance needs where it does not vanish (docs/physics.md §8): a state whose shear profile still changes
+    moves it, however well it balances energy."""
+    piece = np.where(np.isfinite(prof.nu) & np.isfinite(prof.ux), prof.nu * prof.ux, 0.0) * prof.h
+    edges_M = np.concatenate([np.zeros((piece.shape[0], 1)), np.cumsum(piece, axis=1)], axis=1)
+    mid = 0.5 * (prof.y_edges[0] + prof.y_edges[-1])
+    below = np.array([np.interp(mid, prof.y_edges, m) for m in edges_M])  # M linear inside a slab
+    return {MOMENTUM_NAME: below - 0.5 * edges_M[:, -1]}
+
+
 def structure_order(order: Mapping[str, np.ndarray]) -> dict:
     """The order parameters of the band's structure only, without its position (:data:`POSITION_NAMES`): what the
     criterion watches in the band's own frame, which follows the band wherever it goes."""
@@ -687,6 +704,8 @@ def run_inputs(folder, scene=None, frame: str = "channel") -> dict:
             raise InputError(f"{folder.path}: no band-frame profiles on every window (measure.band), so no "
                              "steadiness in the band's frame")
         order, profiles = structure_order(band[0]), band[1]
+    else:
+        order = {**order, **momentum_order(prof)}
     return {"t": ts["t"][:n], "E": E[:n], "P": wall_power(ts, scene)[:n], "window_end": prof.t_end,
             "window_start": prof.t_start, "order": order, "profiles": profiles}
 

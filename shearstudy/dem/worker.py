@@ -135,6 +135,7 @@ class StopAtSteady:
         band = band_measure.current_order() if band_measure is not None else None
         if band is not None:  # the band's own peak, width and height: undulation decay is not the band changing
             order = band
+        order = {**order, **self.mod.momentum_order(prof)}  # the momentum the state still moves
         if set(order) != getattr(self, "_names", set(order)):  # switched to the band's parameters: start afresh
             self.tracker = self.mod.tracker_for(self.scene)
         self._names = set(order)

@@ -329,3 +329,22 @@ def test_a_band_that_widens_then_narrows_is_not_steady_until_it_stops(rng):
     ops = dict(STATIONARY_OPS, y_peak=(wander, 0.3))
     res = st.steadiness(*synthetic_run(rng, 2400, order=ops)[:4], order=synthetic_run(rng, 2400, order=ops)[4])
     assert res.steady and res.t_steady <= 2400 / 2
+
+
+def test_momentum_order_by_hand():
+    """Four slabs of 1σ, ν = 0.5, u_x = (−3, −1, 1, 3): ν u h = (−1.5, −0.5, 0.5, 1.5), so M_below(0) = −2,
+    M_above(0) = +2 and ½(M_below − M_above) = −2; an odd slab count puts the centre inside a slab."""
+    from shearstudy.dem.steadiness import MOMENTUM_NAME, momentum_order
+    from shearstudy.profiles import Profiles
+
+    def prof(u):
+        u = np.atleast_2d(u)
+        z = np.zeros_like(u)
+        n = u.shape[1]
+        return Profiles(y_edges=np.linspace(-n / 2, n / 2, n + 1), t_start=np.arange(len(u)) * 1.0,
+                        t_end=np.arange(1, len(u) + 1) * 1.0, nu=z + 0.5, ux=u, uy=z, theta=z + 1)
+
+    got = momentum_order(prof([[-3.0, -1.0, 1.0, 3.0], [-1.0, -1.0, 1.0, 1.0]]))[MOMENTUM_NAME]
+    assert got == pytest.approx([-2.0, -1.0])
+    # three slabs, u = (−2, 0, 2): the centre slab holds none, M_below(0) = −1 − 0 = −1, M_above = +1
+    assert momentum_order(prof([-2.0, 0.0, 2.0]))[MOMENTUM_NAME] == pytest.approx([-1.0])

@@ -309,15 +309,12 @@ def momentum_storage(nu, u, h, span: float) -> tuple[np.ndarray, np.ndarray]:
     error is the window-to-window scatter of M, std(diff M)/√2 for each of the two, so err S = ½ std(diff D)/T
     with D = M_below − M_above.  Empty slabs (NaN) hold no momentum.  Fewer than two windows: NaN.
     """
-    nu, u = np.atleast_2d(np.asarray(nu, float)), np.atleast_2d(np.asarray(u, float))
-    n = nu.shape[1]
-    if nu.shape[0] < 2:
+    from shearstudy.profiles import momentum_split
+
+    d = momentum_split(nu, u, h)
+    n = d.shape[1]
+    if d.shape[0] < 2:
         return np.full(n, np.nan), np.full(n, np.nan)
-    piece = np.where(np.isfinite(nu) & np.isfinite(u), nu * u, 0.0) * np.asarray(h, float)
-    cum = np.cumsum(piece, axis=1)
-    below = cum - 0.5 * piece
-    above = cum[:, -1:] - cum + 0.5 * piece
-    d = below - above
     storage = 0.5 * (d[-1] - d[0]) / span
     err = 0.5 * np.std(np.diff(d, axis=0), axis=0, ddof=1) / span if d.shape[0] > 2 else np.full(n, np.nan)
     return storage, err
