@@ -17,6 +17,7 @@ Files (all small but the optional dump and the restart checkpoints):
 ``snapshots.npz``    particle snapshots (``measure.snapshots``)
 ``dissipation.*``    the direct dissipation measurement (``measure.dissipation``)
 ``stress.npz``       local pressure tensor and heat flux per slab (``measure.stress``)
+``stress-pairs.npz`` the same collisional parts from every contact, a check (``measure.stress_pairs``)
 ``band.npz``         profiles in the dense band's own frame; ``band_line.npz`` its centreline (``measure.band``)
 ``summary.json``     written last: ``status`` (:data:`STATUSES`), ``reason``, steps, times, ``theory``
 ``statepoint.json``  a sweep point's parameters (sweeps only)
@@ -57,6 +58,7 @@ DISSIPATION_SERIES = "dissipation.csv"
 DISSIPATION_PROFILES = "dissipation.npz"
 STRESS_PROFILES = "stress.npz"
 STRESS_BAND_PROFILES = "stress-band.npz"
+STRESS_PAIRS_PROFILES = "stress-pairs.npz"
 DISSIPATION_BAND_PROFILES = "dissipation-band.npz"
 BAND_PROFILES = "band.npz"
 BAND_LINE = "band_line.npz"
@@ -68,7 +70,8 @@ _RESTART = re.compile(r"^restart\.(\d+)$")
 
 #: files a run writes while sampling: a fresh run clears any it finds, resume keeps them
 SAMPLED = (SUMMARY, PROFILES, SERIES, LOG, DUMP, ORDER, SNAPSHOTS, DISSIPATION_SERIES, DISSIPATION_PROFILES,
-           STRESS_PROFILES, BAND_PROFILES, BAND_LINE, STRESS_BAND_PROFILES, DISSIPATION_BAND_PROFILES)
+           STRESS_PROFILES, BAND_PROFILES, BAND_LINE, STRESS_BAND_PROFILES, DISSIPATION_BAND_PROFILES,
+           STRESS_PAIRS_PROFILES)
 
 STATUSES = ("finished", "stopped", "interrupted", "running", "new")
 

@@ -147,6 +147,10 @@ class Measure:
     stress_every: int = spec(0, lo=0, units="steps",
                              doc="steps between evaluations of the collisional stress (0: about half a contact "
                                  "duration, so each contact is seen about twice); a divisor of sample_every")
+    stress_pairs: bool = spec(False, doc="check measure.stress by a second route: at every sample, every contact's "
+                                         "force and branch vector from LAMMPS's pair list, shared among the slabs "
+                                         "its branch crosses (collisional P_xy, P_yx, P_yy, P_xx and the heat flux "
+                                         "with the couple part; stress-pairs.npz; needs measure.stress and --np 1)")
     band: bool = spec(False, doc="measure the dense band's centreline y_c(x) and the profiles against the "
                                  "distance from it, the band's own frame (band.npz, band_line.npz; with "
                                  "dissipation, dissipation-band.npz)")
@@ -439,6 +443,8 @@ def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
             if abs(steps - round(steps)) > 1e-6 * max(1, steps) or round(steps) % max(1, s.window_steps):
                 problems.append(f"{key} = {value:g}: must be a whole number of windows "
                                 f"(measure.window = {s.measure.window:g}) with time.stop = 'steady'")
+    if s.measure.stress_pairs and not s.measure.stress:
+        problems.append("measure.stress_pairs = true: needs measure.stress = true (it checks that measurement)")
     if s.measure.dump_every and s.measure.dump_every % S:
         problems.append(f"measure.dump_every = {s.measure.dump_every}: must be a multiple of "
                         f"measure.sample_every = {S}, so dump frames are sample frames")

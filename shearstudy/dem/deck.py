@@ -269,6 +269,8 @@ def _fixes(s: Scene, dump_path: str, append_dump: bool = False,
         rows += [""] + _stress_lines(s)
         if s.measure.band:
             rows += [""] + _stress_band_lines(s)
+    if s.measure.stress_pairs:
+        rows += [""] + stress_pairs_lines(s)
     if s.measure.dump_every:
         rows += ["",
                  f"dump            frames mobile custom {s.measure.dump_every} {dump_path} id type x y z vx vy vz",
@@ -357,6 +359,15 @@ def dissipation_lines(s: Scene) -> list[str]:
             "sliding velocity (p8 p9) of gran/hooke/history" if s.contact.tangential else "") + ", and their atom IDs",
             f"compute         dispair all pair/local dist{tangential} cutoff radius",
             "compute         disids all property/local patom1 patom2 cutoff radius"]
+
+
+def stress_pairs_lines(s: Scene) -> list[str]:
+    """Every contact's branch, force (with friction also the tangential force p1 p2 of ``gran/hooke/history``)
+    and atom IDs, read by the second route to the collisional stress at every sample (measure.stress_pairs)."""
+    tangential = " p1 p2" if s.contact.tangential else ""
+    return ["# every contact's branch and force (measure.stress_pairs): the second route to the collisional stress",
+            f"compute         stpair all pair/local dx dy fx fy{tangential} cutoff radius",
+            "compute         stpids all property/local patom1 patom2 cutoff radius"]
 
 
 def band_stress_bins(s: Scene) -> dict:

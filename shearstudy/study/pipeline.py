@@ -433,6 +433,7 @@ def _local_analysis(case: str, runs: list, steady, e: float, out: Path, walls: d
     out_local["wall_law"] = _clean(w)
     if all(np.isfinite(w[k][0]) for k in ("phi", "Phi")):
         walls["dem"] = (w["phi"][0], w["Phi"][0])
+    out_local["stress_methods"] = _stress_methods(case, runs, steady, log)
     hf = local.heat_flux_check(steady_runs)
     out_local["heat_flux"] = _clean({k: getattr(hf, k) for k in ("top_rms_over_err", "bot_rms_over_err",
                                                                  "balance_residual", "balance_residual_err")
@@ -533,6 +534,23 @@ def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
            "constitutive": _region_stats(ct, ("all", "dense", "dilute")),
            "constitutive_table": ct.table(), "contact_henderson": _henderson_stats(ct)}
     return {"results": res, "mb": mb, "ct": ct, "steady": local.combine_runs(band_runs)}
+
+
+def _stress_methods(case: str, runs: list, steady, log) -> dict | None:
+    """The collisional stress by its two routes (check 6 of :mod:`shearstudy.study.local`) over each seed's
+    steady window, for the seeds that measured the contacts (``measure.stress_pairs``); None without any."""
+    from shearstudy.runfolder import STRESS_PAIRS_PROFILES
+    from shearstudy.study import local
+
+    with_pairs = [(r, s) for r, s in zip(runs, steady.seeds) if (Path(r.path) / STRESS_PAIRS_PROFILES).exists()]
+    if not with_pairs:
+        return None
+    sm = local.stress_methods([r.path for r, _ in with_pairs], label=case,
+                              windows=[(s.t_from, s.t_end) for _, s in with_pairs])
+    log(f"  {case}: stress by two routes, RMS pull {sm.rms_over_err:.2g} (same steps), "
+        f"{sm.lammps_rms_over_err:.2g} (against stress.npz)")
+    return _clean({k: getattr(sm, k) for k in ("rms_over_err", "lammps_rms_over_err", "same_step_max_rel",
+                                                "couple_rms", "seeds", "t0", "t1")})
 
 
 def _contact_pairs(case: str, runs: list, steady, e: float, band_steady, log) -> dict | None:

@@ -96,6 +96,10 @@ def measurements_for(ctx: RunContext) -> list[Measurement]:
         out.append(stress.Stress(ctx))
         if s.measure.band:
             out.append(stress.StressBand(ctx))
+    if s.measure.stress_pairs:
+        from shearstudy.dem.measurements import stress_pairs
+
+        out.append(stress_pairs.StressPairs(ctx))
     if s.measure.band:
         from shearstudy.dem.measurements import band
 

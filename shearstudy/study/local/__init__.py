@@ -34,6 +34,9 @@ Four checks, each on the steady windows [t0, t1] of one or several runs (seeds):
 4. :func:`heat_flux_check` — q_y integrated from each wall through the steady energy balance
    ∂_y q_y = −P_xy ∂_y u_x − χ (docs/physics.md §1, u_y = 0) against the measured q_y (a consistency check of the
    half-split collisional q^c_y, docs/physics.md §8).
+6. :func:`stress_methods` — the collisional stress by two routes, the per-atom force sums of ``stress.npz``
+   against every contact's force and branch vector (``stress-pairs.npz``, ``measure.stress_pairs``), slab by
+   slab over the same windows (:mod:`~shearstudy.study.local.methods`).
 5. :func:`contact_pairs` — from the steady snapshots, per band-frame slab, the contact value g(σ⁺) counted in
    pairs and the normal speeds of the pairs about to collide (R₂, R₃; 1 for molecular chaos), the two factors of
    the stress's g_eff = g(σ⁺)R₂ (:mod:`shearstudy.study.local.pairs`).
@@ -66,6 +69,7 @@ from shearstudy.study.local.balance import HeatFluxCheck, MomentumBalance, heat_
 from shearstudy.study.local.constitutive import (ConstitutiveTest, ElementComparison, closure_curves,
                                                  constitutive_test, contact_against_henderson)
 from shearstudy.study.local import pairs
+from shearstudy.study.local.methods import StressMethods, stress_methods
 from shearstudy.study.local.pairs import ContactPairs, contact_pairs
 from shearstudy.study.local.slabs import (CONSTANT_P, DEFAULT_CLOSURES, DENSE_FACTOR, ELEMENTS, N_BATCHES, N_SIGMA,
                                           PULL_LIMIT, REGIONS, WALL_LAYER, RegionStat, classify_slabs, propagate,
@@ -75,7 +79,8 @@ from shearstudy.study.local.walls import Constancy, WallLaws, WallPoint, constan
 
 __all__ = ["CONSTANT_P", "DEFAULT_CLOSURES", "DENSE_FACTOR", "ELEMENTS", "FRAMES", "N_BATCHES", "N_SIGMA",
            "PULL_LIMIT", "REGIONS", "WALL_LAYER", "Constancy", "ConstitutiveTest", "ContactPairs",
-           "ElementComparison", "HeatFluxCheck", "MomentumBalance", "RegionStat", "SteadyRun", "WallLaws",
+           "ElementComparison", "HeatFluxCheck", "MomentumBalance", "RegionStat", "SteadyRun", "StressMethods", "WallLaws",
            "WallPoint", "classify_slabs", "closure_curves", "combine_runs", "constancy", "constitutive_test",
            "contact_against_henderson", "contact_pairs", "heat_flux_check", "momentum_balance", "pairs",
-           "propagate", "region_stat", "slab_gradient", "steady_run", "wall_laws", "window_average"]
+           "propagate", "region_stat", "slab_gradient", "steady_run", "stress_methods", "wall_laws",
+           "window_average"]
