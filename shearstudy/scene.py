@@ -149,7 +149,7 @@ class Measure:
                                  "duration, so each contact is seen about twice); a divisor of sample_every")
     stress_pairs: bool = spec(False, doc="check measure.stress by a second route: at every sample, every contact's "
                                          "force and branch vector from LAMMPS's pair list, shared among the slabs "
-                                         "its branch crosses (collisional P_xy, P_yx, P_yy, P_xx and the heat flux "
+                                         "its branch crosses (collisional P_xy, P_yx, P_yy, P_xx and the energy flux "
                                          "with the couple part; stress-pairs.npz; needs measure.stress and --np 1)")
     band: bool = spec(False, doc="measure the dense band's centreline y_c(x) and the profiles against the "
                                  "distance from it, the band's own frame (band.npz, band_line.npz; with "

@@ -434,6 +434,13 @@ def _local_analysis(case: str, runs: list, steady, e: float, out: Path, walls: d
     if all(np.isfinite(w[k][0]) for k in ("phi", "Phi")):
         walls["dem"] = (w["phi"][0], w["Phi"][0])
     out_local["stress_methods"] = _stress_methods(case, runs, steady, log)
+    try:
+        eb = local.energy_balance_local(steady_runs)
+        out_local["energy_balance_local"] = _clean({k: getattr(eb, k) for k in (
+            "rms_over_err", "steady_rms_over_err", "storage_rms", "route", "seeds")})
+    except ShearstudyError as exc:  # runs without the energy flux or the dissipation measurement
+        log(f"  {case}: no local energy balance ({exc})")
+        out_local["energy_balance_local"] = None
     hf = local.heat_flux_check(steady_runs)
     out_local["heat_flux"] = _clean({k: getattr(hf, k) for k in ("top_rms_over_err", "bot_rms_over_err",
                                                                  "balance_residual", "balance_residual_err")

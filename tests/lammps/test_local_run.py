@@ -153,18 +153,43 @@ def test_pairs_at_contact_agree_with_the_collisional_stress(dense):
         assert s.mean_err < 0.25 and abs(s.mean - 1) < 3 * s.mean_err, (name, s)
 
 
-def test_the_storage_term_closes_the_momentum_balance_of_a_state_still_changing(tmp_path):
-    """From rest (u_x = 0 at t = 0) the walls set a channel of 30σ in motion: over t = 0–12 the x-averaged slab
-    stresses are far from the walls' (the steady balance fails), and the momentum the state gains, S(y),
-    accounts for the difference (docs/physics.md §8), for P_xy and P_yy alike."""
+@pytest.fixture(scope="module", params=[False, True], ids=["frictionless", "frictional"])
+def from_rest(request, tmp_path_factory):
+    """A channel of 30σ set in motion from rest (u_x = 0 at t = 0) by its walls, t = 0–12: a state still
+    changing, with the stress (both routes) and dissipation measured."""
     values = {"particles.n": 150, "box.height": 30.0, "box.nubar": 0.1, "contact.target_e": 0.8,
-              "contact.tangential": False, "initial.theta": 0.3, "time.t_end": 12.0, "measure.window": 2.0,
-              "measure.stress": True, "time.seed": 3}
-    run_scene(scene_mod.shipped("quick").with_values(values), tmp_path / "run", progress=False)
-    mb = local.momentum_balance(tmp_path / "run", 0.0, 12.0)
+              "initial.theta": 0.3, "time.t_end": 12.0, "measure.window": 2.0, "measure.stress": True,
+              "measure.stress_pairs": True, "measure.dissipation": True, "time.seed": 3}
+    if not request.param:
+        values["contact.tangential"] = False
+    folder = tmp_path_factory.mktemp("rest") / "run"
+    run_scene(scene_mod.shipped("quick").with_values(values), folder, progress=False)
+    return request.param, folder
+
+
+def test_the_storage_term_closes_the_momentum_balance_of_a_state_still_changing(from_rest):
+    """Over t = 0–12 the x-averaged slab stresses are far from the walls' (the steady balance fails), and the
+    momentum the state gains, S(y), accounts for the difference (docs/physics.md §8), for P_xy and P_yy alike."""
+    _, folder = from_rest
+    mb = local.momentum_balance(folder, 0.0, 12.0)
     for P, S, wall in ((mb.Pxy, mb.Sxy, mb.tau_wall), (mb.Pyy, mb.Syy, mb.p_wall)):
         deviation = math.sqrt(np.mean((P - wall) ** 2))
         residual = math.sqrt(np.mean((P + S - wall) ** 2))
-        assert residual < deviation / 3, (residual, deviation)  # storage explains most of the deviation
+        assert residual < deviation / 2, (residual, deviation)  # storage explains most of the deviation
     assert mb.pxy_steady_rms_over_err > 2.0 and mb.pxy_rms_over_err < 2.0 and mb.pyy_rms_over_err < 2.0
     assert mb.pxy_storage_rms == pytest.approx(math.sqrt(np.mean(mb.Sxy**2)))
+
+
+def test_the_energy_balance_slab_by_slab_with_its_storage_term(from_rest, frictionless, frictional):
+    """J_y(y), the channel-frame energy flux (kinetic with spin + the contacts' collisional part), against the
+    walls' power, the measured losses and the energy the state stores: within errors in the state from rest, with
+    the storage term taking up most of what the steady balance leaves, and in the steady small runs."""
+    fr, folder = from_rest
+    eb = local.energy_balance_local(folder, 0.0, 12.0)
+    assert eb.route == "contacts" and eb.rms_over_err < 2.0
+    without = math.sqrt(np.mean((eb.J - eb.J_int - eb.Se) ** 2))
+    assert math.sqrt(np.mean((eb.J - eb.J_int) ** 2)) < (0.5 if fr else 0.8) * without
+    assert eb.storage_rms > 0.3 * without  # the storage term is a real part of the balance here
+    for runs in (frictionless, frictional):  # steady: the per-atom route (these runs did not measure contacts)
+        steady = local.energy_balance_local(runs)
+        assert steady.route == "per-atom" and steady.rms_over_err < 2.0

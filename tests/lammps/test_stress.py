@@ -318,3 +318,34 @@ def test_momentum_balance_holds_in_a_small_steady_run(tmp_path):
         z = (mean - wall) / np.hypot(err, wall_err)
         assert math.sqrt(np.mean(z**2)) < 2.0, (name, mean, wall)
         assert abs(wall) > 5 * wall_err  # a real, resolved stress
+
+
+def test_collisional_heat_flux_is_taken_in_the_slabs_flow_frame(tmp_path):
+    """A touching pair and two free disks in one slab: the channel-frame energy flux of the contact is
+    J^c_y = ½ r_y F·(v_1 + v_2) (central force), and in the slab's flow frame q^c_y = ½ r_y F·(v_1 + v_2 − 2u)
+    with u the slab's mean velocity; the kinetic energy flux and energy density in the channel frame are
+    Σ ½m|v|²v_y and Σ ½m|v|² over L h (no spin here)."""
+    s = _scene()
+    xy = [(2.0, 0.3), (2.8, 0.6), (6.0, 0.5), (9.0, 0.4)]
+    v = [(0.3, -0.2), (-0.1, 0.4), (0.5, 0.1), (0.2, -0.3)]
+    lmp = disks(s, xy, v)
+    try:
+        res = _measure(s, lmp, tmp_path, steps=2)
+    finally:
+        lmp.close()
+    X, V = np.array(xy), np.array(v)
+    r = X[0] - X[1]
+    d = math.hypot(*r)
+    F = KN * (1.0 - d) * r / d  # on disk 1 from disk 2
+    u = V.mean(axis=0)
+    area = s.length * 1.0
+    k = int(np.searchsorted(res["y_edges"], 0.45, side="right") - 1)
+    J = 0.5 * r[1] * F @ (V[0] + V[1])
+    q = 0.5 * r[1] * F @ (V[0] + V[1] - 2 * u)
+    assert abs(J - q) > 0.1 * abs(J)  # the mean flow carries a real part of the channel-frame flux
+    assert res["Jy_c"][0][k] * s.units.heat_flux == pytest.approx(J / area, rel=1e-6)
+    assert res["qy_c"][0][k] * s.units.heat_flux == pytest.approx(q / area, rel=1e-6)
+    v2 = (V**2).sum(axis=1)
+    assert res["Jy_k"][0][k] * s.units.heat_flux == pytest.approx(np.sum(0.5 * v2 * V[:, 1]) / area, rel=1e-9)
+    assert res["e"][0][k] * s.units.stress == pytest.approx(np.sum(0.5 * v2) / area, rel=1e-9)
+    assert res["Jy"][0][k] == pytest.approx(res["Jy_k"][0][k] + res["Jy_c"][0][k])

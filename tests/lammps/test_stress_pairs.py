@@ -95,7 +95,7 @@ def test_three_routes_agree_on_a_dense_cluster_by_hand(tmp_path):
         assert pairs[name + "_atoms"][0] * unit == pytest.approx(ik[row], rel=1e-9, abs=1e-9)
         assert atoms[name][0] * unit == pytest.approx(ik[row], rel=1e-9, abs=1e-9)
     assert pairs["Pyx_c"][0] == pytest.approx(pairs["Pxy_c"][0], abs=1e-12)  # central forces: symmetric
-    assert pairs["qy_c"][0] * s.units.heat_flux == pytest.approx(qy / (s.length * 0.25), rel=1e-6, abs=1e-9)
+    assert pairs["Jy_c"][0] * s.units.heat_flux == pytest.approx(qy / (s.length * 0.25), rel=1e-6, abs=1e-9)
     assert np.max(np.abs(ik[1])) > 10 * KN * 1e-4  # a real, dense stress
 
 

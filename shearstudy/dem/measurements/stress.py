@@ -17,8 +17,13 @@ paper's units (stress ρ_pU²/4, heat flux ρ_pU³/8; docs/physics.md §8 derive
   step costs LAMMPS three times its own time (measured; docs/physics.md §8);
 * collisional P_xx and q^c_y from LAMMPS's per-atom virial (``compute stress/atom``), binned by atom, every
   step: each contact's r⊗F is split half to each partner's slab instead of along its branch (exact for
-  contacts inside one slab; the error is second order in σ/h-scale gradients), q^c_y = Σ_i −(S_xy v_x + S_yy
-  v_y) with LAMMPS's S = −½Σ_j r_ij⊗F_ij.  LAMMPS keeps only r_x F_y of the off-diagonal pair, which equals
+  contacts inside one slab; the error is second order in σ/h-scale gradients), q^c_y = Σ_i −(S_xy c_x + S_yy
+  c_y) with LAMMPS's S = −½Σ_j r_ij⊗F_ij and c = v − u the velocity in the slab's flow frame, as the kinetic
+  part (the deck sums the channel-frame −S·v, the energy flux J^c_y, and the slab's mean flow times the
+  summed S is taken off);
+* the energy flux in the channel frame, J_y = Σ ½(m|v|² + Iω²) v_y/(L h) + J^c_y (= q_y + P_xy u_x + P_yy
+  u_y), and the kinetic energy per area e = Σ ½(m|v|² + Iω²)/(L h), for the energy balance with its storage
+  term (docs/physics.md §8).  LAMMPS keeps only r_x F_y of the off-diagonal pair, which equals
   r_y F_x for central forces: with friction the antisymmetric (couple) part is missing from q^c_y.
 
 Written per window to ``stress.npz`` (arrays over slabs, with block errors ``*_err``; ``P*_plane`` at the slab
@@ -60,8 +65,12 @@ FIELDS = {
     "Pxx_c": ("rho_p U^2/4", "collisional P_xx (per-atom virial, half split)"),
     "Pxy": ("rho_p U^2/4", "total P_xy"), "Pyy": ("rho_p U^2/4", "total P_yy"), "Pxx": ("rho_p U^2/4", "total P_xx"),
     "qy_k": ("rho_p U^3/8", "kinetic heat flux"), "qy_rot": ("rho_p U^3/8", "flux of spin energy"),
-    "qy_c": ("rho_p U^3/8", "collisional heat flux (per-atom virial x velocity, half split)"),
+    "qy_c": ("rho_p U^3/8", "collisional heat flux in the slab's flow frame (per-atom virial x (v - u), half split)"),
     "qy": ("rho_p U^3/8", "total heat flux"),
+    "Jy_k": ("rho_p U^3/8", "kinetic energy flux in the channel frame, translational + spin: sum (m|v|^2 + I w^2) v_y / 2"),
+    "Jy_c": ("rho_p U^3/8", "collisional energy flux in the channel frame (per-atom virial x v, half split)"),
+    "Jy": ("rho_p U^3/8", "total energy flux in the channel frame, Jy_k + Jy_c (= qy + P_xy u_x + P_yy u_y)"),
+    "e": ("rho_p U^2/4", "kinetic energy per area, translational + spin, of the slab's disks"),
 }
 
 
@@ -153,6 +162,10 @@ class Stress(Measurement):
         # Σ_{i∈k} f_i (Y_{k+1} − y_i) = Y_{k+1} Σ f − Σ f y
         slab = {a: -(h * below[a][:-1] + top * C["f" + a] - C[f"f{a}y"]) / slab_area for a in ("x", "y")}
         u = s.units
+        # the per-atom virial's energy flux uses each disk's own velocity: in the slab's flow frame it loses the
+        # work of the collisional stress on the mean flow, u_x Σ(−S_xy) + u_y Σ(−S_yy) (the half-split sums)
+        qc_lab = C["qc"][inner]
+        qc_flow = qc_lab + np.nan_to_num(ux) * C["sxy"][inner] + np.nan_to_num(uy) * C["syy"][inner]
         out = {
             "nu": N * math.pi * s.particles.diameter**2 / 4 / norm,
             **flow_fields(N, K["vx"], K["vy"], K["vxx"], K["vyy"], s.walls.U),
@@ -160,13 +173,17 @@ class Stress(Measurement):
             "Pxy_c": slab["x"][inner] / u.stress, "Pyy_c": slab["y"][inner] / u.stress,
             "Pxx_c": -C["sxx"][inner] / slab_area / u.stress,
             "qy_k": qy_k / u.heat_flux, "qy_rot": qy_rot / u.heat_flux,
-            "qy_c": C["qc"][inner] / slab_area / u.heat_flux,
+            "qy_c": qc_flow / slab_area / u.heat_flux,
+            "Jy_k": 0.5 * (mass * K["v2vy"] + inertia * K["wwvy"]) / norm / u.heat_flux,
+            "Jy_c": qc_lab / slab_area / u.heat_flux,
+            "e": 0.5 * (mass * K["v2"] + inertia * K["ww"]) / norm / u.stress,
             "Pxy_plane": plane["x"][p:p + self.edges.size] / u.stress,
             "Pyy_plane": plane["y"][p:p + self.edges.size] / u.stress,
         }
         for a in ("xy", "yy", "xx"):
             out[f"P{a}"] = out[f"P{a}_k"] + out[f"P{a}_c"]
         out["qy"] = out["qy_k"] + out["qy_rot"] + out["qy_c"]
+        out["Jy"] = out["Jy_k"] + out["Jy_c"]
         return out
 
     def _fields_of(self, kin, coll, area) -> dict:

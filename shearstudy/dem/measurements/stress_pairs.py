@@ -12,8 +12,8 @@ proportion to the length of its y-extent inside each (the Irving–Kirkwood slab
 with ℓ_k the length of [y_j, y_i] inside slab k (a branch inside one slab counts wholly there).  ``Pxy_c``
 (a = x, b = y: the x-force across a y-plane, which carries x-momentum across the channel and enters its
 momentum balance) and ``Pyx_c`` (F_y r_x) differ with friction: the antisymmetric part is the couple stress
-(§8).  The collisional heat flux carries each contact's power at the mean contact-point velocity of its two
-disks, q^c_y = Σ (F·v̄_c) r_y ℓ_k/|r_y|/(L h), v̄_c = ½[(v_i + ω_i × a_i) + (v_j + ω_j × a_j)] with a_i = −R_i n,
+(§8).  The collisional energy flux (channel frame) carries each contact's power at the mean contact-point
+velocity of its two disks, J^c_y = Σ (F·v̄_c) r_y ℓ_k/|r_y|/(L h), v̄_c = ½[(v_i + ω_i × a_i) + (v_j + ω_j × a_j)] with a_i = −R_i n,
 a_j = +R_j n and n = r/|r| (with friction the spin part is the couple flux that the per-atom virial lacks).
 
 Beside them, at the same steps, the per-atom route of ``measure.stress`` evaluated in Python
@@ -50,7 +50,8 @@ FIELDS = {
     "Pyx_c": ("rho_p U^2/4", "collisional F_y r_x (differs from Pxy_c by the couple stress with friction)"),
     "Pyy_c": ("rho_p U^2/4", "collisional P_yy from the contacts"),
     "Pxx_c": ("rho_p U^2/4", "collisional P_xx from the contacts (Irving-Kirkwood, not the half split)"),
-    "qy_c": ("rho_p U^3/8", "collisional heat flux from the contacts, at the mean contact-point velocity"),
+    "Jy_c": ("rho_p U^3/8", "collisional energy flux in the channel frame from the contacts, at the mean "
+                            "contact-point velocity (F.v_c r_y)"),
     "Pxy_c_atoms": ("rho_p U^2/4", "collisional P_xy from the per-atom forces of the same steps"),
     "Pyy_c_atoms": ("rho_p U^2/4", "collisional P_yy from the per-atom forces of the same steps"),
     "n_contacts": ("1", "contacts per sample whose branch lies in the slab, by length share"),
@@ -76,12 +77,12 @@ def slab_shares(y_i, y_j, edges) -> np.ndarray:
 
 
 def pair_slab_sums(r, F, power, y_i, y_j, edges) -> dict:
-    """Per slab: Σ F_a r_b share, Σ (F·v̄_c) r_y share and Σ share over the pairs (LAMMPS units, not divided by
+    """Per slab: Σ F_a r_b share, Σ (F·v̄_c) r_y share (``Jy_c``) and Σ share over the pairs (LAMMPS units, not divided by
     the slab area).  ``r`` = x_i − x_j and ``F`` (on i from j) are (pairs, 2); ``power`` = F·v̄_c (pairs,)."""
     w = slab_shares(y_i, y_j, edges)
     return {"Pxy_c": (F[:, 0] * r[:, 1]) @ w, "Pyx_c": (F[:, 1] * r[:, 0]) @ w,
             "Pyy_c": (F[:, 1] * r[:, 1]) @ w, "Pxx_c": (F[:, 0] * r[:, 0]) @ w,
-            "qy_c": (power * r[:, 1]) @ w, "n_contacts": w.sum(axis=0)}
+            "Jy_c": (power * r[:, 1]) @ w, "n_contacts": w.sum(axis=0)}
 
 
 def atom_slab_sums(y, f, edges) -> dict:
@@ -201,7 +202,7 @@ class StressPairs(Measurement):
         area = s.length * np.diff(self.edges)
         mean = frames.mean(axis=0)
         u = s.units
-        scale = {k: (1.0 if k == "n_contacts" else 1.0 / area / (u.heat_flux if k == "qy_c" else u.stress))
+        scale = {k: (1.0 if k == "n_contacts" else 1.0 / area / (u.heat_flux if k == "Jy_c" else u.stress))
                  for k in FIELDS}
         return {k: mean[n] * scale[k] for n, k in enumerate(FIELDS)}
 

@@ -37,6 +37,8 @@ Four checks, each on the steady windows [t0, t1] of one or several runs (seeds):
 6. :func:`stress_methods` — the collisional stress by two routes, the per-atom force sums of ``stress.npz``
    against every contact's force and branch vector (``stress-pairs.npz``, ``measure.stress_pairs``), slab by
    slab over the same windows (:mod:`~shearstudy.study.local.methods`).
+7. :func:`energy_balance_local` — the channel-frame energy flux J_y(y) against J_y integrated from both walls
+   through the measured losses, with the storage term, so it holds in any state (docs/physics.md §8).
 5. :func:`contact_pairs` — from the steady snapshots, per band-frame slab, the contact value g(σ⁺) counted in
    pairs and the normal speeds of the pairs about to collide (R₂, R₃; 1 for molecular chaos), the two factors of
    the stress's g_eff = g(σ⁺)R₂ (:mod:`shearstudy.study.local.pairs`).
@@ -65,7 +67,8 @@ Modules: :mod:`~shearstudy.study.local.slabs` (the elementary slab operations an
 (check 3); every public name is importable from here.
 """
 
-from shearstudy.study.local.balance import HeatFluxCheck, MomentumBalance, heat_flux_check, momentum_balance
+from shearstudy.study.local.balance import (EnergyBalance, HeatFluxCheck, MomentumBalance, energy_balance_local,
+                                            heat_flux_check, momentum_balance)
 from shearstudy.study.local.constitutive import (ConstitutiveTest, ElementComparison, closure_curves,
                                                  constitutive_test, contact_against_henderson)
 from shearstudy.study.local import pairs
@@ -77,7 +80,8 @@ from shearstudy.study.local.slabs import (CONSTANT_P, DEFAULT_CLOSURES, DENSE_FA
 from shearstudy.study.local.steady import FRAMES, SteadyRun, combine_runs, steady_run
 from shearstudy.study.local.walls import Constancy, WallLaws, WallPoint, constancy, wall_laws
 
-__all__ = ["CONSTANT_P", "DEFAULT_CLOSURES", "DENSE_FACTOR", "ELEMENTS", "FRAMES", "N_BATCHES", "N_SIGMA",
+__all__ = ["CONSTANT_P", "DEFAULT_CLOSURES", "DENSE_FACTOR", "ELEMENTS", "EnergyBalance", "FRAMES", "N_BATCHES",
+           "N_SIGMA", "energy_balance_local",
            "PULL_LIMIT", "REGIONS", "WALL_LAYER", "Constancy", "ConstitutiveTest", "ContactPairs",
            "ElementComparison", "HeatFluxCheck", "MomentumBalance", "RegionStat", "SteadyRun", "StressMethods", "WallLaws",
            "WallPoint", "classify_slabs", "closure_curves", "combine_runs", "constancy", "constitutive_test",

@@ -184,3 +184,71 @@ def heat_flux_check(runs, t0: float | None = None, t1: float | None = None, *,
                          q_bot=q_bot, q_bot_err=e_bot, gamma_wall=r.gamma_wall, gamma_wall_err=r.gamma_wall_err,
                          top_rms_over_err=top_rms, bot_rms_over_err=bot_rms, balance_residual=float(resid),
                          balance_residual_err=float(resid_err), dEdt=float(r.dEdt), dEdt_err=float(r.dEdt_err))
+
+
+# -- 7. the energy balance slab by slab, in any state -----------------------------------------------------------
+@dataclass(frozen=True)
+class EnergyBalance:
+    """The channel-frame energy flux J_y(y) measured against J_y integrated from both walls with the storage term.
+
+    Energy conservation averaged over x and over the interval T is exact in any state (docs/physics.md §8): the
+    energy below a plane y changes by the bottom wall's power, minus the losses below and the flux across the
+    plane, so  J(y) = τ_bot u_bot − Γ_bot − ∫_{−Δ/2}^y χ − Ė_below(y)  and likewise from the top,
+    J(y) = τ_top u_top + Γ_top + ∫_y^{Δ/2} χ + Ė_above(y).  Their mean (Γ_top = Γ_bot = Γ, the measured mean per
+    wall, cancels) is  J_int(y) = ½(τ_bot u_bot + τ_top u_top) − ½(∫_{−Δ/2}^y χ − ∫_y^{Δ/2} χ) − S_e(y)  with
+    S_e = ½[ΔE_below − ΔE_above]/T of the kinetic energy (translational + spin).  In the steady state and with
+    J = q_y + P_xy u_x this is the :class:`HeatFluxCheck`'s integral, with no derivative of u_x needed either.
+    ``J`` ± ``J_err`` is the measured flux: kinetic (with spin) plus collisional from the contacts where the run
+    measured them (``route`` "contacts": with friction it carries the couple part), else from the half-split
+    per-atom virial (``route`` "per-atom": LAMMPS keeps r_x F_y only, so with friction the couple part is
+    missing).  ``y`` [σ]; fluxes [ρ_pU³/8]; ``z`` the pulls (J − J_int)/√(err² + err_int²), ``rms_over_err``
+    their RMS over the slabs, ``steady_rms_over_err`` the same without S_e and ``storage_rms`` the RMS of S_e.
+    The elastic energy of the contacts is not in E (its change over a steady interval is far below the errors).
+    """
+
+    label: str
+    seeds: tuple
+    route: str
+    y: np.ndarray
+    J: np.ndarray
+    J_err: np.ndarray
+    J_int: np.ndarray
+    J_int_err: np.ndarray
+    Se: np.ndarray
+    z: np.ndarray
+    rms_over_err: float
+    steady_rms_over_err: float
+    storage_rms: float
+
+
+def energy_balance_local(runs, t0: float | None = None, t1: float | None = None, *,
+                         n_batches: int = N_BATCHES) -> EnergyBalance:
+    """J_y(y) measured against the walls, the losses and the storage term (seeds combined; x-averaged frame).
+
+    Needs the stress measurement with the channel-frame energy flux and the dissipation measurement (χ and Γ);
+    raises :class:`InputError` without them."""
+    r = combine_runs(_steady_list(runs, t0, t1, n_batches))
+    if r.frame != "x-averaged":
+        raise InputError("the local energy balance is taken in the channel frame (frame = 'x-averaged')")
+    if not (np.all(np.isfinite(r.chi)) and np.isfinite(r.gamma_wall)):
+        raise InputError("runs have no dissipation measurement (measure.dissipation = true is needed for χ and Γ)")
+    pairs = bool(np.all(np.isfinite(r.Jy_pairs)))
+    J, J_err = (r.Jy_pairs, r.Jy_pairs_err) if pairs else (r.Jy, r.Jy_err)
+    if not np.all(np.isfinite(J)) or not np.all(np.isfinite(r.Se)):
+        raise InputError("runs have no channel-frame energy flux and energy density in stress.npz (run them with "
+                         "this version's measure.stress)")
+    piece, piece_var = r.chi * r.h, (r.chi_err * r.h) ** 2
+    below = np.concatenate([[0.0], np.cumsum(piece)[:-1]]) + 0.5 * piece
+    above = np.concatenate([np.cumsum(piece[::-1])[::-1][1:], [0.0]]) + 0.5 * piece
+    below_var = np.concatenate([[0.0], np.cumsum(piece_var)[:-1]]) + 0.25 * piece_var
+    above_var = np.concatenate([np.cumsum(piece_var[::-1])[::-1][1:], [0.0]]) + 0.25 * piece_var
+    walls = 0.5 * (r.tau_bot * r.u_bot + r.tau_top * r.u_top)
+    walls_err = 0.5 * math.hypot(r.tau_bot_err * r.u_bot, r.tau_top_err * r.u_top)
+    steady = walls - 0.5 * (below - above)
+    steady_err = np.sqrt(walls_err**2 + 0.25 * (below_var + above_var))
+    J_int, J_int_err = steady - r.Se, np.sqrt(steady_err**2 + r.Se_err**2)
+    z, rms = _rms_pull(J - J_int, np.hypot(J_err, J_int_err), 0.0, 0.0)
+    _, steady_rms = _rms_pull(J - steady, np.hypot(J_err, steady_err), 0.0, 0.0)
+    return EnergyBalance(label=r.label, seeds=r.seeds, route="contacts" if pairs else "per-atom", y=r.y, J=J,
+                         J_err=J_err, J_int=J_int, J_int_err=J_int_err, Se=r.Se, z=z, rms_over_err=rms,
+                         steady_rms_over_err=steady_rms, storage_rms=float(math.sqrt(np.mean(r.Se**2))))

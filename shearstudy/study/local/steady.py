@@ -14,7 +14,7 @@ from shearstudy.errors import InputError
 from shearstudy.study.local.slabs import N_BATCHES, window_average
 
 # -- one steady run ----------------------------------------------------------------------------------------
-_SLAB_FIELDS = ("nu", "ux", "theta", "Pxy", "Pyy", "qy", "chi", "Pyy_c", "Sxy", "Syy")
+_SLAB_FIELDS = ("nu", "ux", "theta", "Pxy", "Pyy", "qy", "chi", "Pyy_c", "Sxy", "Syy", "Jy", "Jy_pairs", "Se")
 
 
 @dataclass(frozen=True)
@@ -39,6 +39,10 @@ class SteadyRun:
     ``Sxy``, ``Syy`` [ρ_pU²/4] the storage terms of the momentum balance (:func:`momentum_storage`): what the x-
     and y-momentum content of the channel on either side of each slab gained over [t0, t1], per unit time,
     which the slab stress minus the wall stress must cancel (docs/physics.md §8); NaN in the band frame.
+    ``Jy`` [ρ_pU³/8] the energy flux in the channel frame (kinetic with spin + collisional, ``stress.npz``),
+    ``Jy_pairs`` the same with the collisional part from the contacts (``stress-pairs.npz``, which carries the
+    couple part with friction; NaN without it), and ``Se`` [ρ_pU³/8] the storage term of the energy balance,
+    ½[ΔE_below − ΔE_above]/T of the kinetic energy content (translational + spin; NaN in the band frame).
 
     ``Pyy_c`` [ρ_pU²/4] the collisional part of ``Pyy`` (``stress.npz``; NaN where not given), and ``ebar`` the
     particle–particle normal restitution ē of the contact law, which sets the normal impulse of a collision
@@ -94,6 +98,12 @@ class SteadyRun:
     Sxy_err: np.ndarray | None = None
     Syy: np.ndarray | None = None
     Syy_err: np.ndarray | None = None
+    Jy: np.ndarray | None = None
+    Jy_err: np.ndarray | None = None
+    Jy_pairs: np.ndarray | None = None
+    Jy_pairs_err: np.ndarray | None = None
+    Se: np.ndarray | None = None
+    Se_err: np.ndarray | None = None
 
     def __post_init__(self):
         edges = np.asarray(self.y_edges, float)
@@ -250,18 +260,28 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
     for name in ("ux", "theta"):
         out[name], out[name + "_err"] = window_average(getattr(p, name)[ip], getattr(p, name + "_err")[ip],
                                                        weights=w, n_batches=n_batches)
-    for name in ("Pxy", "Pyy", "qy", "Pyy_c"):  # Pyy_c: the collisional part, in every stress file
-        err = st[name + "_err"][is_] if name + "_err" in st else None
-        out[name], out[name + "_err"] = window_average(st[name][is_], err, n_batches=n_batches)
     h = np.diff(p.y_edges)
     L = float(r.scene.length)
     nan_slabs = np.full(h.size, np.nan)
+    for name in ("Pxy", "Pyy", "qy", "Pyy_c", "Jy"):  # Pyy_c: the collisional part; Jy in files written since
+        if name not in st:
+            out[name], out[name + "_err"] = nan_slabs, nan_slabs.copy()
+            continue
+        err = st[name + "_err"][is_] if name + "_err" in st else None
+        out[name], out[name + "_err"] = window_average(st[name][is_], err, n_batches=n_batches)
+    out["Jy_pairs"], out["Jy_pairs_err"] = _energy_flux_from_contacts(r, st, is_, frame, n_batches, nan_slabs)
     for a, name in (("ux", "Sxy"), ("uy", "Syy")):
         if frame == "x-averaged":
             span = float(p.t_end[ip[-1]] - p.t_start[ip[0]])
             out[name], out[name + "_err"] = momentum_storage(p.nu[ip], getattr(p, a)[ip], h, span)
         else:  # the curves ỹ = const move with the band and do not reach the walls (docs/physics.md §8)
             out[name], out[name + "_err"] = nan_slabs, nan_slabs.copy()
+    if frame == "x-averaged" and "e" in st:
+        span = float(p.t_end[ip[-1]] - p.t_start[ip[0]])
+        energy = st["e"][is_]
+        out["Se"], out["Se_err"] = momentum_storage(energy, np.ones_like(energy), h, span)
+    else:
+        out["Se"], out["Se_err"] = nan_slabs, nan_slabs.copy()
     out["chi"], out["chi_err"] = nan_slabs, nan_slabs.copy()
     if d is not None:
         ia, ib = _match(p.t_end[ip], d["t_end"])
@@ -292,6 +312,23 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
                      ebar=float(restitution.get("ebar", e)), **out, **walls)
 
 
+def _energy_flux_from_contacts(r, st, is_, frame: str, n_batches: int, nan_slabs) -> tuple[np.ndarray, np.ndarray]:
+    """The channel-frame energy flux with its collisional part from the contacts (``stress-pairs.npz``) on the
+    stress windows ``is_``: J_y = J^k_y (``stress.npz``) + J^c_y (contacts), window by window; NaN without the
+    contact measurement, in the band frame, or in files that predate J_y."""
+    from shearstudy.dem.measurements import windows
+    from shearstudy.runfolder import STRESS_PAIRS_PROFILES
+
+    path = Path(r.path) / STRESS_PAIRS_PROFILES
+    if frame != "x-averaged" or not path.exists() or "Jy_k" not in st:
+        return nan_slabs, nan_slabs.copy()
+    pairs = windows.load(path)
+    ia, ib = _match(st["t_end"][is_], pairs["t_end"])
+    if ia.size != np.size(is_):
+        return nan_slabs, nan_slabs.copy()
+    return window_average(st["Jy_k"][is_][ia] + pairs["Jy_c"][ib], n_batches=n_batches)
+
+
 def momentum_storage(nu, u, h, span: float) -> tuple[np.ndarray, np.ndarray]:
     """The storage term S(y) of the x-averaged momentum balance over one averaging interval, per slab.
 
@@ -307,7 +344,9 @@ def momentum_storage(nu, u, h, span: float) -> tuple[np.ndarray, np.ndarray]:
     slab's centre its own content counts half to each side.  ΔM is estimated from the first and last windows'
     means (their centres lie one window inside the interval: a bias of the order of the window over T); its
     error is the window-to-window scatter of M, std(diff M)/√2 for each of the two, so err S = ½ std(diff D)/T
-    with D = M_below − M_above.  Empty slabs (NaN) hold no momentum.  Fewer than two windows: NaN.
+    with D = M_below − M_above.  Empty slabs (NaN) hold no momentum.  Fewer than two windows: NaN.  The same
+    holds for any conserved density: with ``nu`` the energy per area and ``u`` = 1 it is the energy balance's
+    storage term.
     """
     from shearstudy.profiles import momentum_split
 
