@@ -168,6 +168,36 @@ class Profiles:
         return cls(meta=meta, **kw)
 
 
+#: steady profiles shipped for warm starts (``initial.profile``): the committed study's steady band-frame
+#: profile of each paper case on the channel's slabs (``analysis/study/profiles/<case>-steady-band-channel.npz``)
+SHIPPED_STEADY = ("paper-nonrotational", "paper-rotational")
+
+
+def shipped_steady_path(name: str) -> Path:
+    """The file of the shipped steady profile ``name`` (:data:`SHIPPED_STEADY`)."""
+    from importlib import resources
+
+    return Path(str(resources.files("shearstudy").joinpath(f"data/steady/{name}.npz")))
+
+
+def check_source(spec: str) -> str | None:
+    """None if ``spec`` names a usable source of a profile for a warm start (or is '', a cold start), else why
+    not: a shipped name (:data:`SHIPPED_STEADY`), a profiles ``.npz`` file or a run folder with ``profiles.npz``."""
+    if spec == "" or spec in SHIPPED_STEADY:
+        return None
+    path = Path(spec)
+    if path.is_dir():
+        return None if (path / "profiles.npz").exists() else f"run folder {spec!r} has no profiles.npz"
+    if path.is_file():
+        try:
+            Profiles.load(path)
+        except Exception as exc:  # noqa: BLE001 (any unreadable file is the same refusal)
+            return f"{spec!r} is not a profiles file ({type(exc).__name__})"
+        return None
+    return (f"no such profile: give '' (a cold start), a shipped name ({', '.join(SHIPPED_STEADY)}), a profiles "
+            ".npz file or a run folder")
+
+
 def momentum_split(nu, u, h) -> np.ndarray:
     """D(y) = M_below(y) − M_above(y) per window: the momentum content per unit length on either side of each
     slab's centre, M_below(y) = ∫_{bottom}^{y} ν u dy' and M_above(y) = ∫_{y}^{top} ν u dy' (its own slab half

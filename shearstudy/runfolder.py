@@ -8,6 +8,7 @@ Files (all small but the optional dump and the restart checkpoints):
 
 ===================  =============================================================================
 ``scene.toml``       the validated scene, every default written out
+``initial.data``     a warm start's mobile disks, read by the deck (``initial.profile``)
 ``deck.lmp``         the generated LAMMPS deck (runs standalone under ``lmp -in``)
 ``run.json``         provenance: exact command, package and LAMMPS versions, git commit, ranks, start
 ``log.lammps``       the LAMMPS log
@@ -47,6 +48,7 @@ import numpy as np
 from shearstudy.errors import ShearstudyError
 
 SCENE = "scene.toml"
+INITIAL = "initial.data"  # a warm start's disks (initial.profile)
 DECK = "deck.lmp"
 RUN_INFO = "run.json"
 LOG = "log.lammps"

@@ -119,6 +119,10 @@ class Time:
 class Initial:
     theta: float = spec(1.0, lo=0, lo_open=True, units="U²/8",
                         doc="temperature of the initial Maxwellian (unstated in the paper)")
+    profile: str = spec("", doc="warm start: the disks placed and moving as a steady profile nu, u_x, theta(y) "
+                                "says ('paper-nonrotational', 'paper-rotational': the committed study's; a "
+                                "profiles .npz file; a run folder), instead of at random at initial.theta "
+                                "('': the paper's cold start; shearstudy.dem.initial)")
 
 
 @dataclass(frozen=True)
@@ -493,6 +497,17 @@ def from_dict(raw: dict, source: str = "scene") -> Scene:
     if problems:
         raise SceneError(problems, source)
     return scene
+
+
+def check_sources(s: Scene) -> None:
+    """Refuse a scene whose files are not there to run it from: the source of a warm start
+    (``initial.profile``).  Not part of validation, so a finished run's scene still loads once that source is
+    gone (its warm start is in its own ``initial.data``); called before a run is prepared."""
+    from shearstudy.profiles import check_source
+
+    problem = check_source(s.initial.profile)
+    if problem:
+        raise SceneError([f"initial.profile = {s.initial.profile!r}: {problem}"], s.name)
 
 
 #: scenes shipped inside the package (``shearstudy/data/<name>.toml``); ``inputs/`` holds editable copies

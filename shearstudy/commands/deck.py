@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 
 def register(sub) -> None:
@@ -26,4 +27,10 @@ def main(args) -> int:
         return 0
     path = deck.write(out)
     print(f"wrote {path} ({scene.particles.n} disks + {2 * scene.n_wall} wall disks, {deck.n_steps} steps)")
+    if scene.initial.profile:  # the warm start's disks, which the deck reads from its own folder
+        from shearstudy.dem.initial import write_data
+        from shearstudy.runfolder import INITIAL
+
+        data = write_data(Path(path).parent / INITIAL, scene)
+        print(f"wrote {data} (the warm start's disks; run the deck from {Path(path).parent})")
     return 0

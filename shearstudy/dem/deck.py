@@ -27,6 +27,7 @@ from pathlib import Path
 
 from shearstudy import __version__
 from shearstudy.contact import LammpsParams
+from shearstudy.runfolder import INITIAL
 from shearstudy.scene import Scene
 
 MOBILE, WALL = 1, 2  # atom types
@@ -90,15 +91,16 @@ def _f(x: float) -> str:
 
 
 def shear_deck(scene: Scene, dump_path: str = "dump.lammpstrj", restart_path: str | None = None,
-               omp: bool = False) -> Deck:
+               omp: bool = False, initial_path: str = INITIAL) -> Deck:
     """The plane-shear deck of Sec. II B for ``scene``.
 
     ``restart_path`` (a LAMMPS file pattern with ``*``) adds periodic restart
     files every ``scene.checkpoint_steps`` steps (the driver passes it; a
     standalone deck has none).  ``omp``: the deck will run under ``-sf omp``
-    (OpenMP threads); see :func:`_integrator`.
+    (OpenMP threads); see :func:`_integrator`.  ``initial_path``: the data file of
+    a warm start (``initial.profile``; :func:`shearstudy.dem.initial.write_data`).
     """
-    rows = (_header(scene) + _system(scene) + _interactions(scene) + _initial_velocities(scene)
+    rows = (_header(scene) + _system(scene, initial_path) + _interactions(scene) + _initial_velocities(scene)
             + _fixes(scene, dump_path, omp=omp) + _checkpoints(scene, restart_path))
     return Deck(scene=scene, setup="\n".join(rows), n_steps=scene.n_steps)
 
@@ -153,7 +155,20 @@ def _header(s: Scene) -> list[str]:
     ]
 
 
-def _system(s: Scene) -> list[str]:
+def _mobile_disks(s: Scene, inner: float, initial_path: str) -> list[str]:
+    """The mobile disks: at random non-overlapping positions (the paper's cold start, Sec. II C), or, with
+    ``initial.profile``, the warm start of :mod:`shearstudy.dem.initial` read from ``initial_path``."""
+    p, L = s.particles, s.length
+    if s.initial.profile:
+        return [f"# mobile disks of a warm start: placed and moving as the steady profile {s.initial.profile!r} says",
+                f"read_data       {initial_path} add append   # positions, velocities, spins (shearstudy.dem.initial)"]
+    return ["# mobile disks at random non-overlapping positions (Sec. II C)",
+            f"region          inner block 0 {_f(L)} {_f(-inner)} {_f(inner)} -0.5 0.5 units box",
+            f"create_atoms    {MOBILE} random {p.n} {s.time.seed} inner overlap {_f(p.diameter)} maxtry 1000 units box"
+            "   # units box: the overlap distance is sigma, not the wall lattice's unit"]
+
+
+def _system(s: Scene, initial_path: str = INITIAL) -> list[str]:
     """Box, wall disks, mobile disks, their sizes and masses, groups."""
     p, w, H, L = s.particles, s.walls, s.box.height, s.length
     yw = s.wall_y
@@ -174,10 +189,7 @@ def _system(s: Scene) -> list[str]:
         f"{lattice} origin 0.5 {_f((-yw) % 1.0)} 0",
         f"create_atoms    {WALL} region wbot",
         "",
-        "# mobile disks at random non-overlapping positions (Sec. II C)",
-        f"region          inner block 0 {_f(L)} {_f(-inner)} {_f(inner)} -0.5 0.5 units box",
-        f"create_atoms    {MOBILE} random {p.n} {s.time.seed} inner overlap {_f(p.diameter)} maxtry 1000 units box"
-        "   # units box: the overlap distance is sigma, not the wall lattice's unit",
+        *_mobile_disks(s, inner, initial_path),
         "",
         f"set             type {MOBILE} diameter {_f(p.diameter)}",
         f"set             type {MOBILE} mass {_f(p.mass)}   # explicit: set density would give sphere masses",
@@ -204,9 +216,11 @@ def _interactions(s: Scene) -> list[str]:
 def _initial_velocities(s: Scene) -> list[str]:
     v_wall = s.walls.U / 2
     T0 = s.initial.theta * s.walls.U**2 / 8  # θ = 8T/U² (Eq. 19); LAMMPS 2D temperature = ½⟨|c|²⟩ m = T
+    mobile = ([f"# Maxwellian initial velocities at theta = {_f(s.initial.theta)} (T = theta U^2/8), no net momentum",
+               f"velocity        mobile create {_f(T0)} {s.time.seed} dist gaussian mom yes rot no loop geom"]
+              if not s.initial.profile else ["# the warm start's velocities and spins came with its data file"])
     return [
-        f"# Maxwellian initial velocities at theta = {_f(s.initial.theta)} (T = theta U^2/8), no net momentum",
-        f"velocity        mobile create {_f(T0)} {s.time.seed} dist gaussian mom yes rot no loop geom",
+        *mobile,
         f"velocity        wtop set {_f(v_wall)} 0 0",
         f"velocity        wbot set {_f(-v_wall)} 0 0",
         "",

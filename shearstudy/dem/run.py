@@ -24,7 +24,7 @@ from shearstudy import __version__
 from shearstudy.dem.deck import shear_deck
 from shearstudy.dem.engine import mpiexec, usable_cores, worker_env
 from shearstudy.errors import RunAborted, RunInterrupted, ShearstudyError
-from shearstudy.runfolder import DECK, RUN_INFO, SAMPLED, RunFolder, write_json
+from shearstudy.runfolder import DECK, INITIAL, RUN_INFO, SAMPLED, RunFolder, write_json
 from shearstudy.scene import Scene
 
 #: names of the run summary that scripts and other commands rely on
@@ -114,6 +114,9 @@ def provenance(command: list[str] | None, np: int = 1, threads: int = 1) -> dict
 def prepare(scene: Scene, run_dir: str | Path, force: bool = False, np: int = 1, threads: int = 1,
             command: list[str] | None = None) -> Path:
     """Create ``run_dir`` with the scene, deck and provenance (see :func:`check_out_folder`)."""
+    from shearstudy.scene import check_sources
+
+    check_sources(scene)  # before anything is made
     folder = check_out_folder(Path(run_dir), force)
     created = not folder.path.exists()
     try:
@@ -123,6 +126,11 @@ def prepare(scene: Scene, run_dir: str | Path, force: bool = False, np: int = 1,
         for stale in folder.restarts().values():
             stale.unlink()
         folder.scene_file.write_text(scene.to_toml())
+        folder.file(INITIAL).unlink(missing_ok=True)
+        if scene.initial.profile:  # a warm start: its disks, which the deck reads
+            from shearstudy.dem.initial import write_data
+
+            write_data(folder.file(INITIAL), scene)
         shear_deck(scene, dump_path=str(folder.dump_file), omp=threads > 1).write(folder.file(DECK))
         write_json(folder.file(RUN_INFO), provenance(command, np, threads))
     except BaseException:

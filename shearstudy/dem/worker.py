@@ -37,7 +37,7 @@ from shearstudy.dem.measurements.profiles import json_safe
 from shearstudy.dem.order import final_values, order_parameters
 from shearstudy.dem.sampling import TimeSeries, gather
 from shearstudy.errors import RunAborted
-from shearstudy.runfolder import LOG, RunFolder, write_json
+from shearstudy.runfolder import INITIAL, LOG, RunFolder, write_json
 
 MOBILE = 1
 FRESH_SLAB = 1.0  # σ: the slabs within which a fresh branch permutes velocity fluctuations
@@ -179,7 +179,8 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
         setup = branch_setup(scene, branch, str(folder.dump_file), folder.restart_pattern, omp=threads > 1)
     else:
         lmp.command(f"log {folder.file(LOG)}")
-        setup = shear_deck(scene, str(folder.dump_file), folder.restart_pattern, omp=threads > 1).setup
+        setup = shear_deck(scene, str(folder.dump_file), folder.restart_pattern, omp=threads > 1,
+                           initial_path=str(folder.file(INITIAL))).setup
     series = TimeSeries(folder.series_file, keep_until=step if resume else None) if root else None
     steadiness = StopAtSteady(scene, folder) if scene.time.stop == "steady" and root else None
     if steadiness is not None and resume:
