@@ -447,7 +447,7 @@ class SteadinessTracker:
                     records[k].trend[name] = (float(change[k]), float(err[k]))
             for k in range(K - 1):
                 r = records[k]
-                r.trend_ok = all(not np.isfinite(c) or abs(c) <= self.n_sigma * s for c, s in r.trend.values())
+                r.trend_ok = _structure_ok(r, self.n_sigma)  # the band's position is reported, not judged
                 if blocks[k][3] is not None:
                     pair = (blocks[k][0], blocks[k + 1][0])
                     hit = self._chi2.get(k)
@@ -596,12 +596,16 @@ def steadiness(t, E, P, window_end, order: Mapping[str, np.ndarray] | None = Non
 #: the order parameters the criterion watches (names of ``shearstudy.dem.order``): the peak ν of the smoothed
 #: x-averaged profile, where it is (the band centre height, σ) and the width of the dense band (σ)
 ORDER_NAMES = ("nu_peak", "y_peak", "cluster_width")
-#: order parameters that give the band's position, not its structure (a steady band may wander)
+#: order parameters that give the band's position, not its structure.  Test (b) reports their trends but does not
+#: judge them: a steady band wanders, with a correlation time (700–1100 time units in the paper scenes) no run of
+#: a few thousand units can resolve, so a wander looked like a drift and the onset chased it (docs/physics.md §9).
+#: What the steady theory and the balances need of the state is judged: its structure, its momentum content,
+#: its energy balance and its profiles.
 POSITION_NAMES = ("y_peak", "band_centre")
-
-
 #: the x-momentum content the criterion watches (:func:`momentum_order`)
 MOMENTUM_NAME = "x_momentum"
+
+
 
 
 def momentum_order(prof: Profiles) -> dict:

@@ -127,29 +127,32 @@ def test_stationary_run_is_steady_from_the_start(rng):
     assert sum(s == 0.0 for s in starts) >= 8 and np.median(starts) <= BLOCK
 
 
-def test_drifting_band_position_is_unsteady(rng):
+def test_drifting_band_position_is_reported_and_the_profiles_judge_it(rng):
+    """The band's position is reported by (b) but not judged (a steady band wanders): a band drifting 0.8σ per
+    block with a steady structure passes (b), and the x-averaged profiles, which move with it, fail (c)."""
     ops = dict(STATIONARY_OPS, y_peak=(lambda t: 10.0 + 0.02 * t, 0.3))  # 0.8σ per block, 0.3σ per window
     run = synthetic_run(rng, 2000, order=ops, y_band=lambda t: 10.0 + 0.02 * t)
     res = st.steadiness(*run[:4], order=run[4])  # order parameters only: (c) not applied
-    assert res.t_steady is None and not res.steady
     assert all(r.energy_ok for r in res.blocks)
-    assert not any(r.trend_ok for r in res.blocks[:-1])
     for r in res.blocks[:-1]:
         change, err = r.trend["y_peak"]
         span = res.blocks[-1].t0 - r.t0
         assert change == pytest.approx(0.02 * span, abs=4 * err)
+        assert abs(change) > 2 * err or r.index >= len(res.blocks) - 3  # a resolved drift, reported
+    assert res.t_steady is not None
     assert "χ² test not applied" in res.criterion
-    # the profiles see it too: the band moves by 0.8σ per block, its error is 0.01/√5
-    res_p = st.steadiness(*run[:4], profiles=run[5])
+    # the profiles see it: the band moves by 0.8σ per block, its error is 0.01/√5
+    res_p = st.steadiness(*run[:4], order=run[4], profiles=run[5])
     assert res_p.t_steady is None and all(r.chi2 > 2 for r in res_p.blocks[:-1])
 
 
 def test_a_drifting_band_of_steady_structure_is_steady_in_its_own_frame(rng):
-    """The band moves by 0.8σ per block while its peak and width hold still: unsteady in the channel, steady in
-    the band's frame, whose criterion watches the structure only (``structure_order``, ``frame="band"``)."""
+    """The band moves by 0.8σ per block while its peak and width hold still: unsteady in the channel (its
+    x-averaged profiles move), steady in the band's frame, whose criterion watches the structure only
+    (``structure_order``, ``frame="band"``) and the band-frame profiles, which do not move."""
     ops = dict(STATIONARY_OPS, y_peak=(lambda t: 10.0 + 0.02 * t, 0.3))
     run = synthetic_run(rng, 2000, order=ops, y_band=lambda t: 10.0 + 0.02 * t)
-    assert st.steadiness(*run[:4], order=run[4]).t_steady is None
+    assert st.steadiness(*run[:4], order=run[4], profiles=run[5]).t_steady is None
     own = st.structure_order(run[4])
     assert set(own) == set(run[4]) - set(st.POSITION_NAMES) and own
     res = st.steadiness(*run[:4], order=own)
@@ -348,3 +351,41 @@ def test_momentum_order_by_hand():
     assert got == pytest.approx([-2.0, -1.0])
     # three slabs, u = (−2, 0, 2): the centre slab holds none, M_below(0) = −1 − 0 = −1, M_above = +1
     assert momentum_order(prof([-2.0, 0.0, 2.0]))[MOMENTUM_NAME] == pytest.approx([-1.0])
+
+
+def _wandering_run(rng, T=6000.0, tau_windows=150.0, amp=2.0):
+    """A steady state whose band centre wanders: AR(1) of correlation time ``tau_windows`` windows (600 time
+    units, as the paper scenes' 700–1100) and standard deviation ``amp`` σ; energy and structure stationary."""
+    run = synthetic_run(rng, T, order=STATIONARY_OPS)
+    phi = math.exp(-1.0 / tau_windows)
+    run[4]["y_peak"] = 3.0 + amp * ar1(phi, run[3].size, 1, rng)[0]
+    return run
+
+
+def test_a_wandering_band_gives_an_onset_that_does_not_move_with_more_data():
+    """The band's position no longer decides the onset: re-judging a run with half of its data moves t_steady by
+    at most one block, over many realisations (when (b) judged the position, the wander's slow excursions passed
+    for trends: onsets from 0 to 5800 with the full data and 0 to 2600 with half, the same runs)."""
+    moved, late = [], []
+    for seed in range(12):
+        t, E, P, we, ops, _ = _wandering_run(np.random.default_rng(seed))
+        full = st.steadiness(t, E, P, we, order=ops)
+        half_t = 0.5 * t[-1]
+        k, kw = t <= half_t, we <= half_t
+        half = st.steadiness(t[k], E[k], P[k], we[kw], order={n: v[kw] for n, v in ops.items()})
+        assert full.t_steady is not None and half.t_steady is not None
+        moved.append(abs(full.t_steady - half.t_steady))
+        late.append(full.t_steady)
+    # the other order parameters' false alarms (≈ 5 % per parameter and stretch) may still move an onset a little
+    assert sum(m <= BLOCK + 1e-9 for m in moved) >= 10 and max(moved) <= 5 * BLOCK + 1e-9, moved
+    assert np.median(late) <= 2 * BLOCK  # the stationary run is steady from (nearly) the start
+
+
+def test_a_transient_in_the_momentum_content_is_still_unsteady(rng):
+    """The momentum content is judged: relaxing over the first 2000 time units, with window noise a tenth of its
+    change, it keeps the onset after most of the relaxation, though energy and structure are steady throughout."""
+    run = synthetic_run(rng, 4000.0, order=STATIONARY_OPS)
+    tm = run[3] - WINDOW / 2
+    run[4][st.MOMENTUM_NAME] = -0.8 + 0.2 * np.exp(-tm / 700.0) + 0.02 * rng.standard_normal(tm.size)
+    res = st.steadiness(*run[:4], order=run[4])
+    assert res.t_steady is not None and res.t_steady >= 1000.0
