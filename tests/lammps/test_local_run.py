@@ -178,6 +178,8 @@ def test_the_storage_term_closes_the_momentum_balance_of_a_state_still_changing(
         assert residual < deviation / 2, (residual, deviation)  # storage explains most of the deviation
     assert mb.pxy_steady_rms_over_err > 2.0 and mb.pxy_rms_over_err < 2.0 and mb.pyy_rms_over_err < 2.0
     assert mb.pxy_storage_rms == pytest.approx(math.sqrt(np.mean(mb.Sxy**2)))
+    # the walls differ by the channel's momentum gain: within errors once it is counted
+    assert abs(mb.walls_z) < 2.0 and abs(mb.p_walls_z) < 2.0
 
 
 def test_the_energy_balance_slab_by_slab_with_its_storage_term(from_rest, frictionless, frictional):

@@ -27,7 +27,9 @@ class MomentumBalance:
     the momentum flux, with correct errors); ``pxy_storage_rms``, ``pyy_storage_rms`` [ρ_pU²/4] the RMS of S
     over the slabs, and ``pxy_steady_rms_over_err``, ``pyy_steady_rms_over_err`` the pulls without it (the
     steady balance, S = 0).  In the band frame S is not measured (NaN): the pulls are the steady ones there.
-    ``seeds``, ``t0``, ``t1``, ``label``:
+    ``walls_z``, ``walls_steady_z``: the walls' difference τ_top − τ_bot + dM_x/dt over its error, with and without
+    the channel's x-momentum gain (the two walls differ by exactly that gain; NaN in the band frame), and
+    ``p_walls_z`` the same for p with dM_y/dt.  ``seeds``, ``t0``, ``t1``, ``label``:
     what was averaged; ``frame`` the steady runs' (in the band frame ``y`` is ỹ and the stresses are forces
     across the curves ỹ = const per unit x-length, which the same balance makes uniform, docs/physics.md §8).
     """
@@ -66,6 +68,9 @@ class MomentumBalance:
     pyy_storage_rms: float = math.nan
     pxy_steady_rms_over_err: float = math.nan
     pyy_steady_rms_over_err: float = math.nan
+    walls_z: float = math.nan
+    walls_steady_z: float = math.nan
+    p_walls_z: float = math.nan
 
 
 def _rms_pull(values, errors, ref, ref_err) -> tuple[np.ndarray, float]:
@@ -94,6 +99,10 @@ def momentum_balance(runs, t0: float | None = None, t1: float | None = None, *,
         zx, rx = _rms_pull(r.Pxy, r.Pxy_err, tau, tau_err)
         zy, ry = _rms_pull(r.Pyy, r.Pyy_err, p, p_err)
     rms = (lambda a: float(math.sqrt(np.mean(a**2)))) if with_storage else (lambda a: math.nan)
+    gap = math.hypot(r.tau_top_err, r.tau_bot_err)
+    walls_steady_z = (r.tau_top - r.tau_bot) / gap
+    walls_z = (r.tau_top - r.tau_bot + r.dMx_dt) / math.hypot(gap, r.dMx_dt_err)
+    p_walls_z = (r.p_top - r.p_bot + r.dMy_dt) / math.hypot(math.hypot(r.p_top_err, r.p_bot_err), r.dMy_dt_err)
     return MomentumBalance(label=r.label, seeds=r.seeds, t0=r.t0, t1=r.t1, y=r.y, Pxy=r.Pxy, Pxy_err=r.Pxy_err,
                            Pyy=r.Pyy, Pyy_err=r.Pyy_err, tau_top=r.tau_top, tau_top_err=r.tau_top_err,
                            tau_bot=r.tau_bot, tau_bot_err=r.tau_bot_err, p_top=r.p_top, p_top_err=r.p_top_err,
@@ -101,7 +110,8 @@ def momentum_balance(runs, t0: float | None = None, t1: float | None = None, *,
                            p_wall_err=p_err, pxy_z=zx, pyy_z=zy, pxy_rms_over_err=rx, pyy_rms_over_err=ry,
                            frame=r.frame, Sxy=r.Sxy, Sxy_err=r.Sxy_err, Syy=r.Syy, Syy_err=r.Syy_err,
                            pxy_storage_rms=rms(r.Sxy), pyy_storage_rms=rms(r.Syy),
-                           pxy_steady_rms_over_err=rx_steady, pyy_steady_rms_over_err=ry_steady)
+                           pxy_steady_rms_over_err=rx_steady, pyy_steady_rms_over_err=ry_steady,
+                           walls_z=float(walls_z), walls_steady_z=float(walls_steady_z), p_walls_z=float(p_walls_z))
 
 
 # -- 4. heat flux from the energy balance ---------------------------------------------------------------------

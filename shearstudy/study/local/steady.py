@@ -39,6 +39,9 @@ class SteadyRun:
     ``Sxy``, ``Syy`` [ρ_pU²/4] the storage terms of the momentum balance (:func:`momentum_storage`): what the x-
     and y-momentum content of the channel on either side of each slab gained over [t0, t1], per unit time,
     which the slab stress minus the wall stress must cancel (docs/physics.md §8); NaN in the band frame.
+    ``dMx_dt``, ``dMy_dt`` [ρ_pU²/4] the rate at which the whole channel's x- and y-momentum per unit length changed
+    over [t0, t1] (first and last windows; error from the window-to-window scatter), which the walls' stresses
+    must differ by: τ_top − τ_bot = −dM_x/dt.
     ``Jy`` [ρ_pU³/8] the energy flux in the channel frame (kinetic with spin + collisional, ``stress.npz``),
     ``Jy_pairs`` the same with the collisional part from the contacts (``stress-pairs.npz``, which carries the
     couple part with friction; NaN without it), and ``Se`` [ρ_pU³/8] the storage term of the energy balance,
@@ -94,6 +97,10 @@ class SteadyRun:
     Pyy_c: np.ndarray | None = None
     Pyy_c_err: np.ndarray | None = None
     ebar: float = math.nan
+    dMx_dt: float = math.nan
+    dMx_dt_err: float = math.nan
+    dMy_dt: float = math.nan
+    dMy_dt_err: float = math.nan
     Sxy: np.ndarray | None = None
     Sxy_err: np.ndarray | None = None
     Syy: np.ndarray | None = None
@@ -270,10 +277,16 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
         err = st[name + "_err"][is_] if name + "_err" in st else None
         out[name], out[name + "_err"] = window_average(st[name][is_], err, n_batches=n_batches)
     out["Jy_pairs"], out["Jy_pairs_err"] = _energy_flux_from_contacts(r, st, is_, frame, n_batches, nan_slabs)
+    totals = {}
     for a, name in (("ux", "Sxy"), ("uy", "Syy")):
         if frame == "x-averaged":
             span = float(p.t_end[ip[-1]] - p.t_start[ip[0]])
             out[name], out[name + "_err"] = momentum_storage(p.nu[ip], getattr(p, a)[ip], h, span)
+            content = np.sum(np.where(np.isfinite(p.nu[ip] * getattr(p, a)[ip]), p.nu[ip] * getattr(p, a)[ip], 0.0) * h,
+                             axis=1)
+            if content.size >= 3:
+                totals["dM" + a[1] + "_dt"] = float((content[-1] - content[0]) / span)
+                totals["dM" + a[1] + "_dt_err"] = float(np.std(np.diff(content), ddof=1) / span)
         else:  # the curves ỹ = const move with the band and do not reach the walls (docs/physics.md §8)
             out[name], out[name + "_err"] = nan_slabs, nan_slabs.copy()
     if frame == "x-averaged" and "e" in st:
@@ -309,7 +322,7 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
     return SteadyRun(label=label if label is not None else str(r.scene.name), seeds=(int(r.seed),), e=e,
                      tangential=bool(r.scene.contact.tangential), nubar=float(r.scene.box.nubar), L=L,
                      y_edges=edges, t0=t0, t1=t1, n_windows=int(ip.size), frame=frame,
-                     ebar=float(restitution.get("ebar", e)), **out, **walls)
+                     ebar=float(restitution.get("ebar", e)), **out, **walls, **totals)
 
 
 def _energy_flux_from_contacts(r, st, is_, frame: str, n_batches: int, nan_slabs) -> tuple[np.ndarray, np.ndarray]:
@@ -390,7 +403,8 @@ def _wall_values(r, t0: float, t1: float) -> dict:
     return walls
 
 
-_WALL_SCALARS = ("u_top", "u_bot", "tau_top", "tau_bot", "p_top", "p_bot", "gamma_wall", "wall_power", "dEdt")
+_WALL_SCALARS = ("u_top", "u_bot", "tau_top", "tau_bot", "p_top", "p_bot", "gamma_wall", "wall_power", "dEdt",
+                 "dMx_dt", "dMy_dt")
 
 
 def combine_runs(runs: Sequence[SteadyRun], label: str | None = None) -> SteadyRun:
