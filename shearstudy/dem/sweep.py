@@ -214,13 +214,22 @@ def write_manifest(base: Scene, vary: dict[str, list], seeds: int | None, out: s
 def run_points(work: list[tuple[Point, Path]], jobs: int = 1, progress: bool = True,
                desc: str = "sweep", command: list[str] | None = None) -> list[dict]:
     """Run (point, sweep folder) pairs ``jobs`` at a time in the order given (so several sweeps can
-    share one pool); returns one result per pair, in order.  A stopped run is reported, not raised."""
+    share one pool); returns one result per pair, in order.  A stopped run is reported, not raised.
+
+    SIGINT and SIGTERM (Ctrl-C, ``kill``, a scheduler's time limit or its warning signal) go to every running
+    worker, which stops at its next sample keeping what it sampled; points not yet started are not started,
+    and every claim is released, so a rerun of the same sweep resumes them on any host.  Then
+    :class:`RunInterrupted` says which points stopped and how to continue."""
+    from shearstudy.dem.run import SignalForwarding
+    from shearstudy.errors import RunInterrupted
+
     results: list[dict | None] = [None] * len(work)
+    stopped: list[RunInterrupted] = []
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=len(work), unit="point", desc=desc)
-    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+    with SignalForwarding(), ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
         futures = {pool.submit(run_point, p, out, 1, command): i for i, (p, out) in enumerate(work)}
         for fut in as_completed(futures):
             i = futures[fut]
@@ -228,10 +237,19 @@ def run_points(work: list[tuple[Point, Path]], jobs: int = 1, progress: bool = T
                 results[i] = fut.result()
             except RunAborted as exc:
                 results[i] = {"status": "aborted", "reason": str(exc), "run_dir": str(work[i][1] / work[i][0].key)}
+            except RunInterrupted as exc:
+                stopped.append(exc)
+                results[i] = {"status": "interrupted", "reason": str(exc), "run_dir": str(work[i][1] / work[i][0].key)}
             if bar is not None:
                 bar.update(1)
     if bar is not None:
         bar.close()
+    if stopped:
+        ran = [str(e) for e in stopped if not str(e).startswith("not started")]
+        waiting = len(stopped) - len(ran)
+        lines = [f"sweep interrupted: {len(ran)} point(s) stopped, {waiting} not started; rerun the same sweep to "
+                 "continue (finished points are skipped, stopped ones resumed from their checkpoints)", *ran]
+        raise RunInterrupted("\n".join(lines), signum=stopped[0].signum)
     return results
 
 

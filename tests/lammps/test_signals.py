@@ -173,3 +173,33 @@ def test_a_study_interrupted_while_resuming_a_run_keeps_its_samples(tmp_path):
     assert len(kept["step"]) >= before - 1  # at most the samples after the checkpoint it resumed from
     _check_rows(run_dir, scene_mod.load(run_dir / "scene.toml"))
     assert resume_run(run_dir, progress=False)["status"] == "finished"
+
+
+def test_sigterm_to_a_sweep_stops_its_run_releases_the_claim_and_a_rerun_resumes(tmp_path):
+    """A scheduler signals the sweep process itself (Slurm's --signal=B:TERM, or kill PID): the sweep forwards it,
+    the worker stops at its next sample, the claim is released (a rerun elsewhere is not blocked by it) and the
+    same sweep, run again, resumes the point from its checkpoint."""
+    scene_path = _scene_file(tmp_path)
+    out = tmp_path / "sweep"
+    cmd = [SHEARSTUDY, "sweep", str(scene_path), "--vary", "time.seed=2", "--jobs", "1", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    t0 = time.time()
+    while not list(out.glob("*/timeseries.csv")) and time.time() - t0 < 60:
+        time.sleep(0.1)
+    run_dir = next(out.glob("*/timeseries.csv")).parent
+    _wait_for_samples(run_dir)
+    proc.send_signal(signal.SIGTERM)  # to the sweep only, not its worker
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 143, err
+    last = [ln for ln in err.strip().splitlines() if ln.strip()][-1]
+    assert last.startswith("shearstudy sweep: error: sweep interrupted: 1 point(s) stopped"), err
+    assert "Traceback" not in err and f"shearstudy run --resume {run_dir}" in last
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and "SIGTERM received" in summary["reason"]
+    assert not (run_dir / ".claim").exists()
+    checkpoint = max(RunFolder(run_dir).restarts())
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0 and "1 points: 1 run" in again.stdout, again.stderr
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["status"] == "finished" and summary["resumed_from_step"] == checkpoint
+    _check_rows(run_dir, scene_mod.load(run_dir / "scene.toml"))
