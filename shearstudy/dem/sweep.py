@@ -278,7 +278,9 @@ def summarize(out: str | Path) -> dict:
     for sp_path in sorted(out.glob("*/statepoint.json")):
         sp = json.loads(sp_path.read_text())
         summary = _finished(sp_path.parent)
-        row = {"hash": sp["hash"], **sp["overrides"], "seed": sp["seed"],
+        # the seed is what a group averages over, also when it was given as --vary time.seed=N (an array task)
+        given = {k: v for k, v in sp["overrides"].items() if k != SEED}
+        row = {"hash": sp["hash"], **given, "seed": sp["seed"],
                "status": "finished" if summary else "unfinished"}
         order = (summary or {}).get("order") or {}
         row.update({k: order.get(k) for k in ORDER_KEYS})

@@ -189,6 +189,8 @@ def test_the_cluster_array_line_gives_one_point_per_task(tmp_path):
     assert sorted(manifest["points"]) == sorted(r["hash"] for r in table["points"])  # every task's point recorded
     summary = subprocess.run([SHEARSTUDY, "sweep-summary", str(out), "--json"], capture_output=True, text=True)
     assert summary.returncode == 0 and sorted(r["seed"] for r in json.loads(summary.stdout)["points"]) == [1, 2, 3]
+    groups = json.loads(summary.stdout)["groups"]
+    assert len(groups) == 1 and groups[0]["n_seeds"] == 3  # one ensemble, averaged over the tasks' seeds
 
 
 def test_a_claim_not_yet_named_is_reported_plainly(tmp_path):
