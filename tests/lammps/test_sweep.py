@@ -166,9 +166,11 @@ def test_seeds_count_up_from_the_scenes_own_seed():
 
 
 def test_the_cluster_array_line_gives_one_point_per_task(tmp_path):
-    """analysis/benchmarks/CLUSTER.md's array line, run for three task IDs at once into one folder."""
-    line = next(ln for ln in (ANALYSIS / "benchmarks" / "CLUSTER.md").read_text().splitlines()
-                if "SLURM_ARRAY_TASK_ID" in ln and ln.lstrip().startswith(".venv/bin/shearstudy sweep"))
+    """analysis/benchmarks/CLUSTER.md's array line (the `exec` of ensemble.sbatch), run for three task IDs at once
+    into one folder; tests/e2e/test_slurm.py runs it under a real Slurm."""
+    text = (ANALYSIS / "benchmarks" / "CLUSTER.md").read_text()
+    lines = [ln.strip().removeprefix("exec ") for ln in text.splitlines()]
+    line = next(ln for ln in lines if "SLURM_ARRAY_TASK_ID" in ln and ln.startswith(".venv/bin/shearstudy sweep"))
     scene_file = tmp_path / "tiny.toml"
     scene_file.write_text(scene_mod.to_toml(TINY))
     words = line.split()
