@@ -36,6 +36,9 @@ import numpy as np
 
 from shearstudy.stats import nansem
 
+#: the most slabs (or cells) one profile may have: a finer grid is a typo, and its windows would not fit in memory
+MAX_SLABS = 1_000_000
+
 FIELDS = ("nu", "ux", "uy", "theta")
 
 UNITS = {

@@ -58,7 +58,9 @@ from fipy import (CellVariable, CentralDifferenceConvectionTerm, DiffusionTerm, 
 from fipy.tools import numerix  # noqa: E402
 
 from shearstudy.theory import kinetic
+from shearstudy.checks import number  # noqa: E402
 from shearstudy.errors import InputError  # noqa: E402
+from shearstudy.profiles import MAX_SLABS  # noqa: E402
 from shearstudy.theory.hydro import walls  # noqa: E402
 
 FIELDS = ("nu", "ux", "uy", "theta")
@@ -133,11 +135,9 @@ class HydroSystem:
         self.e = kinetic.check_e(e)
         self.model = model if isinstance(model, Model) else Model.get(model)
         self.closure = kinetic.get_closure(closure, closure_params)
-        if not (np.isfinite(height) and height > 0 and np.isfinite(h) and h > 0):
-            raise InputError(f"channel height and grid spacing must be positive, got height={height!r}, h={h!r}")
-        if phi < 0 or Phi < 0:
-            raise InputError(f"wall roughness phi and hardness Phi must be >= 0, got {phi!r}, {Phi!r}")
-        self.height = float(height)
+        self.height = number(height, "channel height Delta", 0.0, lo_open=True, units="sigma")
+        h = number(h, "grid spacing h", self.height / MAX_SLABS, units=f"sigma; at most {MAX_SLABS} cells across Delta = {self.height:g}")
+        phi, Phi = number(phi, "wall roughness phi", 0.0), number(Phi, "wall hardness Phi", 0.0)
         self.N = max(4, int(round(self.height / h)))
         self.h = self.height / self.N
         self.phi, self.Phi, self.wall_speed = float(phi), float(Phi), float(wall_speed)

@@ -40,6 +40,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from shearstudy.theory import kinetic
+from shearstudy.checks import number
 from shearstudy.errors import InputError, RunAborted
 from shearstudy.profiles import Profiles
 from shearstudy.theory.hydro.equations import FIELDS, HydroSystem
@@ -335,10 +336,9 @@ class HydroRun:
 
 
 def _parse_times(t0, times):
-    out = sorted(float(t) for t in times)
-    if any(t < t0 for t in out):
-        raise InputError(f"output times must not precede the initial time t0 = {t0}, got {out}")
-    return out
+    """The output times, sorted: finite and not before t0 (a NaN once hung the integration)."""
+    t0 = number(t0, "initial time t0", units="2 sigma/U")
+    return sorted(number(t, "output time", t0, units="2 sigma/U; not before t0") for t in times)
 
 
 def integrate(sys: HydroSystem, t0: float, times=(), steady: bool = False, settings: Settings | None = None,

@@ -12,10 +12,11 @@ Every coefficient comes from :func:`shearstudy.theory.kinetic.coefficients` of t
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 
 import numpy as np
 
-from shearstudy.errors import InputError
+from shearstudy.errors import InputError, NoSteadyProfile
 from shearstudy.theory import kinetic as kt
 
 
@@ -71,6 +72,18 @@ def uniform_eps(nubar, e, cooling=1.0, closure="paper", closure_params=None) -> 
             break
         eps = new
     return eps
+
+
+@contextmanager
+def overflow_is_no_profile(what: str):
+    """Extreme but allowed parameters (p = 1e308, phi = 1e-320) overflow or divide by zero inside the
+    equations: say that no steady profile was found for them, in one line, instead of a traceback."""
+    try:
+        with np.errstate(over="raise"):  # numpy's overflow too: a warning on stderr, then inf in the profile
+            yield
+    except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
+        raise NoSteadyProfile(f"no steady profile for {what}: the equations overflow floating point "
+                              f"({exc})") from None
 
 
 def check_height(height) -> float:

@@ -37,7 +37,8 @@ import numpy as np
 
 from shearstudy.errors import InputError, NoSteadyProfile, RunAborted
 from shearstudy.theory import kinetic as kt
-from shearstudy.theory.steady.equations import F_and_G, check_height, check_nubar, check_wall, uniform_eps
+from shearstudy.theory.steady.equations import (F_and_G, check_height, check_nubar, check_wall, overflow_is_no_profile,
+                                                uniform_eps)
 from shearstudy.theory.steady.quadrature import _Quadrature, one_blas_thread
 from shearstudy.theory.steady.shooting import _brent, shoot_profile
 from shearstudy.theory.steady.state import SteadyState, _mirror, _state_from_profile
@@ -376,7 +377,7 @@ def solve_jj(e, phi, Phi, nubar, height, with_lambda=True, cooling=1.0, closure=
     phi, Phi = check_wall(phi, Phi)
     nubar, height = check_nubar(nubar), check_height(height)
     model = kt.get_closure(closure, closure_params)
-    with one_blas_thread():
+    with one_blas_thread(), overflow_is_no_profile(f"phi = {phi:g}, Phi = {Phi:g}"):
         return _solve_jj(e, phi, Phi, nubar, height, with_lambda, cooling, model, start, use_hydro)
 
 

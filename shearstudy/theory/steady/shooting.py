@@ -19,7 +19,7 @@ from scipy.optimize import brentq
 from shearstudy.checks import number
 from shearstudy.errors import InputError, NoSteadyProfile
 from shearstudy.theory import kinetic as kt
-from shearstudy.theory.steady.equations import check_height, check_nubar
+from shearstudy.theory.steady.equations import check_height, check_nubar, overflow_is_no_profile
 from shearstudy.theory.steady.quadrature import _Quadrature, _Shot, _uniform_profile, one_blas_thread
 from shearstudy.theory.steady.state import SteadyState, _state_from_profile
 
@@ -244,6 +244,7 @@ def solve_steady(e, tau, p, nubar, height, with_lambda=True, centre="auto", cool
         raise InputError(f"normal stress p = {p!r} must be positive (units rho_p U^2/4)")
     if not math.isfinite(tau):
         raise InputError(f"shear stress tau = {tau!r} must be a finite number (units rho_p U^2/4)")
-    quad, prof, kind = shoot_profile(e, (tau / p) ** 2, nubar, height, with_lambda, centre, cooling, closure,
-                                     closure_params)
-    return _state_from_profile(quad, prof, kind, p, tau, float(nubar))
+    with overflow_is_no_profile(f"tau = {tau:g}, p = {p:g}"):
+        quad, prof, kind = shoot_profile(e, (tau / p) ** 2, nubar, height, with_lambda, centre, cooling, closure,
+                                         closure_params)
+        return _state_from_profile(quad, prof, kind, p, tau, float(nubar))

@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from shearstudy.theory.steady.equations import check_height
+from shearstudy.checks import number
+from shearstudy.profiles import MAX_SLABS
 
 
 def _mirror(half_values, parity):
@@ -95,7 +96,8 @@ class SteadyState:
         :class:`~shearstudy.profiles.Profiles` with ``meta["source"] == "steady"``."""
         from shearstudy.profiles import Profiles
 
-        n = max(1, int(round(self.height / check_height(h))))
+        h = number(h, "slab width", self.height / MAX_SLABS, units=f"sigma; at most {MAX_SLABS} slabs")
+        n = max(1, int(round(self.height / h)))
         edges = np.linspace(-0.5 * self.height, 0.5 * self.height, n + 1)
         avg = self.slab_averages(edges)
         meta = {"source": "steady", "method": self.method, "e": self.e, "p": self.p, "tau": self.tau,
