@@ -27,6 +27,7 @@ from pathlib import Path
 
 from shearstudy import contact as contact_mod
 from shearstudy.errors import SceneError
+from shearstudy.profiles import MAX_SLABS
 from shearstudy.units import Units
 
 REQUIRED = object()  # sentinel default: the key must be given
@@ -40,6 +41,9 @@ NU_PLACEMENT_MAX = 0.40
 #: the largest time step allowed, as a fraction of the binary contact duration t_c
 MAX_DT_FRACTION_OF_CONTACT = 0.25
 
+#: the largest count LAMMPS takes (a C int): disks, wall disks, seeds, steps of a run, every-N intervals
+INT_MAX = 2**31 - 1
+
 
 def spec(default=REQUIRED, lo=None, hi=None, *, lo_open=False, hi_open=False, choices=None,
          units="", doc=""):
@@ -50,7 +54,7 @@ def spec(default=REQUIRED, lo=None, hi=None, *, lo_open=False, hi_open=False, ch
 
 @dataclass(frozen=True)
 class Particles:
-    n: int = spec(lo=1, doc="number of mobile disks N")
+    n: int = spec(lo=1, hi=INT_MAX, doc="number of mobile disks N")
     diameter: float = spec(1.0, lo=0, lo_open=True, units="σ", doc="disk diameter")
     mass: float = spec(1.0, lo=0, lo_open=True, units="m", doc="disk mass")
 
@@ -99,7 +103,7 @@ class Contact:
 class Time:
     dt: float = spec(4.0e-4, lo=0, lo_open=True, units="2σ/U", doc="time step δt")
     t_end: float = spec(lo=0, lo_open=True, units="2σ/U", doc="run length")
-    seed: int = spec(1, lo=1, hi=2**31 - 1, doc="random seed (positions and velocities)")
+    seed: int = spec(1, lo=1, hi=INT_MAX, doc="random seed (positions and velocities)")
     checkpoint: float = spec(0.0, lo=0, units="2σ/U",
                              doc="interval of restart checkpoints, a whole number of measure.window "
                                  "(0: about a tenth of the run)")
@@ -182,7 +186,7 @@ class Monitor:
 
 SECTIONS = {"particles": Particles, "box": Box, "walls": Walls, "contact": Contact,
             "time": Time, "initial": Initial, "measure": Measure, "monitor": Monitor}
-TOP_KEYS = {"name": str, "description": str}
+TOP_KEYS = ("name", "description")  # strings
 
 
 @dataclass(frozen=True)
@@ -204,7 +208,8 @@ class Scene:
     @property
     def length(self) -> float:
         """Box length L along x from N, Δ and ν̄: L = N π d²/4 / (ν̄ Δ), units σ."""
-        return self.particles.n * math.pi * self.particles.diameter**2 / 4 / (self.box.nubar * self.box.height)
+        d = self.particles.diameter
+        return self.particles.n * math.pi / 4 * d * d / self.box.nubar / self.box.height  # inf, not an error, if huge
 
     @property
     def n_wall(self) -> int:
@@ -316,7 +321,12 @@ class Scene:
 
     def with_values(self, overrides: dict) -> "Scene":
         """A new validated scene with dotted keys replaced, e.g. ``{"walls.spacing": 1.5}``."""
-        raw = self.to_dict()
+        raw, source = self.to_dict(), f"scene {self.name!r} with {overrides}"
+        keys = [k for k in overrides if not isinstance(k, str) or isinstance(raw.get(k.partition(".")[0]), str)
+                and k.partition(".")[2]]
+        if keys:  # a number as a key, or name.x: the key has no table to go in
+            raise SceneError([f"{k!r}: not a scene key (give SECTION.KEY, e.g. 'walls.spacing'; "
+                              f"sections: {', '.join(SECTIONS)})" for k in keys], source)
         for key, value in overrides.items():
             sec, _, k = key.partition(".")
             # target_e and eta_n are alternatives: giving one replaces the other
@@ -327,7 +337,7 @@ class Scene:
                 raw[sec] = value
             else:
                 raw.setdefault(sec, {})[k] = value
-        return from_dict(raw, source=f"scene {self.name!r} with {overrides}")
+        return from_dict(raw, source=source)
 
     def to_toml(self) -> str:
         return to_toml(self.to_dict())
@@ -363,7 +373,7 @@ def _check_value(key: str, value, f: dataclasses.Field, problems: list[str]):
             return None
         return value
     if want_str:
-        if not isinstance(value, str):
+        if not _is_text(value):
             problems.append(f"{key} = {value!r}: must be a string")
             return None
         if meta["choices"] and value not in meta["choices"]:
@@ -391,29 +401,54 @@ def _check_value(key: str, value, f: dataclasses.Field, problems: list[str]):
 
 
 def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
-    """Rules that involve more than one key."""
+    """Rules that involve more than one key; each message names the keys it involves."""
     d = s.particles.diameter
     if s.walls.spacing - s.walls.diameter >= d:
         problems.append(f"walls.spacing = {s.walls.spacing}: the gap between wall disks must be smaller than "
                         f"a disk, i.e. spacing < walls.diameter + particles.diameter = {s.walls.diameter + d}")
     if s.box.height < 2 * d:
-        problems.append(f"box.height = {s.box.height}: must be at least two diameters ({2 * d} σ)")
+        problems.append(f"box.height = {s.box.height}: must be at least two disk diameters, "
+                        f"2 particles.diameter = {2 * d} σ")
     if s.measure.bin > s.box.height:
         problems.append(f"measure.bin = {s.measure.bin}: must not exceed the channel height box.height = {s.box.height}")
+    elif s.box.height / s.measure.bin > MAX_SLABS:
+        problems.append(f"measure.bin = {s.measure.bin:g}: box.height = {s.box.height:g} would hold "
+                        f"{s.box.height / s.measure.bin:.3g} slabs, at most {MAX_SLABS}")
     elif abs(s.box.height / s.measure.bin - s.n_bins) > 1e-9 * s.n_bins:
         problems.append(f"measure.bin = {s.measure.bin}: must divide box.height = {s.box.height} into whole slabs")
+    L = s.length
+    if not 0 < L / s.walls.spacing <= INT_MAX:
+        problems.append(f"box.nubar = {s.box.nubar:g}: with particles.n = {s.particles.n}, particles.diameter = {d:g} "
+                        f"and box.height = {s.box.height:g} the box length L = {L:.3g} σ would hold "
+                        f"{L / s.walls.spacing:.3g} wall disks of walls.spacing = {s.walls.spacing:g}, at most {INT_MAX}")
     if s.contact.calibrate != "closed-form" and s.contact.target_e is None:
         problems.append(f"contact.calibrate = {s.contact.calibrate!r}: only applies with contact.target_e, "
                         "which is not given")
     if "target_e" in raw.get("contact", {}) and "eta_n" in raw.get("contact", {}):
         problems.append("contact.target_e and contact.eta_n are both given: give one (target_e sets eta_n)")
-    if 2 * s.contact.kn <= s.eta_n**2:
-        problems.append(f"contact.eta_n = {s.eta_n:g}: must satisfy η_n² < 2 k_n = {2 * s.contact.kn:g} "
-                        "(an overdamped contact never separates)")
-    elif s.dt_lammps > MAX_DT_FRACTION_OF_CONTACT * s.contact_time:
+    # a collision at the wall speed, or at the initial thermal speed, must not push disks through each other
+    v_max = s.monitor.max_overlap * math.sqrt(2 * s.contact.kn)  # head-on overlap <= v / sqrt(2 k_n)
+    for key, value, what, speed in (
+            ("walls.U", s.walls.U, "the wall speed walls.U", s.walls.U),
+            ("initial.theta", s.initial.theta, f"the initial thermal speed walls.U √θ/2 (walls.U = {s.walls.U:g})",
+             s.walls.U * math.sqrt(s.initial.theta) / 2)):
+        if speed > v_max:
+            problems.append(f"{key} = {value:g}: a head-on collision at {what}, {speed:.4g} U₀, would overlap by "
+                            f"{speed / math.sqrt(2 * s.contact.kn):.3g} σ, more than monitor.max_overlap = "
+                            f"{s.monitor.max_overlap:g} (allowed: speed <= monitor.max_overlap sqrt(2 contact.kn) "
+                            f"= {v_max:.4g})")
+    if problems:
+        return  # the contact and the step counts below need a sound geometry and contact law
+    if s.eta_n >= math.sqrt(2 * s.contact.kn):
+        problems.append(f"contact.eta_n = {s.eta_n:g}: must satisfy η_n² < 2 k_n (contact.kn = {s.contact.kn:g}), "
+                        f"i.e. η_n < {math.sqrt(2 * s.contact.kn):.6g} (an overdamped contact never separates)")
+    elif not s.dt_lammps <= MAX_DT_FRACTION_OF_CONTACT * s.contact_time:
         tc = s.contact_time / s.time_unit
         problems.append(f"time.dt = {s.time.dt:g}: must be at most {MAX_DT_FRACTION_OF_CONTACT} of the contact "
-                        f"duration t_c = {tc:.4g} (2σ/U), i.e. dt <= {MAX_DT_FRACTION_OF_CONTACT * tc:.4g}")
+                        f"duration t_c = {tc:.4g} (2σ/U, from contact.kn, contact.eta_n and walls.U), "
+                        f"i.e. dt <= {MAX_DT_FRACTION_OF_CONTACT * tc:.4g}")
+    if not _step_counts(s, problems):
+        return
     n_steps, S = s.n_steps, s.measure.sample_every
     if abs(s.time.t_end / s.time.dt - n_steps) > 1e-6 * max(1, n_steps):
         problems.append(f"time.t_end = {s.time.t_end:g}: must be a whole number of time steps time.dt = {s.time.dt:g}")
@@ -421,14 +456,15 @@ def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
         problems.append(f"measure.window = {s.measure.window:g}: must be a whole number of time steps time.dt = {s.time.dt:g}")
     if s.window_steps % S:
         problems.append(f"measure.sample_every = {S}: must divide the window of {s.window_steps} steps "
-                        f"(measure.window = {s.measure.window:g})")
+                        f"(measure.window = {s.measure.window:g} of time.dt = {s.time.dt:g})")
     if s.window_steps > n_steps:
         problems.append(f"measure.window = {s.measure.window:g}: must not exceed time.t_end = {s.time.t_end:g}")
     elif n_steps % s.window_steps:
         problems.append(f"measure.window = {s.measure.window:g}: must divide time.t_end = {s.time.t_end:g} "
                         "into whole windows")
     if s.window_steps // S < s.measure.blocks:
-        problems.append(f"measure.blocks = {s.measure.blocks}: a window holds only {s.window_steps // S} samples")
+        problems.append(f"measure.blocks = {s.measure.blocks}: a window (measure.window = {s.measure.window:g}) holds "
+                        f"only {s.window_steps // S} samples of measure.sample_every = {S} steps of time.dt = {s.time.dt:g}")
     if s.time.checkpoint > 0 and (abs(s.time.checkpoint / s.time.dt - s.checkpoint_steps) > 1e-6 * s.checkpoint_steps
                                   or s.checkpoint_steps % s.window_steps):
         problems.append(f"time.checkpoint = {s.time.checkpoint:g}: must be a whole number of windows "
@@ -439,9 +475,50 @@ def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
             if abs(steps - round(steps)) > 1e-6 * max(1, steps) or round(steps) % max(1, s.window_steps):
                 problems.append(f"{key} = {value:g}: must be a whole number of windows "
                                 f"(measure.window = {s.measure.window:g}) with time.stop = 'steady'")
+    for key, every in (("measure.dump_every", s.measure.dump_every), ("measure.wall_every", s.measure.wall_every),
+                       ("measure.stress_every", s.measure.stress_every)):
+        if every > INT_MAX:
+            problems.append(f"{key} = {every}: at most {INT_MAX} steps (LAMMPS counts steps in a C int)")
     if s.measure.dump_every and s.measure.dump_every % S:
         problems.append(f"measure.dump_every = {s.measure.dump_every}: must be a multiple of "
                         f"measure.sample_every = {S}, so dump frames are sample frames")
+
+
+def _step_counts(s: Scene, problems: list[str]) -> bool:
+    """Every time given in the scene is between one and :data:`INT_MAX` time steps (LAMMPS's ``run N`` and
+    ``restart N`` take a C int); False, with the problems added, otherwise."""
+    times = [("time.t_end", s.time.t_end, 1), ("measure.window", s.measure.window, 1),
+             ("time.checkpoint", s.time.checkpoint, 0)]
+    if s.time.stop == "steady":
+        times += [("time.average", s.time.average, 1), ("time.steady_block", s.time.steady_block, 1)]
+    ok = True
+    for key, value, least in times:
+        steps = value / s.time.dt
+        if not least - 0.5 <= steps <= INT_MAX:
+            ok = False
+            problems.append(f"{key} = {value:g}: is {steps:.3g} time steps of time.dt = {s.time.dt:g}; allowed "
+                            f"{least} to {INT_MAX} steps (LAMMPS counts steps in a C int)")
+    return ok
+
+
+#: the longest scene name (in UTF-8 bytes): a run folder adds "-YYYYmmdd-HHMMSS" and a file name holds 255 bytes
+NAME_MAX = 200
+
+
+def _is_text(value) -> bool:
+    """A string that a UTF-8 scene file can hold (not one with a lone surrogate, as a bad argv byte gives)."""
+    if not isinstance(value, str):
+        return False
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
+def _good_name(name: str) -> bool:
+    """A scene name fit for a folder name and a deck comment: one printable line, no path separator."""
+    return 0 < len(name.encode("utf-8")) <= NAME_MAX and name.isprintable() and not set("/\\") & set(name) and not name.startswith(".")
 
 
 def from_dict(raw: dict, source: str = "scene") -> Scene:
@@ -476,9 +553,14 @@ def from_dict(raw: dict, source: str = "scene") -> Scene:
             else:
                 values[name] = f.default
         built[sec] = values
-    for key, kind in TOP_KEYS.items():
-        if key in raw and not isinstance(raw[key], kind):
+    for key in TOP_KEYS:
+        if key in raw and not _is_text(raw[key]):
             problems.append(f"{key} = {raw[key]!r}: must be a string")
+    name = raw.get("name", "scene")
+    if _is_text(name) and not _good_name(name):
+        problems.append(f"name = {name[:80]!r}{'...' if len(name) > 80 else ''}: must be printable text of 1 to {NAME_MAX} "
+                        "bytes without '/' or '\\' and not starting with '.' (it names run folders and "
+                        "is written into the LAMMPS deck)")
     if problems:
         raise SceneError(problems, source)
     scene = Scene(**{sec: cls(**built[sec]) for sec, cls in SECTIONS.items()},
@@ -550,13 +632,17 @@ def keys_table() -> list[tuple[str, str, str, str]]:
     return rows
 
 
+_TOML_ESCAPES = {'"': '\\"', "\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r"}
+
+
 def _toml_value(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, (int, float)):
         return repr(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, str):  # a TOML basic string: quote, backslash and control characters escaped
+        return '"' + "".join(_TOML_ESCAPES.get(c) or (f"\\u{ord(c):04x}" if ord(c) < 0x20 or ord(c) == 0x7F else c)
+                             for c in v) + '"'
     raise TypeError(f"cannot write {v!r} to TOML")
 
 

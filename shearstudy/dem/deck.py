@@ -296,7 +296,7 @@ def _every(s: Scene, asked: int, per_contact: int) -> int:
     """Steps between evaluations of an in-LAMMPS average: ``asked``, or (0) a ``per_contact``-th of the contact
     duration t_c; lowered to a divisor of ``sample_every`` so every sample interval holds whole evaluations."""
     S = s.measure.sample_every
-    every = asked or max(1, int(s.contact_time / s.dt_lammps / per_contact))
+    every = min(S, asked or max(1, int(s.contact_time / s.dt_lammps / per_contact)))  # counting down from more hung
     while S % every:
         every -= 1
     return max(1, every)

@@ -84,7 +84,7 @@ def _with(section, key, value):
 
 BAD = [
     # (section, key, value, words the message must contain)
-    ("particles", "n", 0, ["particles.n", ">= 1"]),
+    ("particles", "n", 0, ["particles.n", "[1, 2147483647]"]),
     ("particles", "n", 2.5, ["particles.n", "whole number"]),
     ("particles", "n", None, ["particles.n", "missing"]),
     ("particles", "diameter", -1.0, ["particles.diameter", "> 0"]),
