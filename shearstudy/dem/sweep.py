@@ -49,11 +49,12 @@ def parse_vary(items: list[str], flag: str = "--vary") -> dict[str, list]:
     vary: dict[str, list] = {}
     for item in items:
         key, sep, values = item.partition("=")
+        key = key.strip()
         if not sep or "." not in key or not values:
             raise ShearstudyError(f"{flag} {item!r}: expected SECTION.KEY=V1,V2,... (e.g. walls.spacing=1.0,1.5)")
         if key in vary:
             raise ShearstudyError(f"{flag} {key} given twice")
-        vary[key.strip()] = [parse_value(v.strip()) for v in values.split(",")]
+        vary[key] = [parse_value(v.strip()) for v in values.split(",")]
     return vary
 
 
