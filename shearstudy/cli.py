@@ -15,13 +15,15 @@ program ends:
 * Ctrl-C prints one line and exits 130.
 
 Helpers the commands share for their arguments: :func:`load_scene` and the
-argparse types :func:`positive_int`, :func:`positive_float`, :func:`area_fraction`.
+argparse types made by :func:`number` (a finite number in a range, or a list of them), among them
+:data:`positive_int`, :data:`positive_float` and :func:`area_fraction`.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import os
 import sys
 from pathlib import Path
@@ -60,36 +62,75 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # -- argument helpers for the commands -----------------------------------------------------------------------
-def positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
-    return v
+#: the largest count or seed that LAMMPS, MPI and OpenMP take (a C int)
+INT_MAX = 2**31 - 1
 
 
-def positive_float(text: str) -> float:
+def allowed_range(lo=None, hi=None, lo_open=False, hi_open=False, symbol="x") -> str:
+    """A range as the help texts write it: ``>= 1``, ``> 0``, ``0 < e <= 1``, ``any``."""
+    lt_lo, lt_hi = ("<" if lo_open else "<="), ("<" if hi_open else "<=")
+    lo, hi = (None if v is None else str(v) if isinstance(v, int) else f"{v:.12g}" for v in (lo, hi))
+    if lo is not None and hi is not None:
+        return f"{lo} {lt_lo} {symbol} {lt_hi} {hi}"
+    if lo is not None:
+        return f"{'>' if lo_open else '>='} {lo}"
+    if hi is not None:
+        return f"{lt_hi} {hi}"
+    return "any"
+
+
+def number_in(text, lo=None, hi=None, *, lo_open=False, hi_open=False, whole=False, symbol="x", what=None):
+    """``text`` as a finite number (``whole``: an int) in the range, else :class:`argparse.ArgumentTypeError`
+    with one line: what is expected, the allowed range and the text given (argparse adds the option's name)."""
+    what = what or ("a whole number" if whole else "a finite number")
+    allowed = allowed_range(lo, hi, lo_open, hi_open, symbol)
+    refusal = argparse.ArgumentTypeError(f"expected {what}" + ("" if allowed == "any" else f" {allowed}")
+                                         + f", got {text!r}")
     try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
-    if not v > 0 or v == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
-    return v
+        value = int(str(text).strip()) if whole else float(text)
+    except (TypeError, ValueError):
+        raise refusal from None
+    if not math.isfinite(value):
+        raise refusal
+    if ((lo is not None and (value < lo or (lo_open and value == lo)))
+            or (hi is not None and (value > hi or (hi_open and value == hi)))):
+        raise refusal
+    return value
+
+
+def number(lo=None, hi=None, *, lo_open=False, hi_open=False, whole=False, symbol="x", what=None, many=False):
+    """An argparse ``type``: a finite number in the range (see :func:`number_in`); ``many``: a comma-separated
+    list of them (at least one).  Every numeric option of every command is declared with it, so a bad value
+    is refused while the arguments are parsed, before anything runs."""
+    def one(text):
+        return number_in(text, lo, hi, lo_open=lo_open, hi_open=hi_open, whole=whole, symbol=symbol, what=what)
+
+    def parse(text):
+        if not many:
+            return one(text)
+        parts = [p for p in str(text).split(",") if p.strip()]
+        try:
+            if parts:
+                return [one(p) for p in parts]
+        except argparse.ArgumentTypeError:
+            pass
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, each {allowed_range(lo, hi, lo_open, hi_open, symbol)}, "
+                                         f"got {text!r}")
+
+    parse.__name__ = "whole number" if whole else "number"
+    return parse
+
+
+positive_int = number(1, whole=True)
+positive_float = number(0, lo_open=True)
+#: a count or a seed handed to LAMMPS or MPI
+c_int = number(1, INT_MAX, whole=True, symbol="n")
 
 
 def area_fraction(text: str) -> float:
     from shearstudy.theory.kinetic import NU_C
 
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an area fraction 0 < nu < {NU_C:g}, got {text!r}") from None
-    if not 0 < v < NU_C:
-        raise argparse.ArgumentTypeError(f"expected an area fraction 0 < nu < {NU_C:g}, got {text!r}")
-    return v
+    return number_in(text, 0, NU_C, lo_open=True, hi_open=True, symbol="nu", what="an area fraction")
 
 
 def load_scene(path: str | None):

@@ -9,25 +9,33 @@ from __future__ import annotations
 
 import json
 import math
+from argparse import ArgumentTypeError
 
 
-def parse_angles(text: str) -> list[float]:
-    """'0:85:5' (start:stop:step, stop included) or '0,10,45' -> angles in degrees."""
+def parse_angles(text: str, phases: int = 1) -> list[float]:
+    """'0:85:5' (start:stop:step, stop included) or '0,10,45' -> angles in degrees; with ``phases``
+    collisions per angle, at most :data:`~shearstudy.dem.collide.MAX_COLLISIONS` collisions in all."""
+    from shearstudy.dem.collide import MAX_COLLISIONS
     from shearstudy.errors import InputError
 
     try:
         if ":" in text:
             lo, hi, step = (float(v) for v in text.split(":"))
-            if step <= 0:
+            if not (step > 0 and 0 <= lo < 90 and 0 <= hi < 90):  # NaN fails too
                 raise ValueError
-            n = int(math.floor((hi - lo) / step + 1e-9)) + 1
-            angles = [lo + i * step for i in range(n)]
+            count = int(math.floor((hi - lo) / step + 1e-9)) + 1
+            angles = [lo + i * step for i in range(min(count, MAX_COLLISIONS + 1))]
         else:
             angles = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise InputError(f"--angles {text!r}: give start:stop:step (e.g. 0:85:5) or a list 0,10,45") from None
+            count = len(angles)
+    except (ValueError, OverflowError):
+        raise InputError(f"--angles {text!r}: give start:stop:step (e.g. 0:85:5) or a list 0,10,45, with "
+                         "0 <= angle < 90") from None
     if not angles or not all(0 <= a < 90 for a in angles):
         raise InputError(f"--angles {text!r}: give incidence angles in degrees with 0 <= angle < 90")
+    if count * phases > MAX_COLLISIONS:
+        raise InputError(f"--angles {text!r} with --phases {phases}: {count:.4g} x {phases} collisions, at most "
+                         f"{MAX_COLLISIONS} (fewer angles or phases)")
     return angles
 
 
@@ -53,11 +61,20 @@ def register(sub) -> None:
 
 
 def main(args) -> int:
-    from shearstudy.cli import load_scene
-    from shearstudy.dem.collide import calibration
+    from shearstudy.cli import load_scene, number_in
+    from shearstudy.errors import InputError
+    from shearstudy.dem.collide import calibration, max_speed, min_dt
 
-    angles = parse_angles(args.angles)
+    angles = parse_angles(args.angles, args.phases)
     s = load_scene(args.scene)
+    # the ranges that depend on the scene, in the options' units (U, 2σ/U)
+    for opt, value, lo, hi in (("--speed", args.speed, 0.0, max_speed(s) / s.walls.U),
+                               ("--dt", args.dt, min_dt(s) / s.time_unit, None)):
+        if value is not None:
+            try:
+                number_in(value, lo, hi, lo_open=lo == 0.0, symbol=opt.lstrip("-"))
+            except ArgumentTypeError as exc:
+                raise InputError(f"{opt}: {exc} (for the contact law and monitor.max_overlap of scene {s.name!r})") from None
     dt = None if args.dt is None else args.dt * s.time_unit
     out = calibration(s, angles, pair="pp" if args.pair == "disk" else "pw",
                       speed=args.speed * s.walls.U, n_phase=args.phases, dt=dt)

@@ -13,26 +13,30 @@ import json
 
 
 def register(sub) -> None:
-    from shearstudy.cli import area_fraction, positive_float, positive_int
+    from shearstudy.cli import area_fraction, c_int, positive_float, positive_int
 
     p = sub.add_parser("cool", help="homogeneous cooling in LAMMPS: measured Haff cooling rate vs Eq. (23)",
                        description="Homogeneous cooling in a periodic LAMMPS box with the scene's contact law, "
                                    "frictionless and with the scene's friction: the measured cooling rate against "
                                    "Eq. (23) as printed, with standard errors over replicas.")
     p.add_argument("--scene", help="scene TOML whose contact law and dt are used (default: embedded quick)")
-    p.add_argument("--n", type=positive_int, default=300, help="disks in the periodic box (default 300)")
+    p.add_argument("--n", type=c_int, default=300, help="disks in the periodic box (default 300)")
     p.add_argument("--nu", type=area_fraction, default=0.15, help="area fraction, 0 < nu < 0.82 (default 0.15)")
     p.add_argument("--theta0", type=positive_float, default=16.0, help="initial temperature in U^2/8 (default 16)")
     p.add_argument("--replicas", type=positive_int, default=8, help="independent runs per case (default 8)")
-    p.add_argument("--seed", type=positive_int, default=1, help="first seed (replica i uses seed + i)")
+    p.add_argument("--seed", type=c_int, default=1, help="first seed (replica i uses seed + i)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=main)
 
 
 def main(args) -> int:
-    from shearstudy.cli import load_scene
+    from shearstudy.cli import INT_MAX, load_scene
+    from shearstudy.errors import InputError
     from shearstudy.study.cooling import cooling_check
 
+    if args.seed + args.replicas - 1 > INT_MAX:  # LAMMPS takes seeds up to a C int
+        raise InputError(f"--seed {args.seed} with --replicas {args.replicas}: seeds up to "
+                         f"{args.seed + args.replicas - 1}, allowed range 1 <= seed <= {INT_MAX}")
     s = load_scene(args.scene)
     cases = []
     variants = [s.with_values({"contact.tangential": False})] if s.contact.tangential and s.contact.mu > 0 else []

@@ -22,6 +22,8 @@ def _h(args) -> float:
 
 
 def register(subparsers):
+    from shearstudy.cli import area_fraction, number, positive_float
+
     p = subparsers.add_parser("hydro", help="FiPy 1D hydrodynamics (full or reduced model, Johnson-Jackson walls)",
                               description="Integrate Eqs. (25)-(27) or the corrected reduced set (39)-(42) with "
                               "Johnson-Jackson walls from a DEM profile (polynomial fit, Fig. 5) or a uniform state; "
@@ -29,31 +31,31 @@ def register(subparsers):
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--from", dest="run_dir", metavar="RUN_DIR",
                      help="start from the Fig. 5 fit of this DEM run folder (profiles.npz, summary.json)")
-    src.add_argument("--uniform", type=float, metavar="NUBAR",
+    src.add_argument("--uniform", type=area_fraction, metavar="NUBAR",
                      help="start from a uniform state of area fraction 0 < NUBAR < 0.82 (needs --e)")
-    p.add_argument("--e", type=float, metavar="E",
+    p.add_argument("--e", type=number(0, 1, lo_open=True, symbol="e"), metavar="E",
                    help="restitution coefficient, 0 < e <= 1 (required with --uniform; default with --from: the "
                         "profile meta's e_theory)")
     p.add_argument("--model", choices=["full", "reduced"], default="full",
                    help="full: Eqs. (25)-(27) with (21)-(23); reduced: the corrected Eqs. (39)-(42), without xi, "
                         "u.grad(u) and lambda (default full)")
     add_closure_options(p)
-    p.add_argument("--t0", type=float, default=20.0, metavar="T0",
+    p.add_argument("--t0", type=number(0), default=20.0, metavar="T0",
                    help="initial time (the DEM window to fit with --from; default 20)")
-    p.add_argument("--times", default="60,380", metavar="T[,T...]",
+    p.add_argument("--times", type=number(0, many=True), default=[60.0, 380.0], metavar="T[,T...]",
                    help="output times >= T0, comma separated (default 60,380)")
     p.add_argument("--steady", action="store_true", help="continue to a steady state after the last output time")
-    p.add_argument("--phi", type=float, default=0.2, metavar="ROUGHNESS",
+    p.add_argument("--phi", type=number(0), default=0.2, metavar="ROUGHNESS",
                    help="Johnson-Jackson wall roughness phi >= 0 (default 0.20)")
-    p.add_argument("--Phi", type=float, default=0.24, metavar="HARDNESS",
+    p.add_argument("--Phi", type=number(0), default=0.24, metavar="HARDNESS",
                    help="Johnson-Jackson wall hardness Phi >= 0 (default 0.24)")
-    p.add_argument("--h", type=float, default=None, metavar="H",
+    p.add_argument("--h", type=positive_float, default=None, metavar="H",
                    help="grid spacing in sigma, > 0 (default 0.5; 1 is the paper's mesh, h/Delta = 1/180)")
-    p.add_argument("--height", type=float, default=180.0, metavar="DELTA",
+    p.add_argument("--height", type=positive_float, default=180.0, metavar="DELTA",
                    help="channel width for --uniform, units sigma (default 180)")
-    p.add_argument("--theta0", type=float, default=1.0, metavar="THETA0",
+    p.add_argument("--theta0", type=positive_float, default=1.0, metavar="THETA0",
                    help="temperature of the uniform state, > 0 (default 1)")
-    p.add_argument("--lte-tol", type=float, default=None, metavar="TOL",
+    p.add_argument("--lte-tol", type=positive_float, default=None, metavar="TOL",
                    help="local error tolerance of one time step, > 0 (default 1e-4)")
     p.add_argument("--nonlinear", choices=["newton", "picard"], default="newton",
                    help="nonlinear solver of each implicit step: Newton on the discrete residual (default) "
@@ -61,15 +63,6 @@ def register(subparsers):
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (profiles.npz, summary.json)")
     p.add_argument("--json", action="store_true", help="print the summary (per-output numbers) as JSON")
     p.set_defaults(func=run)
-
-
-def _times(text):
-    from shearstudy.errors import InputError
-
-    try:
-        return [float(x) for x in str(text).split(",") if x.strip()]
-    except ValueError:
-        raise InputError(f"--times must be comma-separated numbers, got {text!r}") from None
 
 
 class _Progress:
@@ -139,9 +132,13 @@ def run(args) -> int:
     settings = Settings(h=system.h, nonlinear=args.nonlinear)
     if args.lte_tol is not None:
         settings.lte_tol = args.lte_tol
-    times = _times(args.times)
+    times = args.times
+    if any(t < t0 for t in times):
+        raise InputError(f"--times {','.join(f'{t:g}' for t in times)}: output times must be >= the initial time "
+                         f"t0 = {t0:g}" + (" (--t0)" if not args.run_dir else " (of the fitted DEM window)"))
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out} is a file; give a folder for profiles.npz and summary.json")
     aborted = None
     progress = _Progress(t0, max(times, default=t0), args.steady)
     try:
@@ -153,6 +150,7 @@ def run(args) -> int:
     finally:
         progress.close()
     result.meta.update(meta)
+    out.mkdir(parents=True, exist_ok=True)  # only now: a refused argument leaves no folder behind
     result.profiles().save(out / "profiles.npz")
     summary = {"outputs": result.outputs, "wall_s": time.perf_counter() - wall0, "solver": result.stats,
                "steady": result.steady, "model": system.model.name, "closure": system.closure.name,

@@ -7,16 +7,18 @@ import sys
 
 
 def register(sub) -> None:
+    from shearstudy.cli import c_int, positive_float
+
     p = sub.add_parser("run", help="run a scene in LAMMPS (default: the embedded quick scene)",
                        description="Run a scene: write a run folder with scene, deck, LAMMPS log, "
                                    "time series, profiles and summary.")
     p.add_argument("scene", nargs="?", help="scene TOML file (default: the embedded quick scene)")
     p.add_argument("--out", help="run folder (default: runs/<scene>-<timestamp>)")
-    p.add_argument("--np", type=int, default=1, help="MPI ranks, through the environment's mpiexec (default 1)")
-    p.add_argument("--threads", type=int, default=1, help="OpenMP threads (OPENMP package styles, default 1)")
+    p.add_argument("--np", type=c_int, default=1, help="MPI ranks, through the environment's mpiexec (default 1)")
+    p.add_argument("--threads", type=c_int, default=1, help="OpenMP threads (OPENMP package styles, default 1)")
     p.add_argument("--force", action="store_true", help="overwrite a finished run folder")
     p.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR from its last checkpoint")
-    p.add_argument("--t-end", type=float, metavar="T",
+    p.add_argument("--t-end", type=positive_float, metavar="T",
                    help="with --resume: raise the run's cap time.t_end to T (2σ/U) and continue it, also when it "
                         "finished at its old cap")
     p.add_argument("--json", action="store_true", help="print one JSON object when done")

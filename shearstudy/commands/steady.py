@@ -23,38 +23,40 @@ STATE_KEYS = ("nu0", "nu_wall", "theta0", "theta_wall", "ux_wall", "p", "tau", "
 
 
 def register(subparsers) -> None:
+    from shearstudy.cli import area_fraction, number, positive_float
+
     parser = subparsers.add_parser(
         "steady", help="steady plane-shear profile (Sec. V): given stresses, JJ walls, or a fit",
         description="The steady plane-shear state of Sec. V (paper units): from given stresses (--tau, --p), with "
                     "Johnson-Jackson walls that fix the stresses (--phi, --Phi), or fitted to a measured profile "
                     "(--fit RUN_DIR).")
-    parser.add_argument("--e", type=float, metavar="E",
+    parser.add_argument("--e", type=number(0, 1, lo_open=True, symbol="e"), metavar="E",
                         help="restitution coefficient, 0 < e <= 1 (required except with --fit, where the run "
                              "folder's theory restitution is the default)")
-    parser.add_argument("--nubar", type=float, metavar="NUBAR", help="mean area fraction, 0 < nubar < 0.82")
-    parser.add_argument("--height", type=float, metavar="DELTA", help="channel width Delta (units sigma), > 0")
-    parser.add_argument("--tau", type=float, metavar="TAU",
+    parser.add_argument("--nubar", type=area_fraction, metavar="NUBAR", help="mean area fraction, 0 < nubar < 0.82")
+    parser.add_argument("--height", type=positive_float, metavar="DELTA", help="channel width Delta (units sigma), > 0")
+    parser.add_argument("--tau", type=number(), metavar="TAU",
                         help="shear stress P_xy (units rho_p U^2/4; negative for u_w = +1 on top)")
-    parser.add_argument("--p", type=float, metavar="P", help="normal stress P_yy > 0 (units rho_p U^2/4)")
-    parser.add_argument("--phi", type=float, metavar="ROUGHNESS",
+    parser.add_argument("--p", type=positive_float, metavar="P", help="normal stress P_yy > 0 (units rho_p U^2/4)")
+    parser.add_argument("--phi", type=positive_float, metavar="ROUGHNESS",
                         help="Johnson-Jackson wall roughness phi > 0 (solve for p and tau; paper: 0.20)")
-    parser.add_argument("--Phi", type=float, metavar="HARDNESS",
+    parser.add_argument("--Phi", type=number(0), metavar="HARDNESS",
                         help="Johnson-Jackson wall hardness Phi >= 0 (paper: 0.24)")
     parser.add_argument("--fit", metavar="RUN_DIR",
                         help="fit eps, p, tau to the profiles of this DEM run folder (or a profile .npz)")
-    parser.add_argument("--window", type=int, default=-1, metavar="K",
+    parser.add_argument("--window", type=number(whole=True), default=-1, metavar="K",
                         help="profile window to fit, an index (default -1: the last)")
-    parser.add_argument("--measured-tau", type=float, metavar="TAU_WALL",
+    parser.add_argument("--measured-tau", type=number(), metavar="TAU_WALL",
                         help="measured wall shear stress for --fit (its sign is checked against the fitted tau; "
                              "default: from the run folder's wall forces over the fitted window)")
     parser.add_argument("--centre", choices=("auto", "max", "min"), default="auto",
                         help="density maximum (cluster) or minimum (wall-dense) at y = 0 (default: auto)")
     parser.add_argument("--no-lambda", action="store_true", help="drop lambda (the reduced model's steady state)")
-    parser.add_argument("--cooling", type=float, default=1.0, metavar="FACTOR",
+    parser.add_argument("--cooling", type=positive_float, default=1.0, metavar="FACTOR",
                         help="extra prefactor of the loss rate chi, > 0 (default 1: the closure's own)")
     add_closure_options(parser)
     parser.add_argument("--save", metavar="FILE", help="also write the profile as slab averages (shearstudy .npz)")
-    parser.add_argument("--bin", type=float, default=1.0, metavar="H",
+    parser.add_argument("--bin", type=positive_float, default=1.0, metavar="H",
                         help="slab width for --save (units sigma, default 1)")
     parser.add_argument("--json", action="store_true", help="print JSON (missing numbers are null, with a reason)")
     parser.set_defaults(func=run)
@@ -77,8 +79,6 @@ def _mode(args) -> str:
         raise InputError(f"missing {', '.join(missing)}")
     if mode != "fit" and args.measured_tau is not None:
         raise InputError("--measured-tau applies to --fit only")
-    if not (args.cooling > 0 and math.isfinite(args.cooling)):
-        raise InputError(f"--cooling = {args.cooling!r} must be a positive number")
     return mode
 
 

@@ -8,6 +8,8 @@ import sys
 
 
 def register(sub) -> None:
+    from shearstudy.cli import c_int
+
     p = sub.add_parser("sweep", help="run the Cartesian product of scene keys x seeds",
                        description="Each point is a run folder OUT/<hash>/ named by its full parameter set; "
                                    "finished points are skipped, interrupted ones resumed.")
@@ -16,10 +18,10 @@ def register(sub) -> None:
                    help="a dotted scene key and its values (repeatable)")
     p.add_argument("--zip", action="append", default=[], metavar="KEY=V1,V2,...",
                    help="keys that vary together (value i of each), as one axis crossed with the --vary keys")
-    p.add_argument("--seeds", type=int, default=None,
+    p.add_argument("--seeds", type=c_int, default=None,
                    help="seeds per parameter set: time.seed = s..s+N-1, s the scene's seed (default 1 seed); "
                         "or give time.seed with --vary/--zip instead, not both")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="points run at once (default: cores)")
+    p.add_argument("--jobs", type=c_int, default=os.cpu_count() or 1, help="points run at once (default: cores)")
     p.add_argument("--out", required=True, help="sweep folder")
     p.add_argument("--json", action="store_true", help="print the per-point results as JSON")
     p.set_defaults(func=main)

@@ -9,26 +9,26 @@ from __future__ import annotations
 import json
 
 
-def _floats(text: str) -> list[float]:
-    from shearstudy.errors import InputError
+def area_fractions(text: str) -> list[float]:
+    """The argparse type of ``--nu``: comma-separated area fractions, each 0 < nu < nu_c."""
+    from shearstudy.cli import number
+    from shearstudy.theory.kinetic import NU_C
 
-    try:
-        return [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise InputError(f"--nu must be a comma-separated list of numbers, got {text!r}") from None
+    return number(0, NU_C, lo_open=True, hi_open=True, symbol="nu", many=True)(text)
 
 
 def add_closure_options(parser) -> None:
     """``--closure NAME`` and its parameters ``--mu`` (measured-cooling) and ``--ekt-c`` (ekt)."""
+    from shearstudy.cli import number, positive_float
     from shearstudy.theory.closure_names import CLOSURES, EKT_C
 
     parser.add_argument("--closure", choices=CLOSURES, default="paper", metavar="CLOSURE",
                         help="constitutive relations: " + ", ".join(CLOSURES) + " (default paper: Table I "
                              "and Eq. 23 as printed; see docs/closures.md)")
-    parser.add_argument("--mu", type=float, metavar="MU",
+    parser.add_argument("--mu", type=number(0, 1, symbol="mu"), metavar="MU",
                         help="friction whose measured homogeneous-cooling ratio --closure measured-cooling uses "
                              "(0 or 0.2, from the package calibration)")
-    parser.add_argument("--ekt-c", type=float, metavar="C",
+    parser.add_argument("--ekt-c", type=positive_float, metavar="C",
                         help=f"correlation-length coefficient c of --closure ekt, > 0 (default {EKT_C:g})")
 
 
@@ -52,6 +52,9 @@ def closure_from_args(args):
 
 
 def register(subparsers) -> None:
+    from shearstudy.cli import number
+
+    restitution = number(0, 1, lo_open=True, symbol="e")
     desc = ("Kinetic-theory coefficients of a 2D granular gas in the paper's units (Table I, Eq. 24, or another "
             "closure) and the renormalised restitution of Eq. (12).")
     parser = subparsers.add_parser("theory", help="kinetic-theory coefficients (Table I or another closure) and Eq. (12)",
@@ -61,8 +64,8 @@ def register(subparsers) -> None:
     coeffs = sub.add_parser("coeffs", help="g, p, xi, eta, kappa, lambda at given area fractions (dimensionless)",
                             description="The coefficients g, p, xi, eta, kappa, lambda of a closure at the given "
                                         "area fractions (paper units), and its loss prefactor relative to Eq. (23).")
-    coeffs.add_argument("--e", type=float, required=True, metavar="E", help="restitution coefficient, 0 < e <= 1")
-    coeffs.add_argument("--nu", required=True, metavar="NU[,NU...]",
+    coeffs.add_argument("--e", type=restitution, required=True, metavar="E", help="restitution coefficient, 0 < e <= 1")
+    coeffs.add_argument("--nu", type=area_fractions, required=True, metavar="NU[,NU...]",
                         help="comma-separated area fractions, each 0 < nu < 0.82")
     add_closure_options(coeffs)
     coeffs.add_argument("--json", action="store_true",
@@ -73,9 +76,10 @@ def register(subparsers) -> None:
     renorm = sub.add_parser("renorm", help="renormalised restitution e = ebar - mu + 2 mu^2 (1 + ebar), Eq. (12)",
                             description="The restitution the kinetic theory uses for frictional disks, Eq. (12): "
                                         "e = ebar - mu + 2 mu^2 (1 + ebar).")
-    renorm.add_argument("--ebar", type=float, required=True, metavar="EBAR",
+    renorm.add_argument("--ebar", type=number(0, 1, lo_open=True, symbol="ebar"), required=True, metavar="EBAR",
                         help="normal restitution of the DEM contact law, 0 < ebar <= 1")
-    renorm.add_argument("--mu", type=float, required=True, metavar="MU", help="Coulomb friction coefficient, >= 0")
+    renorm.add_argument("--mu", type=number(0, 1, symbol="mu"), required=True, metavar="MU",
+                        help="Coulomb friction coefficient, 0 <= mu <= 1 (the scene's contact.mu range)")
     renorm.add_argument("--json", action="store_true", help="print JSON (keys ebar, mu, e)")
     renorm.set_defaults(func=run_renorm)
 
@@ -84,7 +88,7 @@ def run_coeffs(args) -> int:
     from shearstudy.theory.kinetic import coefficients
 
     closure = closure_from_args(args)
-    table = coefficients(_floats(args.nu), args.e, closure).as_dict()
+    table = coefficients(args.nu, args.e, closure).as_dict()
     names = ("nu", "g", "p", "xi", "eta", "kappa", "lambda")
     if args.json:
         out = {k: [float(v) for v in table[k]] for k in names}
@@ -104,9 +108,12 @@ def run_coeffs(args) -> int:
 
 def run_renorm(args) -> int:
     from shearstudy.contact import renormalised_e
-    from shearstudy.theory.kinetic import check_e
+    from shearstudy.errors import InputError
 
-    e = check_e(renormalised_e(args.ebar, args.mu))
+    e = renormalised_e(args.ebar, args.mu)
+    if not 0 < e <= 1:
+        raise InputError(f"--ebar {args.ebar:g} with --mu {args.mu:g} gives e = {e:g} by Eq. (12), outside the allowed "
+                         "range 0 < e <= 1 of a restitution coefficient")
     if args.json:
         print(json.dumps({"ebar": args.ebar, "mu": args.mu, "e": e}))
     else:

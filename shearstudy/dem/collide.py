@@ -47,6 +47,22 @@ from shearstudy.scene import Scene
 # ---------------------------------------------------------------------------
 # LAMMPS runs
 # ---------------------------------------------------------------------------
+#: collisions in one LAMMPS instance (angles × phases), and time steps per contact: more is a typo, not a plan
+MAX_COLLISIONS = 10_000
+MAX_STEPS_PER_CONTACT = 10_000
+
+
+def max_speed(scene: Scene) -> float:
+    """The largest relative speed (LAMMPS units) whose head-on overlap, at most speed/√(2k_n) for the linear
+    spring, stays within ``monitor.max_overlap``: faster disks pass through each other."""
+    return scene.monitor.max_overlap * math.sqrt(2 * scene.contact.kn)
+
+
+def min_dt(scene: Scene) -> float:
+    """The smallest time step (LAMMPS units): :data:`MAX_STEPS_PER_CONTACT` steps per particle-particle contact."""
+    return scene.contact_time / MAX_STEPS_PER_CONTACT
+
+
 @dataclass(frozen=True)
 class Collision:
     """One measured collision (velocities in LAMMPS units, angles in degrees)."""
@@ -142,9 +158,15 @@ def collide(scene: Scene, gammas_deg=(0.0,), pair: str = "pp", speed: float = 1.
     gammas = [float(g) for g in np.atleast_1d(gammas_deg)]
     if any(not 0 <= g < 90 for g in gammas):
         raise InputError(f"incidence angles must lie in [0, 90) degrees, got {gammas}")
-    if speed <= 0 or n_phase < 1:
-        raise InputError("speed must be positive and n_phase at least 1")
+    if not 0 < speed <= max_speed(scene):
+        raise InputError(f"speed = {speed!r} is outside the allowed range (0, {max_speed(scene):.6g}] (LAMMPS units; "
+                         "the head-on overlap speed/sqrt(2 k_n) must stay within monitor.max_overlap)")
+    if not (isinstance(n_phase, int) and 1 <= n_phase and n_phase * len(gammas) <= MAX_COLLISIONS):
+        raise InputError(f"n_phase = {n_phase!r}: must be a whole number >= 1 with n_phase x angles <= {MAX_COLLISIONS}")
     dt = scene.dt_lammps if dt is None else float(dt)
+    if not min_dt(scene) <= dt < math.inf:
+        raise InputError(f"dt = {dt!r} is outside the allowed range [{min_dt(scene):.6g}, inf) (LAMMPS units; at most "
+                         f"{MAX_STEPS_PER_CONTACT} steps per contact)")
     pm = scene.contact_law.masses(pair)
     law = lammps_contact(scene)
     sep = pm.r_a + pm.r_b

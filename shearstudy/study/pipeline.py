@@ -107,8 +107,12 @@ def config(quick: bool, preset: str = "", seeds: int | None = None) -> Config:
     "fast" (``paper-rotational-fast``: the time step chosen by analysis/benchmarks/timestep_steady.py).
     ``seeds``: with a preset, run that many seeds of every case, each averaging ``time.average`` = 1000 after
     its own onset (the paper-ensemble design), instead of the cheapest design (:data:`FAST_SEEDS`)."""
+    from shearstudy.checks import integer
     from shearstudy.dem.engine import usable_cores
+    from shearstudy.dem.sweep import MAX_POINTS
 
+    if seeds is not None:  # each seed is a run folder of every case: the sweep's bound on one command's runs
+        seeds = integer(seeds, "--seeds", 1, MAX_POINTS)
     scenes = {case: f"{name}-{preset}" if preset else name for case, name in CASE_SCENES.items()}
     for name in scenes.values():
         if name not in scene_mod.SHIPPED:

@@ -274,7 +274,8 @@ def test_steady_cli_errors(capsys):
     assert cli.main(["steady", "--e", "0.85", "--tau", "-0.0017", "--nubar", "0.1", "--height", "180"]) == 2
     assert "--p" in capsys.readouterr().err
     assert cli.main(["steady", "--e", "0.85", "--tau", "-0.0017", "--p", "0.1", "--nubar", "0.1", "--height", "0"]) == 2
-    assert "positive" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--height" in err and "> 0" in err and "'0'" in err
 
 
 # -- closures through the steady solvers ---------------------------------------------------------------------------
