@@ -89,10 +89,18 @@ class Claimed(ShearstudyError):
         super().__init__(text)
 
 
-def _pid_alive(pid: int) -> bool:
+def _is_pid(pid) -> bool:
+    """Only a positive int names a process: kill(0, 0) and kill(-1, 0) ask about whole process groups and
+    succeed, so a claim naming pid 0 or -1 was taken for a live one."""
+    return isinstance(pid, int) and not isinstance(pid, bool) and pid > 0
+
+
+def _pid_alive(pid) -> bool:
+    if not _is_pid(pid):
+        return False
     try:
         os.kill(pid, 0)
-    except ProcessLookupError:
+    except (ProcessLookupError, OverflowError):  # OverflowError: a pid no C pid_t holds
         return False
     except PermissionError:
         return True
@@ -211,18 +219,23 @@ class RunFolder:
         """The claim of the process running this folder, or None."""
         f = self.path / CLAIM / "claim.json"
         try:
-            return json.loads(f.read_text())
-        except (OSError, json.JSONDecodeError):
+            holder = json.loads(f.read_text())
+        except (OSError, json.JSONDecodeError, UnicodeDecodeError):
             return {} if (self.path / CLAIM).is_dir() else None
+        return holder if isinstance(holder, dict) else {"pid": None, "host": None, "unreadable": True}
 
     def claim_is_stale(self, holder: dict) -> bool:
-        """A claim whose process is gone (same host, PID not alive), or one never completed for a minute."""
+        """A claim whose process is gone (same host, PID not alive), one that names no process (no positive
+        whole PID, or not a JSON object), or one never completed for a minute."""
         if not holder:
             try:
                 return time.time() - (self.path / CLAIM).stat().st_mtime > 60
             except OSError:
                 return True
-        return holder.get("host") == platform.node() and not _pid_alive(int(holder.get("pid", -1)))
+        pid = holder.get("pid")
+        if not _is_pid(pid) or holder.get("unreadable"):
+            return True
+        return holder.get("host") == platform.node() and not _pid_alive(pid)
 
     @contextmanager
     def claim(self):
