@@ -130,7 +130,7 @@ c_int = number(1, INT_MAX, whole=True, symbol="n")
 def area_fraction(text: str) -> float:
     from shearstudy.theory.kinetic import NU_C
 
-    return number_in(text, 0, NU_C, lo_open=True, hi_open=True, symbol="nu", what="an area fraction")
+    return number_in(text, 0, NU_C, lo_open=True, hi_open=True, symbol="nu", what="an area fraction, a number")
 
 
 def load_scene(path: str | None):
