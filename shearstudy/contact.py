@@ -183,6 +183,10 @@ def eta_n_for_e(kn: float, target_e: float) -> float:
     return a * math.sqrt(2 * kn / (1 + a * a))
 
 
+#: the most time steps per contact the measured calibration (``contact.calibrate = "measured"``) steps through
+MAX_VERLET_STEPS = 1000
+
+
 def verlet_normal(a2: float, w2: float, dt: float, phase):
     """LAMMPS's velocity Verlet through one normal contact, vectorised over ``phase`` ∈ (0, 1].
 
@@ -220,7 +224,16 @@ def eta_n_for_verlet_e(kn: float, target_e: float, dt: float) -> float:
     average of the exact integrator map (checked against LAMMPS collisions in the tests).
     """
     closed = eta_n_for_e(kn, target_e)  # the continuous-time solution: a close bracket
+    steps = contact_time_pp(kn, closed) / dt
+    if not steps <= MAX_VERLET_STEPS:  # each trial steps through a contact: finer steps took minutes
+        raise InputError(f"the measured calibration steps through {steps:.3g} time steps per contact, at most "
+                         f"{MAX_VERLET_STEPS} (where it approaches the closed form: use contact.calibrate = "
+                         "'closed-form')")
     lo, hi = 0.5 * closed, min(2.0 * closed, 0.9 * math.sqrt(2 * kn))
+    e_lo, e_hi = verlet_restitution(2 * lo, 2 * kn, dt), verlet_restitution(2 * hi, 2 * kn, dt)
+    if not e_hi <= target_e <= e_lo:
+        raise InputError(f"LAMMPS's integrator at this time step gives ē from {e_hi:.4g} to {e_lo:.4g} for η_n in "
+                         f"[{lo:.4g}, {hi:.4g}] (underdamped): no η_n gives ē = {target_e:g}")
     return float(brentq(lambda eta: verlet_restitution(2 * eta, 2 * kn, dt) - target_e, lo, hi, xtol=1e-12))
 
 

@@ -26,7 +26,7 @@ from importlib import resources
 from pathlib import Path
 
 from shearstudy import contact as contact_mod
-from shearstudy.errors import SceneError
+from shearstudy.errors import InputError, SceneError
 from shearstudy.profiles import MAX_SLABS
 from shearstudy.units import Units
 
@@ -373,11 +373,11 @@ def _check_value(key: str, value, f: dataclasses.Field, problems: list[str]):
             return None
         return value
     if want_str:
+        if meta["choices"] and not (_is_text(value) and value in meta["choices"]):
+            problems.append(f"{key} = {value!r}: must be one of {', '.join(map(repr, meta['choices']))}")
+            return None
         if not _is_text(value):
             problems.append(f"{key} = {value!r}: must be a string")
-            return None
-        if meta["choices"] and value not in meta["choices"]:
-            problems.append(f"{key} = {value!r}: must be one of {', '.join(map(repr, meta['choices']))}")
             return None
         return value
     unit = f" {meta['units']}" if meta["units"] else ""
@@ -439,6 +439,12 @@ def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
                             f"= {v_max:.4g})")
     if problems:
         return  # the contact and the step counts below need a sound geometry and contact law
+    try:
+        s.eta_n  # solved from contact.target_e, by the measured calibration a simulation of LAMMPS's integrator
+    except InputError as exc:
+        problems.append(f"contact.target_e = {s.contact.target_e:g}: with contact.calibrate = "
+                        f"{s.contact.calibrate!r} and time.dt = {s.time.dt:g}: {exc}")
+        return
     if s.eta_n >= math.sqrt(2 * s.contact.kn):
         problems.append(f"contact.eta_n = {s.eta_n:g}: must satisfy η_n² < 2 k_n (contact.kn = {s.contact.kn:g}), "
                         f"i.e. η_n < {math.sqrt(2 * s.contact.kn):.6g} (an overdamped contact never separates)")
@@ -563,8 +569,11 @@ def from_dict(raw: dict, source: str = "scene") -> Scene:
                         "is written into the LAMMPS deck)")
     if problems:
         raise SceneError(problems, source)
-    scene = Scene(**{sec: cls(**built[sec]) for sec, cls in SECTIONS.items()},
-                  name=str(raw.get("name", "scene")), description=str(raw.get("description", "")))
+    try:
+        scene = Scene(**{sec: cls(**built[sec]) for sec, cls in SECTIONS.items()},
+                      name=str(raw.get("name", "scene")), description=str(raw.get("description", "")))
+    except SceneError as exc:  # a section's own parse (measure.snapshots) knows no source: name the file
+        raise SceneError(exc.problems, source) from None
     _cross_checks(scene, raw, problems)
     if problems:
         raise SceneError(problems, source)
