@@ -220,8 +220,10 @@ class RunFolder:
         f = self.path / CLAIM / "claim.json"
         try:
             holder = json.loads(f.read_text())
-        except (OSError, json.JSONDecodeError, UnicodeDecodeError):
+        except OSError:  # not written yet (or no claim at all)
             return {} if (self.path / CLAIM).is_dir() else None
+        except ValueError:  # written whole (write_json is atomic) yet no JSON: not a claim
+            holder = None
         return holder if isinstance(holder, dict) else {"pid": None, "host": None, "unreadable": True}
 
     def claim_is_stale(self, holder: dict) -> bool:
