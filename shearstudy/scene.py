@@ -635,7 +635,8 @@ def keys_table() -> list[tuple[str, str, str, str]]:
             m = f.metadata
             default = "required" if f.default is REQUIRED else repr(f.default)
             allowed = (", ".join(map(repr, m["choices"])) if m["choices"] else
-                       "true/false" if str(f.type).startswith("bool") else _describe_range(m))
+                       "true/false" if str(f.type).startswith("bool") else
+                       "text" if str(f.type).startswith("str") else _describe_range(m))
             unit = f" [{m['units']}]" if m["units"] else ""
             rows.append((f"{sec}.{f.name}", default, allowed + unit, m["doc"]))
     return rows
