@@ -62,7 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # -- argument helpers for the commands -----------------------------------------------------------------------
-#: the largest count or seed that LAMMPS, MPI and OpenMP take (a C int)
+#: the largest count or seed that LAMMPS, MPI and OpenMP take (a C int); the scene's limits use it too
 INT_MAX = 2**31 - 1
 
 

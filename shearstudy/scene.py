@@ -26,6 +26,7 @@ from importlib import resources
 from pathlib import Path
 
 from shearstudy import contact as contact_mod
+from shearstudy.cli import INT_MAX  # the largest count LAMMPS takes (a C int): disks, seeds, steps, every-N
 from shearstudy.errors import InputError, SceneError
 from shearstudy.profiles import MAX_SLABS
 from shearstudy.units import Units
@@ -41,8 +42,6 @@ NU_PLACEMENT_MAX = 0.40
 #: the largest time step allowed, as a fraction of the binary contact duration t_c
 MAX_DT_FRACTION_OF_CONTACT = 0.25
 
-#: the largest count LAMMPS takes (a C int): disks, wall disks, seeds, steps of a run, every-N intervals
-INT_MAX = 2**31 - 1
 
 
 def spec(default=REQUIRED, lo=None, hi=None, *, lo_open=False, hi_open=False, choices=None,

@@ -30,7 +30,7 @@ import numpy as np
 from shearstudy.errors import RunAborted, SceneError, ShearstudyError
 from shearstudy.runfolder import STATEPOINT, Claimed, RunFolder, write_json
 from shearstudy.dem.run import resume_run, run_scene
-from shearstudy.scene import Scene
+from shearstudy.scene import INT_MAX, Scene
 
 #: order parameters of ``order.py`` tabulated per point and averaged over seeds
 ORDER_KEYS = ["nu_peak", "y_peak", "nu_centre", "cluster_width", "t_reach"]
@@ -116,9 +116,10 @@ def points(base: Scene, vary: dict[str, list], seeds: int | None = None,
         raise ShearstudyError(f"--seeds {seeds} and {SEED} as a --vary/--zip key: give the seeds one way "
                               f"(--seeds N runs {SEED} = s..s+N-1 from the scene's seed s)")
     seeds = 1 if seeds is None else seeds
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or not 1 <= seeds <= 2**31 - base.time.seed:
-        raise ShearstudyError(f"--seeds = {seeds!r}: allowed range is [1, {2**31 - base.time.seed}] "
-                              f"(seeds {base.time.seed}..{base.time.seed}+N-1 must stay within {SEED}'s [1, 2147483647])")
+    most = INT_MAX + 1 - base.time.seed
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or not 1 <= seeds <= most:
+        raise ShearstudyError(f"--seeds = {seeds!r}: allowed range is [1, {most}] "
+                              f"(seeds {base.time.seed}..{base.time.seed}+N-1 must stay within {SEED}'s [1, {INT_MAX}])")
     axes = _axes(vary, zipped)
     n_points = math.prod(len(a) for a in axes) * seeds
     if n_points > MAX_POINTS:

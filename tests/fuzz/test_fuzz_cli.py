@@ -219,3 +219,27 @@ def test_resume_t_end_not_beyond_the_cap_is_refused_and_changes_nothing(prepared
     rc, err, _ = run(["run", "--resume", prepared_run, f"--t-end={t_end!r}"])
     assert_refused(rc, err, "--t-end", f"({BASE.time.t_end:g}, inf]")
     assert (prepared_run / "scene.toml").read_text() == before
+
+
+@given(plan=st.one_of(st.tuples(st.just(False), st.just("fast"), st.one_of(st.none(), st.integers(1, 12))),
+                      st.tuples(st.booleans(), st.just(""), st.none())))
+def test_every_study_plan_is_made_of_valid_scenes_one_folder_each(plan):
+    """What presets, seeds and the study's own overrides make of the shipped scenes are scenes `check` accepts,
+    each seed in its own folder and with its own time.seed."""
+    import tomllib
+
+    from shearstudy import scene as scene_mod
+    from shearstudy.study.pipeline import config, dem_plan
+
+    quick, preset, seeds = plan
+    cfg = config(quick, preset, seeds)
+    runs = dem_plan(cfg, Path("runs"), Path("usweep"))
+    folders = [f for _, f in runs]
+    per_case = {case: len(cfg.seeds_of(case)) for case in cfg.scenes}
+    assert len(set(folders)) == len(folders) == sum(per_case.values()) + len(cfg.u_values)
+    if seeds is not None:
+        assert set(per_case.values()) == {seeds}
+    for s, folder in runs:
+        if "-seed" in folder.name:
+            assert folder.name.endswith(f"-seed{s.time.seed}")
+        assert scene_mod.from_dict(tomllib.loads(s.to_toml())) == s
