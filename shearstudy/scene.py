@@ -425,17 +425,11 @@ def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
                         "which is not given")
     if "target_e" in raw.get("contact", {}) and "eta_n" in raw.get("contact", {}):
         problems.append("contact.target_e and contact.eta_n are both given: give one (target_e sets eta_n)")
-    # a collision at the wall speed, or at the initial thermal speed, must not push disks through each other
-    v_max = s.monitor.max_overlap * math.sqrt(2 * s.contact.kn)  # head-on overlap <= v / sqrt(2 k_n)
-    for key, value, what, speed in (
-            ("walls.U", s.walls.U, "the wall speed walls.U", s.walls.U),
-            ("initial.theta", s.initial.theta, f"the initial thermal speed walls.U √θ/2 (walls.U = {s.walls.U:g})",
-             s.walls.U * math.sqrt(s.initial.theta) / 2)):
-        if speed > v_max:
-            problems.append(f"{key} = {value:g}: a head-on collision at {what}, {speed:.4g} U₀, would overlap by "
-                            f"{speed / math.sqrt(2 * s.contact.kn):.3g} σ, more than monitor.max_overlap = "
-                            f"{s.monitor.max_overlap:g} (allowed: speed <= monitor.max_overlap sqrt(2 contact.kn) "
-                            f"= {v_max:.4g})")
+    # (fast walls are allowed: monitor.max_overlap stops a run whose disks overlap too much, with where and when)
+    T0 = s.initial.theta * s.walls.U * s.walls.U / 8  # the deck's initial temperature, LAMMPS units
+    if not 0 < T0 < math.inf:
+        problems.append(f"initial.theta = {s.initial.theta:g}: with walls.U = {s.walls.U:g} the initial temperature "
+                        f"θU²/8 = {T0:g} (LAMMPS units) is not a finite positive number")
     if problems:
         return  # the contact and the step counts below need a sound geometry and contact law
     try:

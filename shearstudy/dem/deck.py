@@ -203,7 +203,7 @@ def _interactions(s: Scene) -> list[str]:
 
 def _initial_velocities(s: Scene) -> list[str]:
     v_wall = s.walls.U / 2
-    T0 = s.initial.theta * s.walls.U**2 / 8  # θ = 8T/U² (Eq. 19); LAMMPS 2D temperature = ½⟨|c|²⟩ m = T
+    T0 = s.initial.theta * s.walls.U * s.walls.U / 8  # θ = 8T/U² (Eq. 19); LAMMPS 2D temperature = ½⟨|c|²⟩ m = T
     return [
         f"# Maxwellian initial velocities at theta = {_f(s.initial.theta)} (T = theta U^2/8), no net momentum",
         f"velocity        mobile create {_f(T0)} {s.time.seed} dist gaussian mom yes rot no loop geom",
