@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 from fuzzing import BASE, KEY_NAMES, boundary_values
-from hypothesis import assume, given
+from hypothesis import assume, event, given
 from hypothesis import strategies as st
 
 from shearstudy.dem.sweep import identity_hash, points
@@ -59,6 +59,7 @@ def test_two_accepted_override_sets_get_distinct_points_unless_they_give_one_sce
     except SceneError:
         assume(False)
     same = sa == sb
+    event("one scene" if same else "two scenes")
     assert (identity_hash(sa) == identity_hash(sb)) == same
     keys = sorted(set(a) | set(b))
     base_value = {k: getattr(getattr(BASE, k.split(".")[0]), k.split(".")[1]) for k in keys}

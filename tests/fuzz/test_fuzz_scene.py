@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 from fuzzing import BASE, KEY_NAMES, QUICK, allowed_text, assert_refused, bad_values, boundary_values, run, scene_toml
-from hypothesis import given
+from hypothesis import event, given
 from hypothesis import strategies as st
 
 from shearstudy import scene as scene_mod
@@ -102,10 +102,12 @@ def test_values_at_the_ends_of_every_range_are_accepted_or_refused_by_a_named_ru
     try:
         s = BASE.with_values(overrides)
     except SceneError as exc:  # a rule between keys: it names them, and no value is refused by its own range
+        event("refused by a rule between keys")
         for p in exc.problems:
             assert any(k in p for k in KEY_NAMES), p
             assert not any(p.startswith(f"{k} = {overrides[k]!r}: allowed range") for k in keys), p
         return
+    event("accepted")
     _accepted_again(s)
 
 
