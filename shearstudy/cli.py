@@ -28,6 +28,8 @@ import os
 import sys
 from pathlib import Path
 
+from shearstudy.limits import INT_MAX
+
 # module names under shearstudy.commands, in the order they appear in --help
 COMMANDS = ["run", "deck", "check", "sweep", "sweep_summary", "theory", "steady", "hydro", "collide", "cool", "study",
             "report"]
@@ -62,8 +64,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # -- argument helpers for the commands -----------------------------------------------------------------------
-#: the largest count or seed that LAMMPS, MPI and OpenMP take (a C int); the scene's limits use it too
-INT_MAX = 2**31 - 1
 
 
 def allowed_range(lo=None, hi=None, lo_open=False, hi_open=False, symbol="x") -> str:

@@ -26,8 +26,8 @@ from importlib import resources
 from pathlib import Path
 
 from shearstudy import contact as contact_mod
-from shearstudy.cli import INT_MAX  # the largest count LAMMPS takes (a C int): disks, seeds, steps, every-N
 from shearstudy.errors import InputError, SceneError
+from shearstudy.limits import INT_MAX
 from shearstudy.profiles import MAX_SLABS
 from shearstudy.units import Units
 

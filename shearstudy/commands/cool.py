@@ -30,7 +30,8 @@ def register(sub) -> None:
 
 
 def main(args) -> int:
-    from shearstudy.cli import INT_MAX, load_scene
+    from shearstudy.cli import load_scene
+    from shearstudy.limits import INT_MAX
     from shearstudy.errors import InputError
     from shearstudy.study.cooling import cooling_check
 
