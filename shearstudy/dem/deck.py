@@ -215,7 +215,7 @@ def _interactions(s: Scene) -> list[str]:
 
 def _initial_velocities(s: Scene) -> list[str]:
     v_wall = s.walls.U / 2
-    T0 = s.initial.theta * s.walls.U**2 / 8  # θ = 8T/U² (Eq. 19); LAMMPS 2D temperature = ½⟨|c|²⟩ m = T
+    T0 = s.initial.theta * s.walls.U * s.walls.U / 8  # θ = 8T/U² (Eq. 19); LAMMPS 2D temperature = ½⟨|c|²⟩ m = T
     mobile = ([f"# Maxwellian initial velocities at theta = {_f(s.initial.theta)} (T = theta U^2/8), no net momentum",
                f"velocity        mobile create {_f(T0)} {s.time.seed} dist gaussian mom yes rot no loop geom"]
               if not s.initial.profile else ["# the warm start's velocities and spins came with its data file"])
@@ -312,7 +312,7 @@ def _every(s: Scene, asked: int, per_contact: int) -> int:
     """Steps between evaluations of an in-LAMMPS average: ``asked``, or (0) a ``per_contact``-th of the contact
     duration t_c; lowered to a divisor of ``sample_every`` so every sample interval holds whole evaluations."""
     S = s.measure.sample_every
-    every = asked or max(1, int(s.contact_time / s.dt_lammps / per_contact))
+    every = min(S, asked or max(1, int(s.contact_time / s.dt_lammps / per_contact)))  # counting down from more hung
     while S % every:
         every -= 1
     return max(1, every)
