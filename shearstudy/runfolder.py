@@ -275,7 +275,7 @@ class RunFolder:
     def scene(self):
         from shearstudy import scene as scene_mod
 
-        return scene_mod.load(self.require().scene_file)
+        return scene_mod.load(self.require().scene_file, recorded=True)
 
     def run_info(self) -> dict:
         p = self.path / RUN_INFO

@@ -530,8 +530,11 @@ def _good_name(name: str) -> bool:
     return 0 < len(name.encode("utf-8")) <= NAME_MAX and name.isprintable() and not set("/\\") & set(name) and not name.startswith(".")
 
 
-def from_dict(raw: dict, source: str = "scene") -> Scene:
-    """Validate a raw (TOML-shaped) dict; raise :class:`SceneError` listing every problem."""
+def from_dict(raw: dict, source: str = "scene", recorded: bool = False) -> Scene:
+    """Validate a raw (TOML-shaped) dict; raise :class:`SceneError` listing every problem.
+
+    ``recorded``: the scene a run folder recorded when it was made; the files it named then (a warm start's
+    ``initial.profile``) are not looked for again, since the run holds what it read from them."""
     problems: list[str] = []
     for key in raw:
         if key not in SECTIONS and key not in TOP_KEYS:
@@ -578,20 +581,19 @@ def from_dict(raw: dict, source: str = "scene") -> Scene:
     except SceneError as exc:  # a section's own parse (measure.snapshots) knows no source: name the file
         raise SceneError(exc.problems, source) from None
     _cross_checks(scene, raw, problems)
+    if not recorded:
+        problems.extend(_source_problems(scene))
     if problems:
         raise SceneError(problems, source)
     return scene
 
 
-def check_sources(s: Scene) -> None:
-    """Refuse a scene whose files are not there to run it from: the source of a warm start
-    (``initial.profile``).  Not part of validation, so a finished run's scene still loads once that source is
-    gone (its warm start is in its own ``initial.data``); called before a run is prepared."""
+def _source_problems(s: Scene) -> list[str]:
+    """The files a scene names that are not there to run it from: the source of a warm start."""
     from shearstudy.profiles import check_source
 
     problem = check_source(s.initial.profile)
-    if problem:
-        raise SceneError([f"initial.profile = {s.initial.profile!r}: {problem}"], s.name)
+    return [f"initial.profile = {s.initial.profile!r}: {problem}"] if problem else []
 
 
 #: scenes shipped inside the package (``shearstudy/data/<name>.toml``); ``inputs/`` holds editable copies
@@ -610,11 +612,12 @@ def shipped(name: str) -> Scene:
     return load(name)
 
 
-def load(path: str | Path | None = None) -> Scene:
+def load(path: str | Path | None = None, recorded: bool = False) -> Scene:
     """Load and validate a scene file.
 
     ``None`` gives the embedded default scene (``quick``); a bare name of :data:`SHIPPED` that is not
     an existing file gives that shipped scene (so ``shearstudy run paper-rotational`` works anywhere).
+    ``recorded``: a run folder's own ``scene.toml`` (:func:`from_dict`).
     """
     if path is None or (str(path) in SHIPPED and not Path(path).exists()):
         default_name = "quick" if path is None else str(path)
@@ -638,7 +641,7 @@ def load(path: str | Path | None = None) -> Scene:
     except tomllib.TOMLDecodeError as exc:
         raise SceneError([f"not valid TOML: {exc}"], source) from exc
     raw.setdefault("name", default_name)
-    return from_dict(raw, source)
+    return from_dict(raw, source, recorded=recorded)
 
 
 def keys_table() -> list[tuple[str, str, str, str]]:

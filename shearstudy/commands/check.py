@@ -25,7 +25,6 @@ def main(args) -> int:
             print(f"{key:<22} {default:<12} {allowed:<28} {doc}")
         return 0
     s = load_scene(args.scene)
-    scene_mod.check_sources(s)  # what a run needs besides the scene: a warm start's profile
     rows = [
         ("scene", s.name),
         ("mobile disks N", s.particles.n),

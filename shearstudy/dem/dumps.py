@@ -53,4 +53,4 @@ def profiles_from_run_dump(run_dir: str | Path) -> Profiles:
     from shearstudy import scene as scene_mod
 
     run_dir = Path(run_dir)
-    return profiles_from_dump(run_dir / "dump.lammpstrj", scene_mod.load(run_dir / "scene.toml"))
+    return profiles_from_dump(run_dir / "dump.lammpstrj", scene_mod.load(run_dir / "scene.toml", recorded=True))

@@ -114,9 +114,6 @@ def provenance(command: list[str] | None, np: int = 1, threads: int = 1) -> dict
 def prepare(scene: Scene, run_dir: str | Path, force: bool = False, np: int = 1, threads: int = 1,
             command: list[str] | None = None) -> Path:
     """Create ``run_dir`` with the scene, deck and provenance (see :func:`check_out_folder`)."""
-    from shearstudy.scene import check_sources
-
-    check_sources(scene)  # before anything is made
     folder = check_out_folder(Path(run_dir), force)
     created = not folder.path.exists()
     try:

@@ -30,7 +30,7 @@ import numpy as np
 from shearstudy.errors import RunAborted, SceneError, ShearstudyError
 from shearstudy.runfolder import STATEPOINT, Claimed, RunFolder, write_json
 from shearstudy.dem.run import resume_run, run_scene
-from shearstudy.scene import INT_MAX, Scene, check_sources
+from shearstudy.scene import INT_MAX, Scene
 
 #: order parameters of ``order.py`` tabulated per point and averaged over seeds
 ORDER_KEYS = ["nu_peak", "y_peak", "nu_centre", "cluster_width", "t_reach"]
@@ -131,7 +131,6 @@ def points(base: Scene, vary: dict[str, list], seeds: int | None = None,
             given = overrides if seed_axis else {**overrides, SEED: base.time.seed + offset}
             try:
                 scene = base.with_values(given)
-                check_sources(scene)
             except SceneError as exc:
                 problems.extend(f"{overrides}: {p}" for p in exc.problems)
                 break

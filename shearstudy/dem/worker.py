@@ -152,7 +152,7 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
     another run's restart file as a new run of this scene, with ``fresh`` a seed for fresh velocity
     fluctuations: :mod:`shearstudy.dem.refresh`); return the summary."""
     folder = RunFolder(run_dir)
-    scene = scene_mod.load(folder.scene_file)
+    scene = scene_mod.load(folder.scene_file, recorded=True)
     flags = StopFlags()
     args = ["-log", "none"]
     if threads > 1:

@@ -79,7 +79,7 @@ class Run:
 def load_run(path) -> Run:
     """Load a run folder (profiles, time series, and the optional dissipation and snapshot files)."""
     path = Path(path)
-    sc = scene_mod.load(path / "scene.toml")
+    sc = scene_mod.load(path / "scene.toml", recorded=True)
     extra = {}
     if (path / "dissipation.csv").exists():
         extra["dissipation"] = read_timeseries(path, "dissipation.csv")

@@ -168,7 +168,7 @@ def theory_e(runs: list) -> float:
 # -- DEM ----------------------------------------------------------------------------------------------------
 def _scene_differences(planned, folder: Path) -> list[str]:
     """``section.key: planned vs recorded`` for every value in which a run folder's scene differs from the plan."""
-    rec = scene_mod.load(folder / "scene.toml").to_dict()
+    rec = scene_mod.load(folder / "scene.toml", recorded=True).to_dict()
     plan = planned.to_dict()
     return [f"{sec}.{k}: planned {v!r}, ran {rec.get(sec, {}).get(k)!r}" for sec, d in plan.items()
             if isinstance(d, dict) for k, v in d.items() if rec.get(sec, {}).get(k) != v]

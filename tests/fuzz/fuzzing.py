@@ -57,8 +57,22 @@ def allowed_text(key: str, value=None) -> str:
     if m["choices"]:
         return "must be one of " + ", ".join(map(repr, m["choices"]))
     if kind(f) == "str":
-        return "comma-separated positive times" if isinstance(value, str) else "must be a string"
+        if not isinstance(value, str):
+            return "must be a string"
+        return "a shipped name" if key == PROFILE else "comma-separated positive times"
     return scene_mod._describe_range(m)
+
+
+#: the one free-text key that names a file (a warm start's source), refused when that file is not usable
+PROFILE = "initial.profile"
+
+
+def _not_a_source(text: str) -> bool:
+    from pathlib import Path
+
+    from shearstudy.profiles import SHIPPED_STEADY
+
+    return text not in ("", *SHIPPED_STEADY) and not Path(text).exists()
 
 
 # -- values -------------------------------------------------------------------------------------------------
@@ -101,6 +115,8 @@ def bad_values(key: str):
                              NON_FINITE, st.lists(st.integers(), max_size=2))
         bad_text = st.one_of(st.sampled_from(["nan", "inf", "-1", "0", "1, x", "20;;-3", "1e400", "abc"]),
                              TEXT.filter(lambda s: not _is_snapshot_list(s)))
+        if key == PROFILE:
+            bad_text = st.one_of(st.sampled_from(["nan", "no/such/run", "paper-sideways"]), TEXT).filter(_not_a_source)
         return st.one_of(bad_text, st.booleans(), st.integers(), NON_FINITE)
     out = [NON_FINITE, st.booleans(), FOREIGN]
     if m["lo"] is not None:
@@ -125,6 +141,8 @@ def boundary_values(key: str):
     if k == "bool":
         return st.booleans()
     if k == "str":
+        if key == PROFILE:
+            return st.sampled_from(["", "paper-nonrotational", "paper-rotational"])
         return st.sampled_from(m["choices"]) if m["choices"] else st.sampled_from(["", "1", "5, 10", "0.5;100"])
     ends = []
     if m["lo"] is not None:

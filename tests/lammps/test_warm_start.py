@@ -19,6 +19,7 @@ from shearstudy.dem.order import smoothed
 from shearstudy.dem.run import run_scene
 from shearstudy.errors import SceneError
 from shearstudy.profiles import SHIPPED_STEADY, Profiles, shipped_steady_path
+from shearstudy.runfolder import RunFolder
 
 
 @pytest.mark.parametrize("case", ["nonrotational", "rotational"])
@@ -54,16 +55,15 @@ def test_placement_of_the_paper_band(case):
     assert (np.any(w != 0)) == s.contact.tangential
 
 
-def test_a_profile_the_run_cannot_read_is_refused_before_anything_is_made(tmp_path):
+def test_a_profile_the_scene_cannot_read_is_refused(tmp_path):
     base = scene_mod.shipped("quick")
     (tmp_path / "empty").mkdir()
     (tmp_path / "bad.npz").write_text("not a profile")
     for given, why in (("nowhere", "no such profile"), (str(tmp_path / "empty"), "has no profiles.npz"),
                        (str(tmp_path / "bad.npz"), "is not a profiles file")):
-        s = base.with_values({"initial.profile": given})  # a scene value; its file is checked before a run
         with pytest.raises(SceneError, match=f"initial.profile = .*{why}"):
-            run_scene(s, tmp_path / "run", progress=False)
-        assert not (tmp_path / "run").exists()
+            base.with_values({"initial.profile": given})
+
 
 def test_a_warm_deck_reads_its_disks():
     """A cold start's deck is the paper's; a warm one reads its disks instead of creating them at random."""
@@ -82,6 +82,10 @@ def test_a_warm_start_begins_in_the_state_it_was_given(tmp_path):
                                                    "time.t_end": 20.0, "time.seed": 4})
     summary = run_scene(warm, tmp_path / "warm", progress=False)
     assert summary["status"] == "finished" and summary["N"] == 300
+    # the run holds what it read: its recorded scene still loads once the source is gone
+    (tmp_path / "cold").rename(tmp_path / "cold-moved")
+    assert RunFolder(tmp_path / "warm").scene().initial.profile == str(tmp_path / "cold")
+    (tmp_path / "cold-moved").rename(tmp_path / "cold")
     cold, w = Profiles.load(tmp_path / "cold" / "profiles.npz"), Profiles.load(tmp_path / "warm" / "profiles.npz")
     steady = cold.t_start >= 135.0  # profile_for takes the cold run's last tenth
     for name, tol in (("nu", 0.05), ("ux", 0.15), ("theta", 0.02)):
