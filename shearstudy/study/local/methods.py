@@ -134,10 +134,11 @@ def stress_methods(runs: Sequence, t0: float | None = None, t1: float | None = N
     for key in mean:
         for c in COMPONENTS:
             mean[key][c], err[key][c] = seeds_combined(key, c)
-    z = {c: (mean["pairs"][c] - mean["atoms"][c]) / err["atoms"][c] for c in COMPONENTS}
     same_steps = all(q["same_steps"] for q in per)
-    z_lammps = {c: (np.full(edges.size - 1, np.nan) if same_steps else mean["diff"][c] / err["diff"][c])
-                for c in COMPONENTS}
+    with np.errstate(invalid="ignore", divide="ignore"):  # slabs no disk reached: NaN, left out of the RMS
+        z = {c: (mean["pairs"][c] - mean["atoms"][c]) / err["atoms"][c] for c in COMPONENTS}
+        z_lammps = {c: (np.full(edges.size - 1, np.nan) if same_steps else mean["diff"][c] / err["diff"][c])
+                    for c in COMPONENTS}
     couple = np.nanmean([q["couple"] for q in per], axis=0)  # round-off only without friction
     return StressMethods(label=label, seeds=tuple(q["seed"] for q in per), t0=t0,
                          t1=t1 if t1 is not None else math.nan, y=0.5 * (edges[1:] + edges[:-1]),
