@@ -92,8 +92,8 @@ def _band(a, value: float, err: float, color: str, label: str):
 # -- 1. momentum balance ------------------------------------------------------------------------------------
 def plot_momentum_balance(mb: "local.MomentumBalance", ax=None):
     """P_xy(y) and P_yy(y) (slab means ± error) with the stresses on both walls as bands, and, where the storage
-    term S was measured, P + S (the momentum the state still moved, :func:`~shearstudy.study.local.steady.
-    momentum_storage`), which balances the walls in any state; two panels."""
+    term S was measured, F + S (F the stress with the mean flow's momentum flux and the momentum the state still moved,
+    :func:`~shearstudy.study.local.steady.momentum_storage`), which balances the walls in any state; two panels."""
     fig, (a1, a2) = _panels(ax, 2, 2, (8.0, 3.8))
     for a, name, top, top_e, bot, bot_e, rms, steady_rms in (
             (a1, "Pxy", mb.tau_top, mb.tau_top_err, mb.tau_bot, mb.tau_bot_err, mb.pxy_rms_over_err,
@@ -104,11 +104,12 @@ def plot_momentum_balance(mb: "local.MomentumBalance", ax=None):
         _band(a, bot, bot_e, "C2", "bottom wall (wall forces)")
         P, P_err = getattr(mb, name), getattr(mb, name + "_err")
         a.errorbar(mb.y, P, yerr=P_err, color="C0", marker="o", label="slab, kinetic + collisional", **_ERR)
-        S = getattr(mb, "S" + name[1:])
-        storage = S is not None and np.all(np.isfinite(S))
+        S, F = getattr(mb, "S" + name[1:]), getattr(mb, "F" + name[1:])
+        storage = S is not None and F is not None and np.all(np.isfinite(S)) and np.all(np.isfinite(F))
         if storage:
-            a.errorbar(mb.y, P + S, yerr=np.hypot(P_err, getattr(mb, "S" + name[1:] + "_err")), color="C3",
-                       marker="s", label="slab + storage (momentum still moving)", **_ERR)
+            err = np.hypot(getattr(mb, "F" + name[1:] + "_err"), getattr(mb, "S" + name[1:] + "_err"))
+            a.errorbar(mb.y, F + S, yerr=err, color="C3", marker="s",
+                       label="slab + mean-flow flux + storage (all momentum moved)", **_ERR)
         band = mb.frame == "band"
         a.set_xlabel(LABEL["ytilde" if band else "y"])
         a.set_ylabel(LABEL[name])

@@ -420,7 +420,8 @@ def _local_analysis(case: str, runs: list, steady, e: float, out: Path, walls: d
     mb = local.momentum_balance(steady_runs)
     out_local["momentum_balance"] = _clean({k: getattr(mb, k) for k in (
         "pxy_rms_over_err", "pyy_rms_over_err", "pxy_storage_rms", "pyy_storage_rms", "pxy_steady_rms_over_err",
-        "pyy_steady_rms_over_err", "walls_z", "walls_steady_z", "p_walls_z", "tau_wall", "tau_wall_err", "p_wall", "p_wall_err", "tau_top",
+        "pyy_steady_rms_over_err", "pxy_residual_rms", "pyy_residual_rms", "walls_z", "walls_steady_z", "p_walls_z",
+        "tau_wall", "tau_wall_err", "p_wall", "p_wall_err", "tau_top",
         "tau_top_err", "tau_bot", "tau_bot_err", "p_top", "p_top_err", "p_bot", "p_bot_err", "seeds", "t0", "t1")})
     mu = 0.0 if case == "nonrotational" else paper.CONTACT["mu"]
     ct = local.constitutive_test(steady_runs, closures=kinetic.CLOSURES, closure_params={"measured-cooling": {"mu": mu}})

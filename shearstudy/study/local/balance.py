@@ -22,11 +22,17 @@ class MomentumBalance:
     ``tau_top``, ``tau_bot``, ``p_top``, ``p_bot`` (± err) each wall's stress and ``tau_wall``, ``p_wall`` their
     mean (½(top + bottom), error ½√(err_top² + err_bot²)); ``Sxy``, ``Syy`` (± err) the storage terms
     (:func:`~shearstudy.study.local.steady.momentum_storage`: the momentum the state still moves, per unit time);
-    ``pxy_z``, ``pyy_z`` the pulls of the residual (P(y) − P_wall + S(y))/√(err(y)² + err_wall² + err_S(y)²) and
+    ``Fxy``, ``Fyy`` (± err) the whole momentum flux, the stress plus what the mean flow carries (ν u_x u_y,
+    ν u_y² per window: the stresses are taken about each window's mean flow, so a moving band carries momentum
+    outside them); ``pxy_z``, ``pyy_z`` the pulls of the residual (F(y) + S(y) − P_wall)/√(err_F(y)² + err_wall² +
+    err_S(y)²) and
     ``pxy_rms_over_err``, ``pyy_rms_over_err`` their RMS over the slabs (≈ 1 for a measurement that carries all
     the momentum flux, with correct errors); ``pxy_storage_rms``, ``pyy_storage_rms`` [ρ_pU²/4] the RMS of S
     over the slabs, and ``pxy_steady_rms_over_err``, ``pyy_steady_rms_over_err`` the pulls without it (the
-    steady balance, S = 0).  In the band frame S is not measured (NaN): the pulls are the steady ones there.
+    steady balance, S = 0); ``pxy_residual_rms``, ``pyy_residual_rms`` [ρ_pU²/4] the RMS over the slabs of the
+    residual F + S − P_wall itself (the errors of F are batch errors of a moving state and generous: at full size
+    the residual is far below them).  In the band frame S is not measured (NaN): the pulls are the steady ones
+    there.
     ``walls_z``, ``walls_steady_z``: the walls' difference τ_top − τ_bot + dM_x/dt over its error, with and without
     the channel's x-momentum gain (the two walls differ by exactly that gain; NaN in the band frame), and
     ``p_walls_z`` the same for p with dM_y/dt.  ``seeds``, ``t0``, ``t1``, ``label``:
@@ -64,6 +70,10 @@ class MomentumBalance:
     Sxy_err: np.ndarray | None = None
     Syy: np.ndarray | None = None
     Syy_err: np.ndarray | None = None
+    Fxy: np.ndarray | None = None
+    Fxy_err: np.ndarray | None = None
+    Fyy: np.ndarray | None = None
+    Fyy_err: np.ndarray | None = None
     pxy_storage_rms: float = math.nan
     pyy_storage_rms: float = math.nan
     pxy_steady_rms_over_err: float = math.nan
@@ -71,6 +81,8 @@ class MomentumBalance:
     walls_z: float = math.nan
     walls_steady_z: float = math.nan
     p_walls_z: float = math.nan
+    pxy_residual_rms: float = math.nan
+    pyy_residual_rms: float = math.nan
 
 
 def _rms_pull(values, errors, ref, ref_err) -> tuple[np.ndarray, float]:
@@ -91,10 +103,10 @@ def momentum_balance(runs, t0: float | None = None, t1: float | None = None, *,
     p, p_err = 0.5 * (r.p_top + r.p_bot), 0.5 * math.hypot(r.p_top_err, r.p_bot_err)
     _, rx_steady = _rms_pull(r.Pxy, r.Pxy_err, tau, tau_err)
     _, ry_steady = _rms_pull(r.Pyy, r.Pyy_err, p, p_err)
-    with_storage = np.all(np.isfinite(r.Sxy)) and np.all(np.isfinite(r.Syy))
-    if with_storage:
-        zx, rx = _rms_pull(r.Pxy + r.Sxy, np.hypot(r.Pxy_err, r.Sxy_err), tau, tau_err)
-        zy, ry = _rms_pull(r.Pyy + r.Syy, np.hypot(r.Pyy_err, r.Syy_err), p, p_err)
+    with_storage = all(np.all(np.isfinite(getattr(r, k))) for k in ("Sxy", "Syy", "Fxy", "Fyy"))
+    if with_storage:  # the whole momentum flux (the stress + the mean flow's) and what the state stores
+        zx, rx = _rms_pull(r.Fxy + r.Sxy, np.hypot(r.Fxy_err, r.Sxy_err), tau, tau_err)
+        zy, ry = _rms_pull(r.Fyy + r.Syy, np.hypot(r.Fyy_err, r.Syy_err), p, p_err)
     else:
         zx, rx = _rms_pull(r.Pxy, r.Pxy_err, tau, tau_err)
         zy, ry = _rms_pull(r.Pyy, r.Pyy_err, p, p_err)
@@ -109,9 +121,11 @@ def momentum_balance(runs, t0: float | None = None, t1: float | None = None, *,
                            p_bot=r.p_bot, p_bot_err=r.p_bot_err, tau_wall=tau, tau_wall_err=tau_err, p_wall=p,
                            p_wall_err=p_err, pxy_z=zx, pyy_z=zy, pxy_rms_over_err=rx, pyy_rms_over_err=ry,
                            frame=r.frame, Sxy=r.Sxy, Sxy_err=r.Sxy_err, Syy=r.Syy, Syy_err=r.Syy_err,
+                           Fxy=r.Fxy, Fxy_err=r.Fxy_err, Fyy=r.Fyy, Fyy_err=r.Fyy_err,
                            pxy_storage_rms=rms(r.Sxy), pyy_storage_rms=rms(r.Syy),
                            pxy_steady_rms_over_err=rx_steady, pyy_steady_rms_over_err=ry_steady,
-                           walls_z=float(walls_z), walls_steady_z=float(walls_steady_z), p_walls_z=float(p_walls_z))
+                           walls_z=float(walls_z), walls_steady_z=float(walls_steady_z), p_walls_z=float(p_walls_z),
+                           pxy_residual_rms=rms(r.Fxy + r.Sxy - tau), pyy_residual_rms=rms(r.Fyy + r.Syy - p))
 
 
 # -- 4. heat flux from the energy balance ---------------------------------------------------------------------

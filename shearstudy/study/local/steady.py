@@ -14,7 +14,8 @@ from shearstudy.errors import InputError
 from shearstudy.study.local.slabs import N_BATCHES, window_average
 
 # -- one steady run ----------------------------------------------------------------------------------------
-_SLAB_FIELDS = ("nu", "ux", "theta", "Pxy", "Pyy", "qy", "chi", "Pyy_c", "Sxy", "Syy", "Jy", "Jy_pairs", "Se")
+_SLAB_FIELDS = ("nu", "ux", "theta", "Pxy", "Pyy", "qy", "chi", "Pyy_c", "Sxy", "Syy", "Fxy", "Fyy", "Jy",
+                "Jy_pairs", "Se")
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,10 @@ class SteadyRun:
     ``Sxy``, ``Syy`` [ρ_pU²/4] the storage terms of the momentum balance (:func:`momentum_storage`): what the x-
     and y-momentum content of the channel on either side of each slab gained over [t0, t1], per unit time,
     which the slab stress minus the wall stress must cancel (docs/physics.md §8); NaN in the band frame.
+    ``Fxy``, ``Fyy`` [ρ_pU²/4] the whole momentum flux across the slab: the stress plus what the mean flow
+    carries, P_xy + ν u_x u_y and P_yy + ν u_y², window by window (the stresses are taken about each window's
+    mean flow, so a band that moves carries momentum across the channel outside them; docs/physics.md §8), with
+    the batch error of the sum (the two parts' fluctuations largely cancel); NaN in the band frame.
     ``dMx_dt``, ``dMy_dt`` [ρ_pU²/4] the rate at which the whole channel's x- and y-momentum per unit length changed
     over [t0, t1] (first and last windows; error from the window-to-window scatter), which the walls' stresses
     must differ by: τ_top − τ_bot = −dM_x/dt.
@@ -103,6 +108,10 @@ class SteadyRun:
     dMy_dt_err: float = math.nan
     Sxy: np.ndarray | None = None
     Sxy_err: np.ndarray | None = None
+    Fxy: np.ndarray | None = None
+    Fxy_err: np.ndarray | None = None
+    Fyy: np.ndarray | None = None
+    Fyy_err: np.ndarray | None = None
     Syy: np.ndarray | None = None
     Syy_err: np.ndarray | None = None
     Jy: np.ndarray | None = None
@@ -278,6 +287,12 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
         out[name], out[name + "_err"] = window_average(st[name][is_], err, n_batches=n_batches)
     out["Jy_pairs"], out["Jy_pairs_err"] = _energy_flux_from_contacts(r, st, is_, frame, n_batches, nan_slabs)
     totals = {}
+    for name, stress, carried in (("Fxy", "Pxy", p.nu[ip] * p.ux[ip] * p.uy[ip]), ("Fyy", "Pyy", p.nu[ip] * p.uy[ip] ** 2)):
+        if frame == "x-averaged":
+            flux = st[stress][is_] + np.where(np.isfinite(carried), carried, 0.0)
+            out[name], out[name + "_err"] = window_average(flux, n_batches=n_batches)
+        else:
+            out[name], out[name + "_err"] = nan_slabs, nan_slabs.copy()
     for a, name in (("ux", "Sxy"), ("uy", "Syy")):
         if frame == "x-averaged":
             span = float(p.t_end[ip[-1]] - p.t_start[ip[0]])
