@@ -13,10 +13,11 @@ from shearstudy import calibration
 PACKAGE = Path(shearstudy.__file__).resolve().parent
 
 
-def _modules() -> dict[str, Path]:
+def _modules(root: Path = PACKAGE) -> dict[str, Path]:
+    """Dotted name -> file of every module of the package in the folder ``root`` (a package is its __init__)."""
     out = {}
-    for path in PACKAGE.rglob("*.py"):
-        rel = path.relative_to(PACKAGE.parent).with_suffix("")
+    for path in root.rglob("*.py"):
+        rel = path.relative_to(root.parent).with_suffix("")
         parts = list(rel.parts)
         if parts[-1] == "__init__":
             parts = parts[:-1]
@@ -25,41 +26,45 @@ def _modules() -> dict[str, Path]:
 
 
 def _imports(name: str, path: Path, known: set[str]) -> set[str]:
-    """Package modules imported by ``name`` (module level and inside functions alike)."""
+    """The package modules that ``name`` imports, at module level and inside functions alike (the whole tree).
+
+    ``import a.b`` and ``from a import b`` with ``b`` a module import that module; ``from a import X`` with ``X``
+    a name defined in ``a`` imports ``a`` itself, also when ``a`` is the importer's own package (taking a name
+    from a package's face runs its ``__init__`` for that name).  Merely importing a submodule also runs its
+    packages' ``__init__`` files first; that is not an edge here, or every package that lists its own
+    submodules would be a circle.
+    """
     tree = ast.parse(path.read_text())
     is_pkg = path.name == "__init__.py"
     base = name.split(".") if is_pkg else name.split(".")[:-1]
+
+    def module_of(dotted: str) -> str:
+        while dotted and dotted not in known:
+            dotted = dotted.rpartition(".")[0]
+        return dotted
+
     found = set()
     for node in ast.walk(tree):
-        targets = []
         if isinstance(node, ast.Import):
-            targets = [a.name for a in node.names]
+            found |= {module_of(a.name) for a in node.names}
         elif isinstance(node, ast.ImportFrom):
             mod = node.module or ""
             if node.level:
                 mod = ".".join(base[: len(base) - node.level + 1] + ([mod] if mod else []))
-            targets = [mod] + [f"{mod}.{a.name}" for a in node.names]
-        for t in targets:
-            while t and t not in known:
-                t = t.rpartition(".")[0]
-            if t and t != name:
-                found.add(t)
-    return found
+            for a in node.names:
+                sub = f"{mod}.{a.name}"
+                found.add(sub if sub in known else module_of(mod))
+    return {m for m in found if m and m != name}
 
 
-def _graph() -> dict[str, set[str]]:
-    mods = _modules()
+def _graph(root: Path = PACKAGE) -> dict[str, set[str]]:
+    mods = _modules(root)
     known = set(mods)
-    graph = {}
-    for name, path in mods.items():
-        deps = _imports(name, path, known)
-        # importing a submodule runs its package's __init__, which is not an edge of the circle test
-        graph[name] = {d for d in deps if not name.startswith(d + ".")}
-    return graph
+    return {name: _imports(name, path, known) for name, path in mods.items()}
 
 
-def test_no_import_circle_anywhere_in_the_package():
-    graph = _graph()
+def _circle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One import circle of ``graph`` (its modules in order, the first repeated at the end), or None."""
     state: dict[str, int] = {}
     stack: list[str] = []
 
@@ -68,16 +73,51 @@ def test_no_import_circle_anywhere_in_the_package():
         stack.append(n)
         for m in sorted(graph.get(n, ())):
             if state.get(m) == 1:
-                cycle = stack[stack.index(m):] + [m]
-                pytest.fail("import circle: " + " -> ".join(cycle))
+                return stack[stack.index(m):] + [m]
             if m not in state:
-                visit(m)
+                found = visit(m)
+                if found:
+                    return found
         stack.pop()
         state[n] = 2
+        return None
 
     for n in sorted(graph):
         if n not in state:
-            visit(n)
+            found = visit(n)
+            if found:
+                return found
+    return None
+
+
+def test_no_import_circle_anywhere_in_the_package():
+    circle = _circle(_graph())
+    assert circle is None, "import circle: " + " -> ".join(circle)
+
+
+def _write_package(root: Path, files: dict[str, str]) -> Path:
+    for rel, text in files.items():
+        f = root / rel
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_text(text)
+    return root / next(iter(files)).split("/")[0]
+
+
+def test_the_circle_rule_sees_function_level_imports_and_names_taken_from_a_package_face(tmp_path):
+    """The rule above is not vacuous: it finds a circle closed by an import inside a function, and one through a
+    package's ``__init__`` whose registry imports a submodule that takes a name from the package's face (the
+    shape measurements/ had); a protocol module of its own breaks the second."""
+    inner = _write_package(tmp_path / "a", {"pk/__init__.py": "", "pk/b.py": "def f():\n    import pk.c\n",
+                                             "pk/c.py": "from pk.b import f\n"})
+    assert _circle(_graph(inner)) == ["pk.b", "pk.c", "pk.b"]
+    face = {"pk/__init__.py": "class Base:\n    pass\n\ndef registry():\n    from pk import m\n    return [m.M]\n",
+            "pk/m.py": "from pk import Base\n\nclass M(Base):\n    pass\n"}
+    assert _circle(_graph(_write_package(tmp_path / "b", face))) == ["pk", "pk.m", "pk"]
+    protocol = {"pk/__init__.py": "from pk.protocol import Base\n\ndef registry():\n    from pk import m\n"
+                                  "    return [m.M]\n",
+                "pk/protocol.py": "class Base:\n    pass\n",
+                "pk/m.py": "from pk.protocol import Base\n\nclass M(Base):\n    pass\n"}
+    assert _circle(_graph(_write_package(tmp_path / "c", protocol))) is None
 
 
 def test_theory_never_imports_the_dem_side_and_the_base_modules_import_nothing_above_them():

@@ -1,80 +1,15 @@
-"""What a DEM run measures: a list of measurements the worker loops over.
+"""What a DEM run measures: the list of measurements the worker loops over, one module per measurement.
 
-Every measurement follows one protocol (in the spirit of MDAnalysis's ``AnalysisBase``):
-
-* ``prepare(ctx, resume_step)``: open its files; on resume (``resume_step`` not None) drop whatever it wrote
-  after that step, so a resumed run neither loses nor duplicates a sample;
-* ``sample(frame) -> dict``: one sample (every ``measure.sample_every`` steps); returns the time-series
-  columns it contributes (``timeseries.csv``);
-* ``close_window(t0, t1)``: a profile window [t0, t1] (units 2σ/U) closed: write the window's results;
-* ``conclude() -> dict``: the run ended (for any reason): close files, return entries for ``summary.json``.
-
-The worker gathers each frame once (positions, velocities and spins of every atom by ID, collective over MPI
-ranks) and hands it to every measurement; only rank 0 writes files.  A new measurement is one class here,
-listed in :func:`measurements_for` — nothing in the worker, the checkpoints or resume changes.
-
-Units: a frame holds LAMMPS units (σ = m = U₀ = 1); measurements convert with ``scene.units`` and write the
-paper's units (lengths σ, time 2σ/U, velocity U/2, temperature U²/8, stresses ρ_pU²/4, heat flux ρ_pU³/8).
+Every measurement follows one protocol (:mod:`shearstudy.dem.measurements.protocol`: :class:`Frame`,
+:class:`RunContext`, :class:`Measurement`, re-exported here).  A new measurement is one class in a module of
+its own, listed in :func:`measurements_for` — nothing in the worker, the checkpoints or resume changes.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from shearstudy.dem.measurements.protocol import Frame, Measurement, RunContext
 
-import numpy as np
-
-from shearstudy.runfolder import RunFolder
-from shearstudy.scene import Scene
-
-
-@dataclass
-class Frame:
-    """One sample of the running system (LAMMPS units; arrays over every atom, ordered by atom ID)."""
-
-    step: int
-    t: float  # 2σ/U
-    x: np.ndarray  # (n_atoms, 3)
-    v: np.ndarray  # (n_atoms, 3)
-    omega: np.ndarray | None  # (n_atoms, 3), None without rotation
-    mobile: np.ndarray  # bool mask of the mobile disks
-    derived: dict = field(default_factory=dict)  # what one measurement derived for the others (the centreline)
-
-    @property
-    def mobile_xy(self) -> np.ndarray:
-        return self.x[self.mobile, :2]
-
-
-@dataclass
-class RunContext:
-    """What a measurement may use: the LAMMPS instance, the scene, the run folder, whether this rank writes."""
-
-    lmp: object
-    scene: Scene
-    folder: RunFolder
-    root: bool
-
-
-class Measurement:
-    """Base class: every hook does nothing (see the module docstring for the protocol)."""
-
-    #: time-series columns this measurement fills (for documentation; the CSV's columns are fixed)
-    columns: tuple[str, ...] = ()
-
-    def __init__(self, ctx: RunContext):
-        self.ctx = ctx
-        self.scene = ctx.scene
-
-    def prepare(self, resume_step: int | None) -> None:
-        pass
-
-    def sample(self, frame: Frame) -> dict:
-        return {}
-
-    def close_window(self, t0: float, t1: float) -> None:
-        pass
-
-    def conclude(self) -> dict:
-        return {}
+__all__ = ["Frame", "Measurement", "RunContext", "measurements_for"]
 
 
 def measurements_for(ctx: RunContext) -> list[Measurement]:

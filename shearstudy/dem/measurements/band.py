@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from shearstudy.dem import band as band_mod
-from shearstudy.dem.measurements import Frame, Measurement
+from shearstudy.dem.measurements.protocol import Frame, Measurement
 from shearstudy.dem.measurements.profiles import profile_meta
 from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.errors import InputError

@@ -9,7 +9,7 @@ import numpy as np
 
 from shearstudy import __version__
 from shearstudy.contact import theory_restitution
-from shearstudy.dem.measurements import Frame, Measurement
+from shearstudy.dem.measurements.protocol import Frame, Measurement
 from shearstudy.dem.order import order_parameters
 from shearstudy.profiles import ProfileAccumulator, Profiles
 from shearstudy.runfolder import ORDER, PROFILES

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from shearstudy.dem.measurements import Frame, Measurement
+from shearstudy.dem.measurements.protocol import Frame, Measurement
 
 LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR = 0, 1
 

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from shearstudy.dem.measurements import Frame, Measurement
+from shearstudy.dem.measurements.protocol import Frame, Measurement
 from shearstudy.runfolder import SNAPSHOTS
 
 

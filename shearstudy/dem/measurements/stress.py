@@ -38,7 +38,7 @@ import warnings
 import numpy as np
 
 from shearstudy.dem.deck import STRESS_COLUMNS, band_stress_bins, stress_bins
-from shearstudy.dem.measurements import Frame, Measurement
+from shearstudy.dem.measurements.protocol import Frame, Measurement
 from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.profiles import flow_fields
 from shearstudy.runfolder import STRESS_BAND_PROFILES, STRESS_PROFILES
