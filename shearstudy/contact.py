@@ -29,7 +29,6 @@ from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import brentq
 
 from shearstudy.errors import InputError
 
@@ -219,6 +218,10 @@ def eta_n_for_verlet_e(kn: float, target_e: float, dt: float) -> float:
     For two disks a2 = 2η_n and w2 = 2k_n (m_eff = m_red = m/2, γ_n = 2η_n); the measured ē is the phase
     average of the exact integrator map (checked against LAMMPS collisions in the tests).
     """
+    # imported here: scipy.optimize takes about half a second to import, which every worker process and every
+    # command that reads a scene would pay at start-up, and only a scene with contact.target_e needs it
+    from scipy.optimize import brentq
+
     closed = eta_n_for_e(kn, target_e)  # the continuous-time solution: a close bracket
     lo, hi = 0.5 * closed, min(2.0 * closed, 0.9 * math.sqrt(2 * kn))
     return float(brentq(lambda eta: verlet_restitution(2 * eta, 2 * kn, dt) - target_e, lo, hi, xtol=1e-12))
