@@ -181,6 +181,7 @@ def test_report_shows_progress_on_stderr(quick_report):
     assert "Traceback" not in p.stderr and "WARNING" not in p.stderr
 
 
+@pytest.mark.full  # a second whole report (about 16 s)
 def test_report_without_the_sensitivity_study_shows_nothing_for_it(quick_study, tmp_path):
     """The sensitivity study is committed reference material, copied only with `study --sensitivity`:
     a study folder without it gets no section, no heading, no placeholder."""

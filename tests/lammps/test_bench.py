@@ -1,4 +1,6 @@
-"""Benchmarks: table structure and the numbers that could be wrong (never wall-clock limits)."""
+"""Benchmarks: table structure and the numbers that could be wrong (never wall-clock limits).
+
+The tables that run many DEM or hydrodynamic cases (4–8 s each) and the runner are marked ``full``."""
 
 import json
 import math
@@ -42,6 +44,7 @@ def test_pareto_front_and_plot(tmp_path):
 
 
 # -- DEM ------------------------------------------------------------------------------------
+@pytest.mark.full
 def test_dem_stress_monitors_stop_with_message_and_keep_samples(tmp_path):
     t = dem.dem_stress_table(tmp_path, n=300, t_end=2.0)
     rows = {r["case"]: r for r in t.rows}
@@ -58,6 +61,7 @@ def test_dem_stress_monitors_stop_with_message_and_keep_samples(tmp_path):
     assert refused and "time.dt" in refused[0]["message"] and "contact duration" in refused[0]["message"]
 
 
+@pytest.mark.full
 def test_sampling_cost_table_structure(tmp_path):
     t = dem.sampling_cost_table(tmp_path, n=300, t_end=2.0)
     assert len(t.rows) == len(dem.SAMPLING_CASES)
@@ -68,6 +72,7 @@ def test_sampling_cost_table_structure(tmp_path):
         assert math.isfinite(r["overhead"]) and r["steps_per_s"] > 0
 
 
+@pytest.mark.full
 def test_timestep_table_errors(tmp_path):
     t = dem.timestep_table(tmp_path, factors=(1, 4), n=300, t_end=6.0, t_warm=2.0, window=1.0, n_phase=2)
     ref, big = t.rows
@@ -114,6 +119,7 @@ def test_hydro_error_shrinks_with_h():
     assert t.rows[-1]["status"] == "reference"
 
 
+@pytest.mark.full
 def test_hydro_stress_cases_report_outcomes_and_no_nan(tmp_path):
     base = stress.stress_specs((0.121,), (0.85,), height=16.0, h=4.0, extremes=False)[0]
     specs = [dict(base, id="cold", initial="cold"), dict(base, id="cluster", initial="cluster")]
@@ -144,6 +150,7 @@ def test_initial_states_keep_the_mean():
 
 
 # -- the runner -----------------------------------------------------------------------------
+@pytest.mark.full
 def test_bench_runner_prints_and_writes_tables(tmp_path):
     out = subprocess.run([sys.executable, str(BENCHMARKS / "run.py"), "--quick", "--only", "dem_stress", "steady", "--out", str(tmp_path)],
                          capture_output=True, text=True, timeout=600)
