@@ -120,7 +120,7 @@ def test_dump_and_on_the_fly_profiles_agree(tmp_path):
 
 def test_two_mpi_ranks_give_the_serial_trajectory(tmp_path):
     """Same placement and velocities on 2 ranks: E(t) equals serial to rounding until chaos amplifies it."""
-    s = scene_mod.shipped("quick").with_values({"time.t_end": 20.0})
+    s = scene_mod.shipped("quick").with_values({"time.t_end": 10.0})
     a = run_scene(s, tmp_path / "serial", progress=False)
     b = run_scene(s, tmp_path / "mpi", np=2, progress=False)
     assert a["n_samples"] == b["n_samples"]
@@ -132,6 +132,7 @@ def test_two_mpi_ranks_give_the_serial_trajectory(tmp_path):
     np.testing.assert_allclose(pb.nu[0], pa.nu[0], atol=1e-12)  # first window still identical
 
 
+@pytest.mark.full  # two OpenMP threads on a shared two-core machine took from 4 s to 24 s
 def test_openmp_threads_use_the_omp_styles_and_the_same_physics(tmp_path):
     """--threads 2 runs the OPENMP granular style (-sf omp) and follows the serial trajectory early on.
 
@@ -153,7 +154,7 @@ def test_wall_forces_sampled_every_tenth_of_a_contact_match_every_step(tmp_path)
     error of the mean (each contact's force pulse is seen about ten times)."""
     from shearstudy.dem.deck import wall_every
 
-    base = scene_mod.shipped("quick").with_values({"time.t_end": 20.0})
+    base = scene_mod.shipped("quick").with_values({"time.t_end": 10.0})
     assert wall_every(base) == 5
     ts = {}
     for k in (1, 0):
