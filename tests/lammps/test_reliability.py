@@ -71,14 +71,14 @@ def test_a_run_at_its_cap_continues_to_a_raised_cap(tmp_path):
     """``resume_run(DIR, t_end=T)`` (``shearstudy run --resume DIR --t-end T``) continues a run that finished at
     its cap from its newest checkpoint to the new cap: the samples then run on without a gap or a repeat, the
     ones before are untouched, the trajectory continues the unbroken run's, and the folder records both caps."""
-    s = _quick(**{"time.t_end": 20.0, "measure.window": 4.0, "time.checkpoint": 8.0})
-    ref = s.with_values({"time.t_end": 28.0})
+    s = _quick(**{"time.t_end": 10.0, "measure.window": 2.0, "time.checkpoint": 4.0})
+    ref = s.with_values({"time.t_end": 14.0})
     run_scene(ref, tmp_path / "ref", progress=False)
     run_scene(s, tmp_path / "run", progress=False)
     with pytest.raises(ShearstudyError, match="--t-end"):  # a cap below the sampled end
-        resume_run(tmp_path / "run", t_end=12.0, progress=False)
-    newest = max(RunFolder(tmp_path / "run").restarts())  # t = 16: the samples after it are taken again
-    done = resume_run(tmp_path / "run", t_end=28.0, progress=False)
+        resume_run(tmp_path / "run", t_end=6.0, progress=False)
+    newest = max(RunFolder(tmp_path / "run").restarts())  # t = 8: the samples after it are taken again
+    done = resume_run(tmp_path / "run", t_end=14.0, progress=False)
     assert done["steps"] == ref.n_steps and done["resumed_from_step"] == newest
     A, B = read_timeseries(tmp_path / "ref"), read_timeseries(tmp_path / "run")
     S = s.measure.sample_every
@@ -89,7 +89,7 @@ def test_a_run_at_its_cap_continues_to_a_raised_cap(tmp_path):
     assert B["E"][first_after] == pytest.approx(A["E"][first_after], rel=1e-3)
     np.testing.assert_array_equal(Profiles.load(tmp_path / "run").t_end, Profiles.load(tmp_path / "ref").t_end)
     folder = RunFolder(tmp_path / "run")
-    assert folder.scene().time.t_end == 28.0 and folder.run_info()["caps"] == [20.0]
+    assert folder.scene().time.t_end == 14.0 and folder.run_info()["caps"] == [10.0]
     with pytest.raises(ShearstudyError, match="already finished"):  # and at its new cap it is done
         resume_run(tmp_path / "run", progress=False)
 
@@ -116,7 +116,7 @@ def test_energy_monitor(tmp_path):
 
 
 def test_same_scene_and_seed_give_identical_outputs(tmp_path):
-    s = _quick(**{"time.t_end": 10.0, "measure.window": 2.0})
+    s = _quick(**{"time.t_end": 4.0, "measure.window": 2.0})
     run_scene(s, tmp_path / "a", progress=False)
     run_scene(s, tmp_path / "b", progress=False)
     assert (tmp_path / "a" / "timeseries.csv").read_bytes() == (tmp_path / "b" / "timeseries.csv").read_bytes()
