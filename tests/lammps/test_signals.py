@@ -149,7 +149,7 @@ def test_oversubscription_warns(tmp_path, capsys, monkeypatch):
 def test_a_study_interrupted_while_resuming_a_run_keeps_its_samples(tmp_path):
     """The study resumes an unfinished run of its plan; a signal during that resume must leave every sample the
     run had, ready to resume again, never a folder wiped for a fresh start."""
-    scene_path = _scene_file(tmp_path, t_end=200.0)
+    scene_path = _scene_file(tmp_path)
     run_dir = tmp_path / "run"
     first = subprocess.Popen([SHEARSTUDY, "run", str(scene_path), "--out", str(run_dir), "--no-progress"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -162,10 +162,7 @@ def test_a_study_interrupted_while_resuming_a_run_keeps_its_samples(tmp_path):
               f"_run_one(scene.load({str(scene_path)!r}), Path({str(run_dir)!r}), print)")
     again = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True, start_new_session=True)
-    t0 = time.time()
-    while not _worker_pids(run_dir) and time.time() - t0 < 60:
-        time.sleep(0.1)
-    time.sleep(2.0)
+    _wait_for_samples(run_dir, n=before + 2)  # the resumed run samples beyond where the first one stopped
     os.killpg(again.pid, signal.SIGINT)  # Ctrl-C at a terminal: the whole process group
     again.communicate(timeout=60)
     assert again.returncode != 0
