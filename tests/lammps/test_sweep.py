@@ -26,16 +26,16 @@ TINY = {"name": "tiny", "particles": {"n": 60}, "box": {"height": 10.0, "nubar":
 def sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep")
     base = scene_mod.from_dict(TINY)
-    vary = parse_vary(["walls.spacing=1.0,1.4", "initial.theta=0.5,2"])
+    vary = parse_vary(["walls.spacing=1.0,1.4", "initial.theta=2"])  # a one-valued key is a parameter too
     results = run_sweep(base, vary, seeds=2, out=out, jobs=2, progress=False)
     return base, vary, out, results
 
 
 def test_sweep_runs_every_point_in_its_hashed_folder(sweep):
     base, vary, out, results = sweep
-    assert len(results) == 8 and all(r["status"] == "finished" and not r["skipped"] for r in results)
+    assert len(results) == 4 and all(r["status"] == "finished" and not r["skipped"] for r in results)
     pts = points(base, vary, 2)
-    assert len({p.key for p in pts}) == 8
+    assert len({p.key for p in pts}) == 4
     for p, r in zip(pts, results):
         folder = out / p.key
         sp = json.loads((folder / "statepoint.json").read_text())
@@ -49,7 +49,7 @@ def test_sweep_summary_groups_over_seeds(sweep):
     _, _, out, _ = sweep
     table = summarize(out)
     assert table["params"] == ["walls.spacing", "initial.theta"]
-    assert len(table["points"]) == 8 and len(table["groups"]) == 4
+    assert len(table["points"]) == 4 and len(table["groups"]) == 2
     for g in table["groups"]:
         assert g["n_seeds"] == 2
         members = [r for r in table["points"]
