@@ -147,8 +147,8 @@ def test_bagnold_spread():
 def test_tangential_loss_closes_the_frictional_energy_balance(tmp_path):
     """With friction: wall power − d(E_kin + E_rot + E_el)/dt equals the normal-dashpot plus the tangential
     loss, both measured contact by contact (the tangential part alone is a sizeable share)."""
-    s = scene_mod.shipped("quick").with_values({
-        "time.t_end": 20.0, "measure.sample_every": 10, "measure.window": 2.0, "measure.dissipation": True})
+    s = scene_mod.shipped("quick").with_values({  # (sampled every 20 steps, the balance closes to within 3 %)
+        "time.t_end": 20.0, "measure.sample_every": 20, "measure.window": 2.0, "measure.dissipation": True})
     run_scene(s, tmp_path / "run", force=True, progress=False)
     r = dem.load_run(tmp_path / "run")
     ts, ds = r.ts, r.dissipation
