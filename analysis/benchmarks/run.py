@@ -19,14 +19,18 @@ sys.path.insert(0, str(HERE))
 from bench import PARTS  # noqa: E402
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python analysis/benchmarks/run.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="the short CI form (small N, short runs, coarse meshes)")
     ap.add_argument("--out", default=None, help="output folder (default: analysis/benchmarks/quick or .../full)")
     ap.add_argument("--only", nargs="+", choices=PARTS, default=list(PARTS), metavar="PART",
                     help=f"run only these parts ({', '.join(PARTS)})")
     ap.add_argument("--keep-work", action="store_true", help="keep the run folders under OUT/work")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = build_parser().parse_args(argv)
     from bench.suite import run_suite
 
     out = Path(a.out) if a.out else HERE / ("quick" if a.quick else "full")

@@ -317,7 +317,8 @@ def _summary(folder: RunFolder, scene, step: int, wall_s: float, row: dict, extr
     }
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The worker's command line (``shearstudy run`` builds it; docs/ and the README show it)."""
     ap = argparse.ArgumentParser(prog="python -m shearstudy.dem.worker")
     ap.add_argument("run_dir", type=Path)
     ap.add_argument("--threads", type=int, default=1)
@@ -325,7 +326,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
     ap.add_argument("--branch", metavar="RESTART", help="start from another run's restart file")
     ap.add_argument("--fresh", type=int, metavar="SEED", help="with --branch: fresh velocity fluctuations")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = build_parser().parse_args(argv)
     summary = drive(a.run_dir, threads=a.threads, progress=not a.no_progress, resume=a.resume, branch=a.branch,
                     fresh=a.fresh)
     status = summary.get("status", "finished")
