@@ -69,8 +69,11 @@ def test_a_signal_to_the_run_stops_every_worker_keeps_samples_and_resumes(tmp_pa
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["status"] == "interrupted" and signal.Signals(sig).name in summary["reason"]
     scene = scene_mod.load(run_dir / "scene.toml")
-    res = resume_run(run_dir, progress=False)
-    assert res["status"] == "finished"
+    # the command the message names, as the user types it (README and CLUSTER.md name it too)
+    again = subprocess.run([SHEARSTUDY, "run", "--resume", str(run_dir), "--no-progress"], capture_output=True,
+                           text=True, timeout=300)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert json.loads((run_dir / "summary.json").read_text())["status"] == "finished"
     _check_rows(run_dir, scene)
 
 

@@ -1,6 +1,7 @@
 """Sweeps on tiny scenes, and the clustering order parameters on profiles of known shape."""
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -189,6 +190,13 @@ def test_the_cluster_array_line_gives_one_point_per_task(tmp_path):
     assert sorted(manifest["points"]) == sorted(r["hash"] for r in table["points"])  # every task's point recorded
     summary = subprocess.run([SHEARSTUDY, "sweep-summary", str(out), "--json"], capture_output=True, text=True)
     assert summary.returncode == 0 and sorted(r["seed"] for r in json.loads(summary.stdout)["points"]) == [1, 2, 3]
+    # and the gathering line CLUSTER.md gives after the array (`shearstudy sweep-summary runs/ensemble`)
+    gather = re.search(r"`shearstudy (sweep-summary) runs/ensemble`", (ANALYSIS / "benchmarks" / "CLUSTER.md").read_text())
+    table_text = subprocess.run([SHEARSTUDY, gather.group(1), str(out)], capture_output=True, text=True, timeout=120)
+    assert table_text.returncode == 0, table_text.stderr[-1500:]
+    header, *rows = table_text.stdout.splitlines()
+    col = header.split().index("n_seeds")
+    assert sum(int(r.split()[col]) for r in rows) == 3  # every task's run counted once
 
 
 def test_a_claim_not_yet_named_is_reported_plainly(tmp_path):
