@@ -22,6 +22,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from shearstudy.study import agreement as agreement_mod
+from shearstudy.theory.closure_names import CLOSURES
 from shearstudy.study.figures import (AXIS, CASE_COLOR, COLORS, COMPARED, FIELD_LABEL, Results, _blank_to_message,
                                       _empty, _errorbar,
                                       _legend, _md_table, _num, _panels, _pm, _title, _window, render_figures)
@@ -229,26 +230,64 @@ def _score(r: dict) -> float:
     return math.sqrt(float(np.mean(np.square(z)))) if len(z) == len(COMPARED) else math.inf
 
 
-def _steady_rows(res: Results, case: str, frame: str) -> list[dict]:
+def _steady_rows(res: Results, case: str, frame: str, errors: bool = False) -> list[dict]:
+    """The steady rows of the agreement table in ``frame``; with ``errors``, also those without a solution."""
     rows = (res.case(case) or {}).get("agreement") or []
-    return [r for r in rows if r.get("t") == "steady" and r.get("frame") == frame and "error" not in r]
+    return [r for r in rows if r.get("t") == "steady" and r.get("frame") == frame and (errors or "error" not in r)]
+
+
+#: the order of the agreement bars, the same in every panel: method, then wall law, then closure
+_METHODS = ("bvp", "hydro", "measured")
+_WALLS = ("paper", "dem", "none")
+_METHOD_COLOR = {"bvp": "C2", "hydro": "C0", "measured": "C7"}
+
+
+def _row_key(r: dict) -> tuple:
+    def index(seq, v):
+        return seq.index(v) if v in seq else len(seq)
+
+    return index(_METHODS, r["method"]), index(_WALLS, r["wall"]), index(CLOSURES, r["closure"]), r["closure"]
+
+
+def agreement_bars(res: Results) -> tuple[list[tuple[str, str, str]], dict]:
+    """The agreement figure's content: the (closure, wall, method) rows in their shared order (every row of the
+    steady table of some panel), and per panel (case, frame) each row's score (:func:`_score`, [1]; inf when an
+    error is missing; None for a row without a solution)."""
+    panels = {(c, f): {(r["closure"], r["wall"], r["method"]): None if "error" in r else _score(r)
+                       for r in _steady_rows(res, c, f, errors=True)}
+              for c in res.cases for f in ("xavg", "band")}
+    panels = {k: v for k, v in panels.items() if any(x is not None for x in v.values())}
+    rows = sorted({key for v in panels.values() for key in v},
+                  key=lambda k: _row_key({"closure": k[0], "wall": k[1], "method": k[2]}))
+    return rows, panels
 
 
 def plot_agreement(res: Results, ax=None):
-    """Per case and frame: the bulk RMS difference over the DEM error (ν, θ, u_x combined) of every steady row."""
-    panels = [(c, f) for c in res.cases for f in ("xavg", "band") if _steady_rows(res, c, f)]
+    """Per case and frame: the bulk RMS difference over the DEM error (ν, θ, u_x combined) of every steady row,
+    on one log axis (the band frame's scores reach 50), the rows in one order in every panel (:data:`_METHODS`,
+    :data:`_WALLS`, the closures), each bar labelled with its value; a row without a solution is marked so."""
+    rows, panels = agreement_bars(res)
     if not panels:
         return _empty("agreement: this study has no agreement table (Config.agreement)", ax)
-    fig, axes, own = _panels(ax, len(panels), ncols=2, figsize=(12.0, 3.8 * math.ceil(len(panels) / 2)))
-    for a, (case, frame) in zip(axes, panels):
-        rows = sorted(_steady_rows(res, case, frame), key=_score)
-        labels = [f"{r['closure']} · {r['wall']} · {r['method']}" for r in rows]
-        scores = [min(_score(r), 20.0) for r in rows]  # off-scale rows end at 20
-        colors = ["C2" if r["method"] == "bvp" else "C0" if r["method"] == "hydro" else "C7" for r in rows]
-        a.barh(range(len(rows)), scores, color=colors)
+    finite = [v for p in panels.values() for v in p.values() if v is not None and math.isfinite(v)]
+    lo = 10.0 ** math.floor(math.log10(min([1.0, *finite])))
+    hi = 2.5 * max([2.0, *finite])  # room for the value labels; one axis for every panel
+    fig, axes, own = _panels(ax, len(panels), ncols=2,
+                             figsize=(12.0, max(3.8, 0.16 * len(rows) + 1.6) * math.ceil(len(panels) / 2)))
+    labels = [f"{c} · {w} · {m}" for c, w, m in rows]
+    for a, ((case, frame), scores) in zip(axes, panels.items()):
+        a.set_xscale("log")
+        a.set_xlim(lo, hi)
+        for i, key in enumerate(rows):
+            v = scores.get(key)
+            if v is None or not math.isfinite(v):  # written right of the dashed line
+                a.text(2.3, i, "no solution" if v is None else "not judged (an error is missing)",
+                       va="center", fontsize=5.5, color="0.4")
+                continue
+            a.barh(i, v - lo, left=lo, color=_METHOD_COLOR.get(key[2], "C7"))
+            a.text(v * 1.08, i, f"{v:.3g}", va="center", fontsize=5.5)
         a.set_yticks(range(len(rows)), labels, fontsize=6)
-        a.invert_yaxis()
-        a.set_xlim(0, max(3.0, min(max(scores) * 1.05, 20.0)))
+        a.set_ylim(len(rows) - 0.5, -0.5)
         a.axvline(2.0, color="k", lw=0.8, ls="--")
         a.set_xlabel("RMS over ν, θ, u_x of (bulk RMS difference / DEM error) [1]")
         a.set_title(f"{case}, {'x-averaged' if frame == 'xavg' else 'band frame'}", fontsize=8)

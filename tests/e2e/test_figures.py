@@ -219,3 +219,43 @@ def test_the_png_files_of_the_study_are_the_figures(quick_study):
             # written by render_all at 110 dpi from this very function (the size of each figure is its own)
             assert abs(png.shape[0] - h) <= 1 and abs(png.shape[1] - w) <= 1, name
             assert png[..., :3].std() > 0.01, f"{name}: a blank image"
+
+
+def test_the_agreement_bars_share_one_order_one_log_axis_and_show_every_value(res):
+    """agreement.png: the quick study's steady rows and a band frame made from them with scores ten times larger
+    (the full study's band frame reaches 50; bars were cut at 20), one row without a solution.  Every panel lists
+    the rows in one order (method, wall law, closure), on one log axis, each bar ending at its score and labelled
+    with it."""
+    from shearstudy.study import figures_band as FB
+
+    data = copy.deepcopy(res.data)
+    for c in data["cases"].values():
+        steady = [r for r in c["agreement"] if r["t"] == "steady" and r["frame"] == "xavg" and "error" not in r]
+        band = [dict(r, frame="band", **{f"rms_{k}": 10 * r[f"rms_{k}"] for k in F.COMPARED}) for r in steady]
+        band[1] = {k: v for k, v in band[1].items() if not k.startswith(("rms_", "err_"))} | {"error": "no root"}
+        c["agreement"] = c["agreement"] + band
+    broken = F.Results(path=res.path, data=data)
+    rows, panels = FB.agreement_bars(broken)
+    assert len(panels) == 4 and [r[2] for r in rows] == sorted((r[2] for r in rows), key=FB._METHODS.index)
+    with F.agg_backend():
+        import matplotlib.pyplot as plt
+
+        fig = FB.plot_agreement(broken)
+        fig.canvas.draw()
+        assert not _off_canvas(fig, fig.canvas.get_renderer())
+        axes = _data_axes(fig)
+        ticks = [[t.get_text() for t in a.get_yticklabels()] for a in axes]
+        assert all(t == ticks[0] for t in ticks) and ticks[0] == [" · ".join(r) for r in rows]
+        assert {a.get_xscale() for a in axes} == {"log"} and len({a.get_xlim() for a in axes}) == 1
+        for a, scores in zip(axes, panels.values()):
+            assert "[1]" in a.get_xlabel()
+            ends = {round(p.get_x() + p.get_width(), 6) for p in a.patches}
+            texts = [t.get_text() for t in a.texts]
+            for v in scores.values():
+                if v is None:
+                    assert "no solution" in texts
+                else:
+                    assert round(v, 6) in ends and f"{v:.3g}" in texts  # never cut: the value itself
+        band_max = max(v for (c, f), s in panels.items() if f == "band" for v in s.values() if v is not None)
+        assert band_max > 20 and band_max < axes[0].get_xlim()[1]
+        plt.close(fig)
