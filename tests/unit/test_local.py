@@ -76,12 +76,19 @@ def test_regions_are_the_wall_layer_then_the_dense_band_then_the_dilute_bulk():
     assert list(reg) == ["wall", "wall", "dilute", "dense", "dense", "dilute", "dense", "dilute", "wall", "wall"]
 
 
-def test_regions_in_the_band_frame_take_the_wall_layer_at_the_ends_of_the_slab_range():
-    """The band frame keeps an off-centre range of ỹ slabs: the wall layer is measured from its ends."""
-    y = np.arange(-7.5, 3.0, 1.0)  # ỹ slabs from −8 to 3
-    reg = local.classify_slabs(y, np.full(y.size, 0.1), 11.0, wall_layer=2.0, nu_dense=0.25, centre=-2.5)
-    assert list(reg[:2]) == ["wall", "wall"] and list(reg[-2:]) == ["wall", "wall"]
-    assert set(reg[2:-2]) == {"dilute"}
+def test_the_band_frame_has_no_wall_layer():
+    """A band-frame slab keeps a distance from the band, not from a wall: the dilute ends of its off-centre ỹ
+    range (the gas farthest from the band) are dilute, not a wall layer (they were, drawn as grey "wall" points at
+    ν ≈ 0.01–0.03); the same profile on x-averaged slabs keeps its wall layer."""
+    edges = np.arange(-8.0, 7.0, 1.0)  # an off-centre range of ỹ slabs, from −8 to 6
+    y = 0.5 * (edges[1:] + edges[:-1])
+    nu = 0.02 + 0.6 * np.exp(-y**2 / 4)  # the band at ỹ = 0, dilute gas at the ends
+    band = local.constitutive_test(_run(edges, nu=nu, frame="band"), closures=["paper"], wall_layer=3.0)
+    assert set(band.region) == {"dense", "dilute"} and band.wall_layer == 0.0
+    assert list(band.region[:2]) == list(band.region[-2:]) == ["dilute", "dilute"]
+    assert band.stat("paper", "contact", "wall").n == 0 and band.stat("paper", "contact", "dilute").n > 4
+    xavg = local.constitutive_test(_run(edges, nu=nu), closures=["paper"], wall_layer=3.0)
+    assert list(xavg.region[:3]) == list(xavg.region[-3:]) == ["wall"] * 3 and xavg.wall_layer == 3.0
 
 
 def test_slabs_move_between_band_frame_lattices_by_whole_slabs():

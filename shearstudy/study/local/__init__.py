@@ -26,8 +26,8 @@ Four checks, each on the steady windows [t0, t1] of one or several runs (seeds):
    The viscosity is tested only where |∂_y u_x| and the conductivity only where |∂_y θ| exceed ``n_sigma``
    times their errors; the other elements in every slab with 0 < ν < ν_c.  Slabs are classed
    (:func:`classify_slabs`) into the ``wall`` layer (slab centre within ``wall_layer`` σ of a wall crest, default
-   :data:`WALL_LAYER`), else the ``dense`` band (ν ≥ ``nu_dense``, default :data:`DENSE_FACTOR` × ν̄, the run's
-   channel mean), else the ``dilute`` bulk.  Per closure, element and region a :class:`RegionStat` gives the
+   :data:`WALL_LAYER`; x-averaged slabs only, the band frame has no wall layer), else the ``dense`` band
+   (ν ≥ ``nu_dense``, default :data:`DENSE_FACTOR` × ν̄, the run's channel mean), else the ``dilute`` bulk.  Per closure, element and region a :class:`RegionStat` gives the
    mean and median of the ratio measured/closure with errors.
 3. :func:`wall_laws` — the Johnson–Jackson constants of Eqs. (29)–(32) (docs/physics.md §5) measured per case,
    seed and wall, and whether one (φ, Φ) describes them all.

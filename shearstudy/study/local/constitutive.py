@@ -100,7 +100,8 @@ class ConstitutiveTest:
     Per slab (arrays over all slabs of all seeds, seed after seed): ``seed``, ``y`` [σ], ``region`` (str of
     :data:`REGIONS`), ``nu``, ``theta``, ``Pxy``, ``Pyy``, ``qy``, ``chi`` with errors, and the gradients
     ``dux`` [U/(2σ)], ``dtheta`` [U²/(8σ)], ``dnu`` [1/σ] with errors (:func:`slab_gradient`).  ``e`` the
-    restitution the closures use; ``wall_layer`` [σ], ``nu_dense`` [1] (per seed, the threshold used),
+    restitution the closures use; ``wall_layer`` [σ] (0 in the band frame, which has none), ``nu_dense`` [1]
+    (per seed, the threshold used),
     ``n_sigma`` the classification and resolution settings; ``closures`` the closure keys
     (:meth:`~shearstudy.theory.kinetic.Closure.describe`: the name, with its parameters for ``ekt`` and
     ``measured-cooling``);
@@ -193,7 +194,7 @@ def constitutive_test(runs, t0: float | None = None, t1: float | None = None, *,
     ``runs``: :class:`SteadyRun` (s) or run folders (``t0``, ``t1`` as :func:`steady_run`).  ``closures``:
     names of :data:`shearstudy.theory.kinetic.CLOSURES` or :class:`~shearstudy.theory.kinetic.Closure` objects;
     ``closure_params`` maps a name to its parameters (``{"measured-cooling": {"mu": 0.0}}``).  ``wall_layer``
-    [σ] in [0, Δ/2], ``nu_dense`` in (0, 1] (None: :data:`DENSE_FACTOR` × each seed's channel-mean ν̄),
+    [σ] in [0, Δ/2] (x-averaged runs only: band-frame slabs have no wall layer), ``nu_dense`` in (0, 1] (None: :data:`DENSE_FACTOR` × each seed's channel-mean ν̄),
     ``n_sigma`` > 0: module docstring.  Returns a :class:`ConstitutiveTest`.
     """
     steady = _steady_list(runs, t0, t1, n_batches)
@@ -210,6 +211,11 @@ def constitutive_test(runs, t0: float | None = None, t1: float | None = None, *,
     if nu_dense is not None:
         nu_dense = number(nu_dense, "nu_dense", 0.0, 1.0, lo_open=True)
     models = _closure_models(closures, closure_params)
+    # the wall layer is a distance from the wall crests, which an x-averaged slab keeps along the whole wall; a
+    # band-frame slab follows the undulating band and keeps no distance from a wall (its slab range ends at
+    # the dilute gas farthest from the band, which only the undulation's crest brings near a wall):
+    # docs/physics.md §8, no wall layer in this frame
+    layer = wall_layer if steady[0].frame == "x-averaged" else 0.0
     cols: dict[str, list] = {}
     thresholds = []
     for r in steady:
@@ -222,7 +228,7 @@ def constitutive_test(runs, t0: float | None = None, t1: float | None = None, *,
         dth, dth_err = slab_gradient(r.theta, r.theta_err, r.y)
         dnu, dnu_err = slab_gradient(r.nu, r.nu_err, r.y)
         per = {"seed": np.full(r.y.size, r.seeds[0] if len(r.seeds) == 1 else -1), "y": r.y,
-               "region": classify_slabs(r.y, r.nu, r.height, wall_layer, thr,
+               "region": classify_slabs(r.y, r.nu, r.height, layer, thr,
                                         centre=0.5 * (r.y_edges[0] + r.y_edges[-1])),
                "dux": dux, "dux_err": dux_err, "dtheta": dth, "dtheta_err": dth_err, "dnu": dnu, "dnu_err": dnu_err}
         for name in ("nu", "theta", "Pxy", "Pyy", "qy", "chi", "Pyy_c"):
@@ -263,7 +269,7 @@ def constitutive_test(runs, t0: float | None = None, t1: float | None = None, *,
 
 
     return ConstitutiveTest(label=steady[0].label, seeds=tuple(s for r in steady for s in r.seeds), e=e,
-                            wall_layer=wall_layer, nu_dense=tuple(thresholds), n_sigma=n_sigma,
+                            wall_layer=layer, nu_dense=tuple(thresholds), n_sigma=n_sigma,
                             closures=tuple(models), seed=seed, y=y, region=region, comparisons=comparisons,
                             models=models, frame=steady[0].frame, ebar=ebar, **data)
 

@@ -130,10 +130,9 @@ def propagate(fn: Callable, values: Mapping[str, np.ndarray], errors: Mapping[st
 
 
 def classify_slabs(y, nu, height: float, wall_layer: float, nu_dense: float, centre: float = 0.0) -> np.ndarray:
-    """Region of every slab (:data:`REGIONS`): ``wall`` if its centre lies within ``wall_layer`` σ of either end
-    of the slab range (Δ/2 − |y − c| < wall_layer, Δ = ``height``, c = ``centre``: the wall crests in the
-    x-averaged frame, in the band frame the outermost curves that stay inside the channel, which touch the wall
-    layer somewhere along x), else ``dense`` if ν ≥ ``nu_dense``, else ``dilute``."""
+    """Region of every slab (:data:`REGIONS`): ``wall`` if its centre lies within ``wall_layer`` σ of a wall crest
+    (Δ/2 − |y − c| < wall_layer, Δ = ``height`` the channel between the crests, c = ``centre`` its middle; 0 gives
+    no wall layer, as the band frame has none), else ``dense`` if ν ≥ ``nu_dense``, else ``dilute``."""
     y, nu = np.asarray(y, float), np.asarray(nu, float)
     height = number(height, "height", 0.0, math.inf, lo_open=True)
     wall_layer = number(wall_layer, "wall_layer", 0.0, height / 2)
