@@ -118,6 +118,7 @@ def test_dump_and_on_the_fly_profiles_agree(tmp_path):
         np.testing.assert_allclose(getattr(dumped, name), getattr(live, name), rtol=2e-5, atol=2e-6)
 
 
+@pytest.mark.full  # two MPI ranks busy-wait for each other: on a shared two-core machine the slowest run here
 def test_two_mpi_ranks_give_the_serial_trajectory(tmp_path):
     """Same placement and velocities on 2 ranks: E(t) equals serial to rounding until chaos amplifies it."""
     s = scene_mod.shipped("quick").with_values({"time.t_end": 10.0})
@@ -132,7 +133,7 @@ def test_two_mpi_ranks_give_the_serial_trajectory(tmp_path):
     np.testing.assert_allclose(pb.nu[0], pa.nu[0], atol=1e-12)  # first window still identical
 
 
-@pytest.mark.full  # two OpenMP threads on a shared two-core machine took from 4 s to 24 s
+@pytest.mark.full  # two OpenMP threads on a shared two-core machine took from 4 s to 24 s, as MPI above
 def test_openmp_threads_use_the_omp_styles_and_the_same_physics(tmp_path):
     """--threads 2 runs the OPENMP granular style (-sf omp) and follows the serial trajectory early on.
 

@@ -112,6 +112,7 @@ def test_out_folders_of_the_wrong_kind_are_refused(tmp_path):
     assert sorted(x.name for x in other.iterdir()) == ["notes.txt"]  # nothing written into it
 
 
+@pytest.mark.full  # two sweep processes and their eight runs (the array test of test_sweep.py shares a folder too)
 def test_two_concurrent_sweeps_never_run_a_point_twice(tmp_path):
     s = scene_mod.shipped("quick").with_values({"particles.n": 60, "box.height": 10.0, "time.t_end": 4.0,
                                                "measure.window": 1.0})
