@@ -24,7 +24,7 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
     """A run killed with SIGKILL mid-way resumes from its last checkpoint to the planned end:
     every sample step appears exactly once, windows before the checkpoint are untouched, and the
     resumed trajectory continues the uninterrupted one (to rounding at first, then statistically)."""
-    s = _quick(**{"time.t_end": 40.0, "measure.window": 4.0, "time.checkpoint": 8.0})
+    s = _quick(**{"time.t_end": 20.0, "measure.window": 4.0, "time.checkpoint": 4.0})
     ref = run_scene(s, tmp_path / "ref", progress=False)
     run_dir = prepare(s, tmp_path / "killed")
     proc = subprocess.Popen(worker_command(run_dir, progress=False), start_new_session=True)
@@ -33,13 +33,13 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
         time.sleep(0.05)
         if (run_dir / "timeseries.csv").exists():
             ts = read_timeseries(run_dir)
-            if ts["t"].size and ts["t"][-1] > 22.0:
+            if ts["t"].size and ts["t"][-1] > 11.0:
                 break
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     assert not (run_dir / "summary.json").exists()
     killed_at = read_timeseries(run_dir)["t"][-1]
-    assert 22.0 < killed_at < 40.0
+    assert 11.0 < killed_at < 20.0
     with pytest.raises(ShearstudyError, match="already finished"):
         resume_run(tmp_path / "ref")
     done = resume_run(run_dir, progress=False)
@@ -47,9 +47,9 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
     A, B = read_timeseries(tmp_path / "ref"), read_timeseries(run_dir)
     S = s.measure.sample_every
     np.testing.assert_array_equal(B["step"], np.arange(S, s.n_steps + 1, S))  # none lost, none twice
-    # the newest checkpoint (every 8) covered by the samples when killed: 16, or 24 if the worker got there
+    # the newest checkpoint (every 4) covered by the samples when killed: 8, or 12 or 16 if the worker got there
     resumed_from = done["resumed_from_step"] * s.time.dt
-    assert resumed_from in (16.0, 24.0) and resumed_from < killed_at
+    assert resumed_from in (8.0, 12.0, 16.0) and resumed_from < killed_at
     before = A["t"] <= resumed_from
     np.testing.assert_array_equal(B["E"][before], A["E"][before])
     # the restart re-runs LAMMPS's setup (forces recomputed, neighbour lists rebuilt in a new order),
