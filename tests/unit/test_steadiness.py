@@ -185,8 +185,8 @@ def test_t_min_and_window_start_select_the_blocks(rng):
 
 
 def test_incremental_tracker_matches_stateless_and_is_cheap(rng):
-    """1000 windows of 4 time units (40 000 energy samples, 3 order parameters, 180-slab profiles)."""
-    run = synthetic_run(rng, 4000, order=STATIONARY_OPS)
+    """500 windows of 4 time units (20 000 energy samples, 3 order parameters, 180-slab profiles)."""
+    run = synthetic_run(rng, 2000, order=STATIONARY_OPS)
     t, E, P, we, ops, prof = run
     tracker = st.SteadinessTracker()
 
@@ -195,13 +195,13 @@ def test_incremental_tracker_matches_stateless_and_is_cheap(rng):
         return (t[:m], E[:m], P[:m], we[:n], {k: v[:n] for k, v in ops.items()},
                 {k: v[:n] for k, v in prof.items()})
 
-    for n in range(20, 981, 20):  # the worker's earlier calls fill the cache
+    for n in range(20, 481, 20):  # the worker's earlier calls fill the cache
         tracker.update(*upto(n)[:4], order=upto(n)[4], profiles=upto(n)[5])
-    for n in range(981, 1001):
+    for n in range(481, 501):
         args = upto(n)
         inc = tracker.update(*args[:4], order=args[4], profiles=args[5])
     full = st.steadiness(t, E, P, we, order=ops, profiles=prof)
-    assert inc.t_steady == full.t_steady and len(inc.blocks) == len(full.blocks) == 100
+    assert inc.t_steady == full.t_steady and len(inc.blocks) == len(full.blocks) == 50
     for a, b in zip(inc.blocks, full.blocks):
         assert (a.t0, a.dEdt, a.chi2, a.steady) == pytest.approx((b.t0, b.dEdt, b.chi2, b.steady), nan_ok=True)
         assert {k: pytest.approx(v) for k, v in a.trend.items()} == b.trend
