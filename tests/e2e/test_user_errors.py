@@ -2,14 +2,20 @@
 ends with exit 2 and one line naming what is wrong and what is allowed — never a traceback; a closed stdout
 (`shearstudy check --keys | head`) ends quietly with exit 0.
 
-Each case runs the real program (`python -m shearstudy ...`) in a subprocess.  A case that fails in a command
-owned elsewhere is marked ``xfail(strict=True)`` with the fix it needs, so it turns red once fixed.
+Each user-error case runs the program's entry point, :func:`shearstudy.cli.main` (what `python -m shearstudy` and
+the `shearstudy` script call), in this process, with its stderr captured at the file descriptor and every Python
+warning counted as a line it would print: a process per case cost about a second each, mostly imports.  The
+closed-stdout cases run the real program in a subprocess, since only a process has a stdout to close.  A case that
+fails in a command owned elsewhere is marked ``xfail(strict=True)`` with the fix it needs, so it turns red once
+fixed.
 """
 
 import os
 import re
 import subprocess
 import sys
+import traceback
+import warnings
 from dataclasses import dataclass
 
 import pytest
@@ -113,22 +119,36 @@ def cases(quick_study, tmp_path_factory):
     return _cases(study, study / "runs" / "rotational-seed1", tmp)
 
 
-def _run(argv, **kw):
-    env = {**os.environ, "SHEARSTUDY_TRACEBACK": ""}
-    return subprocess.run([sys.executable, "-m", "shearstudy", *argv], capture_output=True, text=True, timeout=300,
-                          env=env, **kw)
+def _run(argv, capfd, monkeypatch) -> tuple[int, str, list[str]]:
+    """`shearstudy ARGV` through :func:`shearstudy.cli.main` in this process: (exit code, stdout, stderr lines
+    with a line per warning raised)."""
+    from shearstudy import cli
+
+    monkeypatch.delenv("SHEARSTUDY_TRACEBACK", raising=False)
+    capfd.readouterr()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")  # what a process shows: not the categories Python hides by default
+        for hidden in (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning):
+            warnings.simplefilter("ignore", hidden)
+        try:
+            code = cli.main(list(argv))
+        except SystemExit as exc:
+            code = exc.code
+        except Exception:  # what a process would print as a traceback
+            pytest.fail("Traceback (the program did not catch it):\n" + traceback.format_exc()[-1500:])
+    out, err = capfd.readouterr()
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    return code, out, lines + [f"{w.category.__name__}: {w.message}" for w in caught]
 
 
 @pytest.mark.parametrize("case_id", CASE_IDS)
-def test_a_user_error_is_one_line_and_exit_2(case_id, cases, request):
+def test_a_user_error_is_one_line_and_exit_2(case_id, cases, request, capfd, monkeypatch):
     case = cases[case_id]
     if case.fix:
         request.applymarker(pytest.mark.xfail(strict=True, reason=case.fix))
-    p = _run(case.argv)
-    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
-    assert "Traceback" not in p.stderr, p.stderr[-1500:]
-    assert p.returncode == 2, (p.returncode, p.stderr[-500:], p.stdout[-300:])
-    assert len(lines) == 1, p.stderr
+    code, out, lines = _run(case.argv, capfd, monkeypatch)
+    assert code == 2, (code, lines[-5:], out[-300:])
+    assert len(lines) == 1, lines
     msg = lines[0]
     assert msg.startswith("shearstudy") and "error:" in msg, msg
     assert re.search(case.names, msg), f"does not name what is wrong: {msg}"
