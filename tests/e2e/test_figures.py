@@ -135,18 +135,16 @@ def test_figures_draw_into_given_axes(res):
 
 
 def test_importing_figures_selects_no_backend_and_rendering_restores_it(res, tmp_path):
-    probe = ("import matplotlib, shearstudy.study.figures as F; b = F._current_backend(); print(b)")
-    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0 and out.stdout.strip() == "None", out.stdout + out.stderr
-    # render_all is render_figures over every figure, which the study itself wrote (test_report.py checks the
-    # PNGs are all there); here one figure through the same path shows the caller's backend comes back
-    probe = ("import matplotlib, matplotlib.pyplot as plt, sys; plt.switch_backend('svg'); "
-             "import shearstudy.study.figures as F; r = F.Results.load(sys.argv[1]); "
+    # one fresh process: importing selects no backend; then, with the caller's own (svg), rendering a figure
+    # (render_figures, which render_all runs over every figure; the study wrote those, test_report.py checks
+    # them) leaves it in place
+    probe = ("import matplotlib, sys; import shearstudy.study.figures as F; print(F._current_backend()); "
+             "import matplotlib.pyplot as plt; plt.switch_backend('svg'); r = F.Results.load(sys.argv[1]); "
              "F.render_figures(r, sys.argv[2], {'fig03_energy': F.FIGURES['fig03_energy']}); "
              "print(matplotlib.get_backend())")
     out = subprocess.run([sys.executable, "-c", probe, str(res.path), str(tmp_path)], capture_output=True, text=True,
                          timeout=300)
-    assert out.returncode == 0 and out.stdout.strip() == "svg", out.stdout + out.stderr
+    assert out.returncode == 0 and out.stdout.split() == ["None", "svg"], out.stdout + out.stderr
     pngs = {p.stem: p for p in tmp_path.glob("*.png")}
     assert set(pngs) == {"fig03_energy"}
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs.values())
