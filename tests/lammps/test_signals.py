@@ -19,7 +19,9 @@ from shearstudy.runfolder import RunFolder
 SHEARSTUDY = str(Path(sys.executable).parent / "shearstudy")
 
 
-def _scene_file(tmp_path, t_end=40.0):
+def _scene_file(tmp_path, t_end=20.0):
+    """The quick scene to t = 20 with checkpoints every 2: the signals below arrive from t ≈ 2 on, with most of
+    the run (about a second of LAMMPS on an idle core) still to go."""
     s = scene_mod.shipped("quick").with_values({"time.t_end": t_end, "time.checkpoint": 2.0, "measure.window": 1.0})
     path = tmp_path / "long.toml"
     path.write_text(s.to_toml())
