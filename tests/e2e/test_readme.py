@@ -67,12 +67,16 @@ def test_the_python_example_runs_as_written(tmp_path):
 
 
 def test_every_command_the_readme_lists_exists():
+    """Each prints its --help (tests/e2e/test_user_errors.py runs every --help as a process of its own)."""
+    from shearstudy.cli import build_parser
+
     listed = set(re.findall(r"^\| `shearstudy ([a-z-]+)", README, flags=re.M))
     assert {"run", "study", "report", "steady", "theory"} <= listed
     for name in sorted(listed):
-        p = subprocess.run([sys.executable, "-m", "shearstudy", name, "--help"], capture_output=True, text=True,
-                           timeout=120)
-        assert p.returncode == 0, f"shearstudy {name} --help: {p.stderr[-500:]}"
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out), pytest.raises(SystemExit) as done:
+            build_parser().parse_args([name, "--help"])
+        assert done.value.code == 0 and f"usage: shearstudy {name}" in out.getvalue(), name
 
 
 # -- every shell command of the docs ------------------------------------------------------------------------
@@ -128,6 +132,8 @@ def _subparser(argv: list[str]) -> argparse.ArgumentParser:
 def _check_shearstudy(argv: list[str], cmd: str) -> None:
     from shearstudy.cli import build_parser
 
+    if argv and not argv[0].startswith("-"):
+        assert _subparser(argv[:1]).prog.endswith(argv[0]), f"{cmd!r}: no such command"
     if _is_synopsis(cmd):  # a synopsis: every option it shows belongs to its command
         parser = _subparser(argv)
         known = {s for a in parser._actions for s in a.option_strings}
@@ -135,7 +141,6 @@ def _check_shearstudy(argv: list[str], cmd: str) -> None:
         assert shown <= known, f"{cmd!r}: {sorted(shown - known)} are not options of `{parser.prog}`"
         return
     if len(argv) == 1 and not argv[0].startswith("-"):  # `shearstudy study` named in a sentence
-        assert _subparser(argv).prog.endswith(argv[0]), f"{cmd!r}: no such command"
         return
     _parse(build_parser(), argv, cmd)
     for w in argv:
@@ -219,7 +224,7 @@ def test_the_command_check_refuses_what_the_program_would():
     """The check above is not vacuous: an unknown option, a missing required one, a wrong value, a synopsis
     option the command lacks, a missing input, an unregistered marker, a program nobody checks."""
     for bad in ("shearstudy run --bogus", "shearstudy study --quick", "shearstudy run --np two",
-                "shearstudy run [--fast]", ".venv/bin/shearstudy run inputs/no-such-scene.toml",
+                "shearstudy run [--fast]", "shearstudy bogus [--json]", ".venv/bin/shearstudy run inputs/no-such-scene.toml",
                 "python -m pytest -m nightly", "shearstudy theory nope", "make all"):
         with pytest.raises((pytest.fail.Exception, AssertionError)):
             _check(bad)
