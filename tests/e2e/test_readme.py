@@ -100,6 +100,13 @@ def _is_synopsis(cmd: str) -> bool:
     return bool(re.search(r"[\[\]|()]", cmd))
 
 
+def _check_synopsis(parser: argparse.ArgumentParser, cmd: str) -> None:
+    """Every option a synopsis shows belongs to its command."""
+    known = {s for a in parser._actions for s in a.option_strings}
+    shown = set(re.findall(r"(?<![\w-])--?[A-Za-z][\w-]*", cmd))
+    assert shown <= known, f"{cmd!r}: {sorted(shown - known)} are not options of `{parser.prog}`"
+
+
 def _words(cmd: str) -> list[str]:
     for var, value in VARIABLES.items():
         cmd = cmd.replace(var, value)
@@ -134,12 +141,8 @@ def _check_shearstudy(argv: list[str], cmd: str) -> None:
 
     if argv and not argv[0].startswith("-"):
         assert _subparser(argv[:1]).prog.endswith(argv[0]), f"{cmd!r}: no such command"
-    if _is_synopsis(cmd):  # a synopsis: every option it shows belongs to its command
-        parser = _subparser(argv)
-        known = {s for a in parser._actions for s in a.option_strings}
-        shown = set(re.findall(r"(?<![\w-])--?[A-Za-z][\w-]*", cmd))
-        assert shown <= known, f"{cmd!r}: {sorted(shown - known)} are not options of `{parser.prog}`"
-        return
+    if _is_synopsis(cmd):
+        return _check_synopsis(_subparser(argv), cmd)
     if len(argv) == 1 and not argv[0].startswith("-"):  # `shearstudy study` named in a sentence
         return
     _parse(build_parser(), argv, cmd)
@@ -182,12 +185,7 @@ def _check(cmd: str) -> None:
         import run as bench_run  # analysis/benchmarks/run.py (tests/conftest.py puts its folder on the path)
 
         parser = bench_run.build_parser()
-        if _is_synopsis(cmd):
-            known = {s for a in parser._actions for s in a.option_strings}
-            assert set(re.findall(r"--[\w-]+", cmd)) <= known, cmd
-        else:
-            _parse(parser, words[2:], cmd)
-        return
+        return _check_synopsis(parser, cmd) if _is_synopsis(cmd) else _parse(parser, words[2:], cmd)
     if words[1:3] == ["-m", "pytest"]:
         markers = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]["markers"]
         registered = {m.split(":")[0].strip() for m in markers}
