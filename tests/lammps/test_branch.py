@@ -4,6 +4,9 @@ A branch (``shearstudy.dem.run.branch_run``) keeps the particles of another run'
 clock.  Checked here on a small sheared scene: at the same δt the branch repeats the parent's own samples
 (same physics, same state), the walls carry on at ±U/2 at any δt (the motion is re-issued, not restored from
 its reference), and fresh velocities keep every slab's mean flow and temperature while the trajectory departs.
+
+The three checks on real runs (a parent and four branches, about 6 s) are marked ``full``; the default suite
+branches a real run through the study (tests/lammps/test_measurement_branch.py).
 """
 
 import numpy as np
@@ -36,6 +39,7 @@ def _branch(parent, tmp_path, name, fresh=None, **values):
     return RunFolder(tmp_path / name)
 
 
+@pytest.mark.full
 def test_a_branch_at_the_same_time_step_repeats_the_parent(parent, tmp_path):
     """The first samples after the restart agree with the parent's at the same times (before round-off grows)."""
     s, pf, _ = parent
@@ -66,6 +70,7 @@ def _wall_x(restart, top: bool) -> np.ndarray:
     return x[walls & side, 0]
 
 
+@pytest.mark.full
 def test_the_walls_keep_moving_at_half_U_at_a_new_time_step(parent, tmp_path):
     """At 2 δt the wall disks advance by ±(U/2) t over the branch (a restored fix move would put them back)."""
     s, _, restart = parent
@@ -81,6 +86,7 @@ def test_the_walls_keep_moving_at_half_U_at_a_new_time_step(parent, tmp_path):
         assert np.allclose(moved, expect, atol=1e-6 * L), (top, moved[:3], expect)
 
 
+@pytest.mark.full
 def test_fresh_velocities_keep_the_energy_and_change_the_trajectory(parent, tmp_path):
     plain = _branch(parent, tmp_path, "plain")
     fresh = _branch(parent, tmp_path, "fresh", fresh=7)

@@ -128,6 +128,7 @@ def dense(tmp_path_factory):
     return folder
 
 
+@pytest.mark.full  # its own 600-disk run; the pair counting is checked on known configurations in test_pairs.py
 def test_pairs_at_contact_agree_with_the_collisional_stress(dense):
     # three independent measurements of the same collisions: pairs counted at contact g(σ⁺), the normal speeds of
     # the approaching ones R₂ (snapshots), and the collisional P_yy measured inside LAMMPS at every step (g_eff);

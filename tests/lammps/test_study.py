@@ -144,6 +144,7 @@ def test_bagnold_spread():
     assert b["gdot_range"][0] == pytest.approx(gd.min() + 0.001, rel=1e-6)
 
 
+@pytest.mark.full  # a second 20-unit dissipation run; the frictionless one above stays in the default suite
 def test_tangential_loss_closes_the_frictional_energy_balance(tmp_path):
     """With friction: wall power − d(E_kin + E_rot + E_el)/dt equals the normal-dashpot plus the tangential
     loss, both measured contact by contact (the tangential part alone is a sizeable share)."""

@@ -7,9 +7,9 @@ on two meshes h and h/2 and Richardson-extrapolated, p_R = (4 p_{h/2} − p_h)/3
 the extrapolation to well within the size of the O(h²) error itself, and the mesh errors must shrink
 by ≈ 4 per halving towards the BVP value (so the two converge to the same state).
 
-Three cases: Δ = 180 and Δ = 30 in the default suite, and (marked ``full``, about 9 s) Δ = 600, e = 0.85,
-which the shooting alone could not solve before (the root of the wall energy condition sits in a thin band of ε
-at the edge of existence).  The full sweep Δ ∈ {30, 180, 600, 1000} × e ∈ {0.7, 0.85, 0.95} × two wall laws is
+Three cases: Δ = 30 in the default suite; marked ``full`` (3 and 9 s) Δ = 180 with rough, nearly lossless walls
+and Δ = 600, e = 0.85, which the shooting alone could not solve before (the root of the wall energy condition
+sits in a thin band of ε at the edge of existence).  The full sweep Δ ∈ {30, 180, 600, 1000} × e ∈ {0.7, 0.85, 0.95} × two wall laws is
 marked ``slow`` (≈ 20 min on one core).
 """
 
@@ -49,7 +49,7 @@ def compare(e, phi, Phi, height, h, tol_rel, tol_nu0):
 
 @pytest.mark.parametrize("e,phi,Phi,height,h", [
     pytest.param(0.85, 0.2, 0.24, 600.0, 4.0, marks=pytest.mark.full),  # wall-dense, wide: the shooting alone missed it
-    (0.7, 0.6, 0.05, 180.0, 4.0),  # centre maximum, nearly lossless rough walls
+    pytest.param(0.7, 0.6, 0.05, 180.0, 4.0, marks=pytest.mark.full),  # centre maximum, nearly lossless rough walls
     (0.95, 0.2, 0.24, 30.0, 1.0),  # narrow channel, nearly elastic
 ])
 def test_jj_matches_the_hydrodynamic_steady_state(e, phi, Phi, height, h):
