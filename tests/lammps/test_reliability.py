@@ -33,13 +33,13 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
         time.sleep(0.05)
         if (run_dir / "timeseries.csv").exists():
             ts = read_timeseries(run_dir)
-            if ts["t"].size and ts["t"][-1] > 11.0:
+            if ts["t"].size and ts["t"][-1] > 10.0:  # halfway between the checkpoints at 8 and 12
                 break
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     assert not (run_dir / "summary.json").exists()
     killed_at = read_timeseries(run_dir)["t"][-1]
-    assert 11.0 < killed_at < 20.0
+    assert 10.0 < killed_at < 20.0
     with pytest.raises(ShearstudyError, match="already finished"):
         resume_run(tmp_path / "ref")
     done = resume_run(run_dir, progress=False)
@@ -48,8 +48,9 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
     S = s.measure.sample_every
     np.testing.assert_array_equal(B["step"], np.arange(S, s.n_steps + 1, S))  # none lost, none twice
     # the newest checkpoint (every 4) covered by the samples when killed: 8, or 12 or 16 if the worker got there
+    # (at the very sample it was killed after, if a checkpoint fell on it)
     resumed_from = done["resumed_from_step"] * s.time.dt
-    assert resumed_from in (8.0, 12.0, 16.0) and resumed_from < killed_at
+    assert resumed_from in (8.0, 12.0, 16.0) and resumed_from <= killed_at
     before = A["t"] <= resumed_from
     np.testing.assert_array_equal(B["E"][before], A["E"][before])
     # the restart re-runs LAMMPS's setup (forces recomputed, neighbour lists rebuilt in a new order),
