@@ -24,7 +24,7 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
     """A run killed with SIGKILL mid-way resumes from its last checkpoint to the planned end:
     every sample step appears exactly once, windows before the checkpoint are untouched, and the
     resumed trajectory continues the uninterrupted one (to rounding at first, then statistically)."""
-    s = _quick(**{"time.t_end": 40.0, "measure.window": 4.0, "time.checkpoint": 8.0})
+    s = _quick(**{"time.t_end": 20.0, "measure.window": 4.0, "time.checkpoint": 4.0})
     ref = run_scene(s, tmp_path / "ref", progress=False)
     run_dir = prepare(s, tmp_path / "killed")
     proc = subprocess.Popen(worker_command(run_dir, progress=False), start_new_session=True)
@@ -33,13 +33,13 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
         time.sleep(0.05)
         if (run_dir / "timeseries.csv").exists():
             ts = read_timeseries(run_dir)
-            if ts["t"].size and ts["t"][-1] > 22.0:
+            if ts["t"].size and ts["t"][-1] > 10.0:  # halfway between the checkpoints at 8 and 12
                 break
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     assert not (run_dir / "summary.json").exists()
     killed_at = read_timeseries(run_dir)["t"][-1]
-    assert 22.0 < killed_at < 40.0
+    assert 10.0 < killed_at < 20.0
     with pytest.raises(ShearstudyError, match="already finished"):
         resume_run(tmp_path / "ref")
     done = resume_run(run_dir, progress=False)
@@ -47,9 +47,10 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
     A, B = read_timeseries(tmp_path / "ref"), read_timeseries(run_dir)
     S = s.measure.sample_every
     np.testing.assert_array_equal(B["step"], np.arange(S, s.n_steps + 1, S))  # none lost, none twice
-    # the newest checkpoint (every 8) covered by the samples when killed: 16, or 24 if the worker got there
+    # the newest checkpoint (every 4) covered by the samples when killed: 8, or 12 or 16 if the worker got there
+    # (at the very sample it was killed after, if a checkpoint fell on it)
     resumed_from = done["resumed_from_step"] * s.time.dt
-    assert resumed_from in (16.0, 24.0) and resumed_from < killed_at
+    assert resumed_from in (8.0, 12.0, 16.0) and resumed_from <= killed_at
     before = A["t"] <= resumed_from
     np.testing.assert_array_equal(B["E"][before], A["E"][before])
     # the restart re-runs LAMMPS's setup (forces recomputed, neighbour lists rebuilt in a new order),
@@ -71,14 +72,14 @@ def test_a_run_at_its_cap_continues_to_a_raised_cap(tmp_path):
     """``resume_run(DIR, t_end=T)`` (``shearstudy run --resume DIR --t-end T``) continues a run that finished at
     its cap from its newest checkpoint to the new cap: the samples then run on without a gap or a repeat, the
     ones before are untouched, the trajectory continues the unbroken run's, and the folder records both caps."""
-    s = _quick(**{"time.t_end": 20.0, "measure.window": 4.0, "time.checkpoint": 8.0})
-    ref = s.with_values({"time.t_end": 28.0})
+    s = _quick(**{"time.t_end": 10.0, "measure.window": 2.0, "time.checkpoint": 4.0})
+    ref = s.with_values({"time.t_end": 14.0})
     run_scene(ref, tmp_path / "ref", progress=False)
     run_scene(s, tmp_path / "run", progress=False)
     with pytest.raises(ShearstudyError, match="--t-end"):  # a cap below the sampled end
-        resume_run(tmp_path / "run", t_end=12.0, progress=False)
-    newest = max(RunFolder(tmp_path / "run").restarts())  # t = 16: the samples after it are taken again
-    done = resume_run(tmp_path / "run", t_end=28.0, progress=False)
+        resume_run(tmp_path / "run", t_end=6.0, progress=False)
+    newest = max(RunFolder(tmp_path / "run").restarts())  # t = 8: the samples after it are taken again
+    done = resume_run(tmp_path / "run", t_end=14.0, progress=False)
     assert done["steps"] == ref.n_steps and done["resumed_from_step"] == newest
     A, B = read_timeseries(tmp_path / "ref"), read_timeseries(tmp_path / "run")
     S = s.measure.sample_every
@@ -89,7 +90,7 @@ def test_a_run_at_its_cap_continues_to_a_raised_cap(tmp_path):
     assert B["E"][first_after] == pytest.approx(A["E"][first_after], rel=1e-3)
     np.testing.assert_array_equal(Profiles.load(tmp_path / "run").t_end, Profiles.load(tmp_path / "ref").t_end)
     folder = RunFolder(tmp_path / "run")
-    assert folder.scene().time.t_end == 28.0 and folder.run_info()["caps"] == [20.0]
+    assert folder.scene().time.t_end == 14.0 and folder.run_info()["caps"] == [10.0]
     with pytest.raises(ShearstudyError, match="already finished"):  # and at its new cap it is done
         resume_run(tmp_path / "run", progress=False)
 
@@ -116,7 +117,7 @@ def test_energy_monitor(tmp_path):
 
 
 def test_same_scene_and_seed_give_identical_outputs(tmp_path):
-    s = _quick(**{"time.t_end": 10.0, "measure.window": 2.0})
+    s = _quick(**{"time.t_end": 4.0, "measure.window": 2.0})
     run_scene(s, tmp_path / "a", progress=False)
     run_scene(s, tmp_path / "b", progress=False)
     assert (tmp_path / "a" / "timeseries.csv").read_bytes() == (tmp_path / "b" / "timeseries.csv").read_bytes()

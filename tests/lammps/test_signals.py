@@ -19,7 +19,9 @@ from shearstudy.runfolder import RunFolder
 SHEARSTUDY = str(Path(sys.executable).parent / "shearstudy")
 
 
-def _scene_file(tmp_path, t_end=40.0):
+def _scene_file(tmp_path, t_end=20.0):
+    """The quick scene to t = 20 with checkpoints every 2: the signals below arrive from t ≈ 2 on, with most of
+    the run (about a second of LAMMPS on an idle core) still to go."""
     s = scene_mod.shipped("quick").with_values({"time.t_end": t_end, "time.checkpoint": 2.0, "measure.window": 1.0})
     path = tmp_path / "long.toml"
     path.write_text(s.to_toml())
@@ -69,8 +71,11 @@ def test_a_signal_to_the_run_stops_every_worker_keeps_samples_and_resumes(tmp_pa
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["status"] == "interrupted" and signal.Signals(sig).name in summary["reason"]
     scene = scene_mod.load(run_dir / "scene.toml")
-    res = resume_run(run_dir, progress=False)
-    assert res["status"] == "finished"
+    # the command the message names, as the user types it (README and CLUSTER.md name it too)
+    again = subprocess.run([SHEARSTUDY, "run", "--resume", str(run_dir), "--no-progress"], capture_output=True,
+                           text=True, timeout=300)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert json.loads((run_dir / "summary.json").read_text())["status"] == "finished"
     _check_rows(run_dir, scene)
 
 
@@ -109,6 +114,7 @@ def test_out_folders_of_the_wrong_kind_are_refused(tmp_path):
     assert sorted(x.name for x in other.iterdir()) == ["notes.txt"]  # nothing written into it
 
 
+@pytest.mark.full  # two sweep processes and their eight runs (the array test of test_sweep.py shares a folder too)
 def test_two_concurrent_sweeps_never_run_a_point_twice(tmp_path):
     s = scene_mod.shipped("quick").with_values({"particles.n": 60, "box.height": 10.0, "time.t_end": 4.0,
                                                "measure.window": 1.0})
@@ -149,7 +155,7 @@ def test_oversubscription_warns(tmp_path, capsys, monkeypatch):
 def test_a_study_interrupted_while_resuming_a_run_keeps_its_samples(tmp_path):
     """The study resumes an unfinished run of its plan; a signal during that resume must leave every sample the
     run had, ready to resume again, never a folder wiped for a fresh start."""
-    scene_path = _scene_file(tmp_path, t_end=200.0)
+    scene_path = _scene_file(tmp_path)
     run_dir = tmp_path / "run"
     first = subprocess.Popen([SHEARSTUDY, "run", str(scene_path), "--out", str(run_dir), "--no-progress"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -162,10 +168,7 @@ def test_a_study_interrupted_while_resuming_a_run_keeps_its_samples(tmp_path):
               f"_run_one(scene.load({str(scene_path)!r}), Path({str(run_dir)!r}), print)")
     again = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True, start_new_session=True)
-    t0 = time.time()
-    while not _worker_pids(run_dir) and time.time() - t0 < 60:
-        time.sleep(0.1)
-    time.sleep(2.0)
+    _wait_for_samples(run_dir, n=before + 2)  # the resumed run samples beyond where the first one stopped
     os.killpg(again.pid, signal.SIGINT)  # Ctrl-C at a terminal: the whole process group
     again.communicate(timeout=60)
     assert again.returncode != 0

@@ -1,6 +1,7 @@
 """Sweeps on tiny scenes, and the clustering order parameters on profiles of known shape."""
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -26,16 +27,16 @@ TINY = {"name": "tiny", "particles": {"n": 60}, "box": {"height": 10.0, "nubar":
 def sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep")
     base = scene_mod.from_dict(TINY)
-    vary = parse_vary(["walls.spacing=1.0,1.4", "initial.theta=0.5,2"])
+    vary = parse_vary(["walls.spacing=1.0,1.4", "initial.theta=2"])  # a one-valued key is a parameter too
     results = run_sweep(base, vary, seeds=2, out=out, jobs=2, progress=False)
     return base, vary, out, results
 
 
 def test_sweep_runs_every_point_in_its_hashed_folder(sweep):
     base, vary, out, results = sweep
-    assert len(results) == 8 and all(r["status"] == "finished" and not r["skipped"] for r in results)
+    assert len(results) == 4 and all(r["status"] == "finished" and not r["skipped"] for r in results)
     pts = points(base, vary, 2)
-    assert len({p.key for p in pts}) == 8
+    assert len({p.key for p in pts}) == 4
     for p, r in zip(pts, results):
         folder = out / p.key
         sp = json.loads((folder / "statepoint.json").read_text())
@@ -49,7 +50,7 @@ def test_sweep_summary_groups_over_seeds(sweep):
     _, _, out, _ = sweep
     table = summarize(out)
     assert table["params"] == ["walls.spacing", "initial.theta"]
-    assert len(table["points"]) == 8 and len(table["groups"]) == 4
+    assert len(table["points"]) == 4 and len(table["groups"]) == 2
     for g in table["groups"]:
         assert g["n_seeds"] == 2
         members = [r for r in table["points"]
@@ -193,6 +194,13 @@ def test_the_cluster_array_line_gives_one_point_per_task(tmp_path):
     assert summary.returncode == 0 and sorted(r["seed"] for r in json.loads(summary.stdout)["points"]) == [1, 2, 3]
     groups = json.loads(summary.stdout)["groups"]
     assert len(groups) == 1 and groups[0]["n_seeds"] == 3  # one ensemble, averaged over the tasks' seeds
+    # and the gathering line CLUSTER.md gives after the array (`shearstudy sweep-summary runs/ensemble`)
+    gather = re.search(r"`shearstudy (sweep-summary) runs/ensemble`", (ANALYSIS / "benchmarks" / "CLUSTER.md").read_text())
+    table_text = subprocess.run([SHEARSTUDY, gather.group(1), str(out)], capture_output=True, text=True, timeout=120)
+    assert table_text.returncode == 0, table_text.stderr[-1500:]
+    header, *rows = table_text.stdout.splitlines()
+    col = header.split().index("n_seeds")
+    assert sum(int(r.split()[col]) for r in rows) == 3  # every task's run counted once
 
 
 def test_a_claim_not_yet_named_is_reported_plainly(tmp_path):
