@@ -14,7 +14,7 @@ import pytest
 
 from shearstudy import scene as scene_mod
 from shearstudy.dem.engine import new_lammps
-from shearstudy.dem.measurements import Frame, RunContext
+from shearstudy.dem.measurements.protocol import Frame, RunContext
 from shearstudy.dem.band import BandFrameAccumulator, Centreline
 from shearstudy.dem.measurements.stress import Stress, StressBand
 from shearstudy.dem.measurements.windows import load

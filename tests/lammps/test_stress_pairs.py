@@ -14,7 +14,7 @@ import pytest
 
 from shearstudy import scene as scene_mod
 from shearstudy.dem.deck import stress_pairs_lines
-from shearstudy.dem.measurements import Frame, RunContext
+from shearstudy.dem.measurements.protocol import Frame, RunContext
 from shearstudy.dem.measurements.stress import Stress
 from shearstudy.dem.measurements.stress_pairs import StressPairs, slab_shares
 from shearstudy.dem.measurements.windows import load

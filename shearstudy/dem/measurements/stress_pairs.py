@@ -36,7 +36,7 @@ import math
 import numpy as np
 
 from shearstudy.dem.deck import lammps_contact
-from shearstudy.dem.measurements import Frame, Measurement
+from shearstudy.dem.measurements.protocol import Frame, Measurement
 from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.dem.sampling import gather
 from shearstudy.errors import RunAborted
