@@ -89,8 +89,8 @@ def _commands(text: str) -> list[str]:
             if line and not line.startswith("#"):
                 out += [part.strip() for part in line.split("&&")]
     prose = re.sub(r"```.*?```", "", text, flags=re.S)
-    for span in re.findall(r"`([^`\n]+)`", prose):
-        span = span.replace("\\|", "|")  # a table cell escapes its pipes
+    for span in re.findall(r"`((?:[^`\n]|\n(?!\s*\n))+)`", prose):  # a span may run on within its paragraph
+        span = " ".join(span.replace("\\|", "|").split())  # a table cell escapes its pipes
         if PROGRAM.match(span):
             out.append(span)
     return out
@@ -228,7 +228,8 @@ def test_the_command_check_refuses_what_the_program_would():
             _check(bad)
     _check("shearstudy theory coeffs --e 0.9 --nu 0.1")
     assert _commands("x `shearstudy sweep-summary DIR` and `shearstudy.dem.band`\n```bash\n# note\n"
-                     "a --b \\\n  c && d  # why\n```\n") == ["a --b c", "d", "shearstudy sweep-summary DIR"]
+                     "a --b \\\n  c && d  # why\n```\nrun `shearstudy run\n--json` now\n") == [
+        "a --b c", "d", "shearstudy sweep-summary DIR", "shearstudy run --json"]
 
 
 def test_the_cheap_commands_run_as_written(tmp_path):
