@@ -167,6 +167,8 @@ def _ci_commands() -> set[str]:
 def _check(cmd: str) -> None:
     """Fail unless ``cmd`` is understood by the program it names (module docstring)."""
     words = _words(cmd)
+    if words[:1] == ["exec"]:  # a batch script's last line: the shell becomes the command
+        words = words[1:]
     if words[:1] == ["mpiexec"]:  # the launcher: what matters is the program it launches
         words = words[3:] if words[1:2] == ["-n"] else words[1:]
         if not words:

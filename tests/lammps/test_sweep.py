@@ -195,7 +195,7 @@ def test_the_cluster_array_line_gives_one_point_per_task(tmp_path):
     groups = json.loads(summary.stdout)["groups"]
     assert len(groups) == 1 and groups[0]["n_seeds"] == 3  # one ensemble, averaged over the tasks' seeds
     # and the gathering line CLUSTER.md gives after the array (`shearstudy sweep-summary runs/ensemble`)
-    gather = re.search(r"`shearstudy (sweep-summary) runs/ensemble`", (ANALYSIS / "benchmarks" / "CLUSTER.md").read_text())
+    gather = re.search(r"`shearstudy (sweep-summary)\s+runs/ensemble`", (ANALYSIS / "benchmarks" / "CLUSTER.md").read_text())
     table_text = subprocess.run([SHEARSTUDY, gather.group(1), str(out)], capture_output=True, text=True, timeout=120)
     assert table_text.returncode == 0, table_text.stderr[-1500:]
     header, *rows = table_text.stdout.splitlines()
