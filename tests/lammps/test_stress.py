@@ -56,6 +56,15 @@ def _measure(s, lmp, tmp_path, steps=2, centreline=None):
     return load(tmp_path / m.path)
 
 
+def _measure_disks(s, xy, v, tmp_path):
+    """The stress measurement's one window of disks at ``xy`` moving with ``v`` (two samples of one step)."""
+    lmp = disks(s, xy, v)
+    try:
+        return _measure(s, lmp, tmp_path, steps=2)
+    finally:
+        lmp.close()
+
+
 def _hand_ik(xy, edges, L, coord=None):
     """Irving–Kirkwood slab stress of Hooke contacts, by hand: (P_xy with F_x r_y, P_yy, P_xx), force/length.
 
@@ -241,11 +250,7 @@ def test_kinetic_stress_and_heat_flux_of_free_disks_by_hand(tmp_path):
     s = _scene()
     xy = [(1.0, 0.3), (4.0, 0.5), (7.0, 0.6), (10.0, 0.4)]
     v = [(0.3, -0.2), (-0.1, 0.4), (0.5, 0.1), (0.2, -0.3)]
-    lmp = disks(s, xy, v)
-    try:
-        res = _measure(s, lmp, tmp_path, steps=2)
-    finally:
-        lmp.close()
+    res = _measure_disks(s, xy, v, tmp_path)
     V = np.array(v)
     c = V - V.mean(axis=0)
     k = int(np.searchsorted(res["y_edges"], 0.45, side="right") - 1)
@@ -328,11 +333,7 @@ def test_collisional_heat_flux_is_taken_in_the_slabs_flow_frame(tmp_path):
     s = _scene()
     xy = [(2.0, 0.3), (2.8, 0.6), (6.0, 0.5), (9.0, 0.4)]
     v = [(0.3, -0.2), (-0.1, 0.4), (0.5, 0.1), (0.2, -0.3)]
-    lmp = disks(s, xy, v)
-    try:
-        res = _measure(s, lmp, tmp_path, steps=2)
-    finally:
-        lmp.close()
+    res = _measure_disks(s, xy, v, tmp_path)
     X, V = np.array(xy), np.array(v)
     r = X[0] - X[1]
     d = math.hypot(*r)
