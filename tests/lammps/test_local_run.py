@@ -154,7 +154,8 @@ def test_pairs_at_contact_agree_with_the_collisional_stress(dense):
         assert s.mean_err < 0.25 and abs(s.mean - 1) < 3 * s.mean_err, (name, s)
 
 
-@pytest.fixture(scope="module", params=[False, True], ids=["frictionless", "frictional"])
+@pytest.fixture(scope="module", params=[False, pytest.param(True, marks=pytest.mark.full)],
+                ids=["frictionless", "frictional"])
 def from_rest(request, tmp_path_factory):
     """A channel of 30σ set in motion from rest (u_x = 0 at t = 0) by its walls, t = 0–12: a state still
     changing, with the stress (both routes) and dissipation measured."""

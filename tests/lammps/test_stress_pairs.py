@@ -109,7 +109,8 @@ def _sheared(folder, frictional):
     return folder
 
 
-@pytest.fixture(scope="module", params=[False, True], ids=["frictionless", "frictional"])
+@pytest.fixture(scope="module", params=[pytest.param(False, marks=pytest.mark.full), True],
+                ids=["frictionless", "frictional"])
 def sheared(request, tmp_path_factory):
     return request.param, _sheared(tmp_path_factory.mktemp("pairs") / "run", request.param)
 
