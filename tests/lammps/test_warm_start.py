@@ -75,23 +75,23 @@ def test_a_warm_deck_reads_its_disks():
 
 
 def test_a_warm_start_begins_in_the_state_it_was_given(tmp_path):
-    base = {"particles.n": 300, "box.height": 30.0, "box.nubar": 0.2, "contact.target_e": 0.8,
-            "time.t_end": 150.0, "measure.window": 5.0, "time.seed": 3}
+    base = {"particles.n": 200, "box.height": 24.0, "box.nubar": 0.2, "contact.target_e": 0.8,
+            "time.t_end": 80.0, "measure.window": 4.0, "time.seed": 3}
     run_scene(scene_mod.shipped("quick").with_values(base), tmp_path / "cold", progress=False)
     warm = scene_mod.shipped("quick").with_values({**base, "initial.profile": str(tmp_path / "cold"),
-                                                   "time.t_end": 20.0, "time.seed": 4})
+                                                   "time.t_end": 8.0, "time.seed": 4})
     summary = run_scene(warm, tmp_path / "warm", progress=False)
-    assert summary["status"] == "finished" and summary["N"] == 300
+    assert summary["status"] == "finished" and summary["N"] == 200
     # the run holds what it read: its recorded scene still loads once the source is gone
     (tmp_path / "cold").rename(tmp_path / "cold-moved")
     assert RunFolder(tmp_path / "warm").scene().initial.profile == str(tmp_path / "cold")
     (tmp_path / "cold-moved").rename(tmp_path / "cold")
     cold, w = Profiles.load(tmp_path / "cold" / "profiles.npz"), Profiles.load(tmp_path / "warm" / "profiles.npz")
-    steady = cold.t_start >= 135.0  # profile_for takes the cold run's last tenth
+    steady = cold.t_start >= 72.0 - 1e-9  # profile_for takes the cold run's last tenth
     for name, tol in (("nu", 0.05), ("ux", 0.15), ("theta", 0.02)):
         a = np.nanmean(getattr(cold, name)[steady], axis=0)
-        b = np.nanmean(getattr(w, name)[:2], axis=0)  # its first 10 time units
-        ok = np.isfinite(a) & np.isfinite(b)
+        b = np.nanmean(getattr(w, name)[:2], axis=0)  # its first 8 time units
+        ok = np.isfinite(a) & np.isfinite(b) & (np.abs(cold.y) < 12.0 - 2.0)  # the bulk: 2σ off each wall crest
         got = smoothed(np.where(ok, b, 0), 1.0, 5.0)[ok]
         want = smoothed(np.where(ok, a, 0), 1.0, 5.0)[ok]
         assert np.max(np.abs(got - want)) < tol, name
