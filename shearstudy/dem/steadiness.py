@@ -180,8 +180,11 @@ class SteadinessTracker:
     def __init__(self, windows_per_block: int = DEFAULTS["windows_per_block"], t_min: float = DEFAULTS["t_min"],
                  energy_tol: float = DEFAULTS["energy_tol"], n_sigma: float = DEFAULTS["n_sigma"],
                  chi2_max: float = DEFAULTS["chi2_max"], n_batches: int = DEFAULTS["n_batches"],
-                 profile_subblocks: int | None = None, correlated: bool = True):
+                 profile_subblocks: int | None = None, correlated: bool = True,
+                 reported: tuple[str, ...] | None = None):
         self.correlated = bool(correlated)
+        #: order parameters whose trends (b) reports but does not judge (default: the band's position)
+        self.reported = tuple(POSITION_NAMES if reported is None else reported)
         self.inflation: dict = {}
         if profile_subblocks is not None and (isinstance(profile_subblocks, bool) or not isinstance(
                 profile_subblocks, (int, np.integer)) or profile_subblocks < 2):
@@ -447,7 +450,7 @@ class SteadinessTracker:
                     records[k].trend[name] = (float(change[k]), float(err[k]))
             for k in range(K - 1):
                 r = records[k]
-                r.trend_ok = _structure_ok(r, self.n_sigma)  # the band's position is reported, not judged
+                r.trend_ok = _structure_ok(r, self.n_sigma, self.reported)  # the reported ones are not judged
                 if blocks[k][3] is not None:
                     pair = (blocks[k][0], blocks[k + 1][0])
                     hit = self._chi2.get(k)
@@ -509,7 +512,8 @@ class SteadinessTracker:
                 if not tail_ok:
                     break
                 mid = k + (K - k) // 2
-                if k <= K - 2 and r.trend_ok and (mid > K - 2 or _structure_ok(records[mid], self.n_sigma)):
+                if k <= K - 2 and r.trend_ok and (mid > K - 2 or _structure_ok(records[mid], self.n_sigma,
+                                                                               self.reported)):
                     k_steady = k
             for r in records:
                 r.steady = r.energy_ok and r.trend_ok and (r.chi2_ok or r is records[-1])
@@ -599,8 +603,8 @@ ORDER_NAMES = ("nu_peak", "y_peak", "cluster_width")
 #: order parameters that give the band's position, not its structure.  Test (b) reports their trends but does not
 #: judge them: a steady band wanders, with a correlation time (700–1100 time units in the paper scenes) no run of
 #: a few thousand units can resolve, so a wander looked like a drift and the onset chased it (docs/physics.md §9).
-#: What the steady theory and the balances need of the state is judged: its structure, its momentum content,
-#: its energy balance and its profiles.
+#: What the steady theory needs of the state is judged: its structure, its energy balance and its profiles, and
+#: without a band its momentum content (:func:`tracker_for`).
 POSITION_NAMES = ("y_peak", "band_centre")
 #: the x-momentum content the criterion watches (:func:`momentum_order`)
 MOMENTUM_NAME = "x_momentum"
@@ -627,10 +631,10 @@ def structure_order(order: Mapping[str, np.ndarray]) -> dict:
     return {k: v for k, v in order.items() if k not in POSITION_NAMES}
 
 
-def _structure_ok(record, n_sigma: float) -> bool:
-    """(b) for a block's stretch on the order parameters of the band's structure only (not its position)."""
+def _structure_ok(record, n_sigma: float, reported=POSITION_NAMES) -> bool:
+    """(b) for a block's stretch on the order parameters that are judged (not the ``reported`` ones)."""
     return all(not np.isfinite(c) or abs(c) <= n_sigma * s for name, (c, s) in record.trend.items()
-               if name not in POSITION_NAMES)
+               if name not in reported)
 #: the same three measured in the band's own frame when the run has the band measurement (``measure.band``):
 #: the x-averaged peak also grows as an undulating band straightens, which is not the band changing
 BAND_ORDER_NAMES = ("band_nu_peak", "band_centre", "band_width")
@@ -669,8 +673,14 @@ def wall_power(ts: Mapping[str, np.ndarray], scene) -> np.ndarray:
 
 
 def tracker_for(scene) -> SteadinessTracker:
-    """The criterion with the scene's block length (``time.steady_block``, whole profile windows)."""
-    return SteadinessTracker(windows_per_block=max(2, round(scene.time.steady_block / scene.measure.window)))
+    """The criterion with the scene's block length (``time.steady_block``, whole profile windows).
+
+    With a band tracked (``measure.band``) the x-momentum content is reported, not judged, like the band's
+    position: in the paper's band it drifts as the band wanders (docs/physics.md §9), and the momentum balance
+    carries that storage explicitly (§8).  Without a band its drift is a state still changing, and is judged."""
+    reported = POSITION_NAMES + ((MOMENTUM_NAME,) if scene.measure.band else ())
+    return SteadinessTracker(windows_per_block=max(2, round(scene.time.steady_block / scene.measure.window)),
+                             reported=reported)
 
 
 #: the frames a run's steadiness is judged in (:func:`of_run`)

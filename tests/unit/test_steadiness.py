@@ -389,3 +389,21 @@ def test_a_transient_in_the_momentum_content_is_still_unsteady(rng):
     run[4][st.MOMENTUM_NAME] = -0.8 + 0.2 * np.exp(-tm / 700.0) + 0.02 * rng.standard_normal(tm.size)
     res = st.steadiness(*run[:4], order=run[4])
     assert res.t_steady is not None and res.t_steady >= 1000.0
+
+
+def test_with_a_band_the_momentum_content_is_reported_not_judged(rng):
+    """A scene that tracks a band reports the momentum content's trend (it drifts as the band wanders, and the
+    momentum balance carries it), one without a band judges it: the same relaxing series, two verdicts."""
+    from shearstudy import scene as scene_mod
+
+    run = synthetic_run(rng, 4000.0, order=STATIONARY_OPS)
+    tm = run[3] - WINDOW / 2
+    run[4][st.MOMENTUM_NAME] = -0.8 + 0.2 * np.exp(-tm / 700.0) + 0.02 * rng.standard_normal(tm.size)
+    base = scene_mod.shipped("quick").with_values({"time.steady_block": BLOCK, "measure.window": WINDOW,
+                                                   "time.t_end": 4000.0})
+    judged = st.tracker_for(base).update(*run[:4], order=run[4])
+    reported = st.tracker_for(base.with_values({"measure.band": True})).update(*run[:4], order=run[4])
+    assert judged.t_steady is not None and judged.t_steady >= 1000.0
+    assert reported.t_steady is not None and reported.t_steady < judged.t_steady
+    change, err = reported.blocks[0].trend[st.MOMENTUM_NAME]
+    assert abs(change) > 2 * err  # the drift is there, reported
