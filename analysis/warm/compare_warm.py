@@ -55,7 +55,7 @@ def _profile_pulls(warm: Profiles, cold: Profiles, height: float) -> dict:
     return out
 
 
-def compare(paths: list[Path], case: str) -> dict:
+def compare(paths: list[Path], case: str, t0: float | None = None) -> dict:
     runs = dem.load_runs(paths)
     cold = json.loads((COLD / "results.json").read_text())["cases"][case]
     steady = steadystate.case_steadiness(runs)
@@ -87,15 +87,17 @@ def compare(paths: list[Path], case: str) -> dict:
            "t_steady_warm": steady.t_steady, "t_steady_warm_seeds": [s.t_steady for s in steady.seeds],
            "t_steady_cold_seeds": cold["steady"]["t_steady_seeds"], "windows": {s.seed: [s.t_from, s.t_end] for s in steady.seeds},
            "groups": groups, "profiles_rms_pull": profiles, "same_state": bool(same)}
-    steady_runs = [local.steady_run(r, s.t_from, s.t_end, label=case) for r, s in zip(runs, steady.seeds)]
-    conservation = {}
+    # the conservation checks hold in any state: over each run's steady window, or from t0 on when given
+    windows = [(s.t_from, s.t_end) if t0 is None else (t0, r.t_end) for r, s in zip(runs, steady.seeds)]
+    steady_runs = [local.steady_run(r, a, b, label=case) for r, (a, b) in zip(runs, windows)]
+    conservation = {"windows": [list(w) for w in windows]}
     mb = local.momentum_balance(steady_runs)
     conservation["momentum_balance"] = {k: getattr(mb, k) for k in (
         "pxy_rms_over_err", "pyy_rms_over_err", "pxy_steady_rms_over_err", "pyy_steady_rms_over_err",
-        "pxy_storage_rms", "pyy_storage_rms", "tau_top", "tau_top_err", "tau_bot", "tau_bot_err")}
+        "pxy_storage_rms", "pyy_storage_rms", "pxy_residual_rms", "pyy_residual_rms", "walls_z", "walls_steady_z",
+        "tau_wall", "tau_wall_err")}
     for name, fn in (("energy_balance_local", lambda: local.energy_balance_local(steady_runs)),
-                     ("stress_methods", lambda: local.stress_methods([r.path for r in runs],
-                                                                     windows=[(s.t_from, s.t_end) for s in steady.seeds]))):
+                     ("stress_methods", lambda: local.stress_methods([r.path for r in runs], windows=windows))):
         try:
             res = fn()
         except shearstudy.errors.ShearstudyError as exc:
@@ -122,7 +124,7 @@ def markdown(res: dict) -> str:
     lines += ["", "| profiles (RMS pull, bulk) | ν | θ | u_x |", "|---|---|---|---|"]
     for f, v in res["profiles_rms_pull"].items():
         lines.append(f"| {f} | {v['nu']:.2f} | {v['theta']:.2f} | {v['ux']:.2f} |")
-    lines += ["", "Conservation checks on the warm runs (full size):", "", "```",
+    lines += ["", f"Conservation checks on the warm runs (full size), over {res['conservation']['windows']}:", "", "```",
               json.dumps(res["conservation"], indent=1, default=float), "```", "",
               f"Command: `{res['made_by']['command']}` (shearstudy {res['made_by']['version']})."]
     return "\n".join(lines)
@@ -133,8 +135,10 @@ def main(argv=None) -> int:
     ap.add_argument("runs", nargs="+", type=Path, help="warm-started run folders of one case")
     ap.add_argument("--case", choices=("nonrotational", "rotational"), required=True)
     ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent)
+    ap.add_argument("--t0", type=float, default=None,
+                    help="take the conservation checks from this time on (2σ/U) instead of each run's steady window")
     a = ap.parse_args(argv)
-    res = compare([p.resolve() for p in a.runs], a.case)
+    res = compare([p.resolve() for p in a.runs], a.case, a.t0)
     res["made_by"] = {"command": " ".join(["python", "analysis/warm/compare_warm.py", *(argv or sys.argv[1:])]),
                       "version": shearstudy.__version__}
     a.out.mkdir(parents=True, exist_ok=True)
