@@ -201,20 +201,23 @@ def check_source(spec: str) -> str | None:
             ".npz file or a run folder")
 
 
-def momentum_split(nu, u, h) -> np.ndarray:
-    """D(y) = M_below(y) − M_above(y) per window: the momentum content per unit length on either side of each
-    slab's centre, M_below(y) = ∫_{bottom}^{y} ν u dy' and M_above(y) = ∫_{y}^{top} ν u dy' (its own slab half
-    to each side), whose change over an interval is the storage term of the momentum balance
-    (docs/physics.md §8).
-
-    ``nu`` [1] and ``u`` [U/2] (one velocity component), windows × slabs; ``h`` the slab widths [σ].  Units
-    ρ_p (U/2) σ (ρ = ν ρ_p).  Empty slabs (NaN) hold no momentum."""
+def momentum_content(nu, u, h) -> np.ndarray:
+    """M(y) = ∫_{bottom}^{y} ν u dy' at every slab edge, per window (windows × slabs + 1, M = 0 at the bottom
+    edge): the momentum content per unit length below each edge, whose change over an interval enters the
+    momentum balance as its storage term (docs/physics.md §8).  ``nu`` [1] and ``u`` [U/2] (one velocity
+    component), windows × slabs; ``h`` the slab widths [σ].  Units ρ_p (U/2) σ (ρ = ν ρ_p).  Empty slabs (NaN)
+    hold no momentum; with ``nu`` an energy per area and ``u`` = 1 it is the energy content."""
     nu, u = np.atleast_2d(np.asarray(nu, float)), np.atleast_2d(np.asarray(u, float))
     piece = np.where(np.isfinite(nu) & np.isfinite(u), nu * u, 0.0) * np.asarray(h, float)
-    cum = np.cumsum(piece, axis=1)
-    below = cum - 0.5 * piece
-    above = cum[:, -1:] - cum + 0.5 * piece
-    return below - above
+    return np.concatenate([np.zeros((piece.shape[0], 1)), np.cumsum(piece, axis=1)], axis=1)
+
+
+def momentum_split(nu, u, h) -> np.ndarray:
+    """D(y) = M_below(y) − M_above(y) at every slab's centre, per window (:func:`momentum_content`; M linear
+    inside a slab, so its own content counts half to each side).  Units ρ_p (U/2) σ."""
+    M = momentum_content(nu, u, h)
+    below = 0.5 * (M[:, :-1] + M[:, 1:])
+    return 2.0 * below - M[:, -1:]
 
 
 def flow_fields(n, jx, jy, kxx, kyy, U: float) -> dict:

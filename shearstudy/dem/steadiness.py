@@ -610,19 +610,21 @@ POSITION_NAMES = ("y_peak", "band_centre")
 MOMENTUM_NAME = "x_momentum"
 
 
-
-
 def momentum_order(prof: Profiles) -> dict:
     """Per window: ½[M_below − M_above] of x-momentum at the channel's centre y_mid, ρ_p (U/2) σ per unit length,
     with M_below = ∫_{bottom}^{y_mid} ν u_x dy and M_above = ∫_{y_mid}^{top} ν u_x dy (empty slabs hold none).
     Its change over an interval, divided by the interval, is the storage term at the centre, which the momentum
     balance needs where it does not vanish (docs/physics.md §8): a state whose shear profile still changes
     moves it, however well it balances energy."""
-    piece = np.where(np.isfinite(prof.nu) & np.isfinite(prof.ux), prof.nu * prof.ux, 0.0) * prof.h
-    edges_M = np.concatenate([np.zeros((piece.shape[0], 1)), np.cumsum(piece, axis=1)], axis=1)
-    mid = 0.5 * (prof.y_edges[0] + prof.y_edges[-1])
-    below = np.array([np.interp(mid, prof.y_edges, m) for m in edges_M])  # M linear inside a slab
-    return {MOMENTUM_NAME: below - 0.5 * edges_M[:, -1]}
+    from shearstudy.profiles import momentum_content
+
+    M = momentum_content(prof.nu, prof.ux, prof.h)
+    edges = np.asarray(prof.y_edges, float)
+    mid = 0.5 * (edges[0] + edges[-1])
+    k = int(np.clip(np.searchsorted(edges, mid, side="right") - 1, 0, edges.size - 2))
+    f = (mid - edges[k]) / (edges[k + 1] - edges[k])  # M is linear inside a slab
+    below = M[:, k] + f * (M[:, k + 1] - M[:, k])
+    return {MOMENTUM_NAME: below - 0.5 * M[:, -1]}
 
 
 def structure_order(order: Mapping[str, np.ndarray]) -> dict:

@@ -11,6 +11,7 @@ import numpy as np
 
 from shearstudy.checks import integer, number
 from shearstudy.errors import InputError
+from shearstudy.profiles import momentum_content, momentum_split
 from shearstudy.study.local.slabs import N_BATCHES, window_average
 
 # -- one steady run ----------------------------------------------------------------------------------------
@@ -293,19 +294,17 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
             out[name], out[name + "_err"] = window_average(flux, n_batches=n_batches)
         else:
             out[name], out[name + "_err"] = nan_slabs, nan_slabs.copy()
+    span = float(p.t_end[ip[-1]] - p.t_start[ip[0]])  # the interval the storage terms are taken over
     for a, name in (("ux", "Sxy"), ("uy", "Syy")):
         if frame == "x-averaged":
-            span = float(p.t_end[ip[-1]] - p.t_start[ip[0]])
             out[name], out[name + "_err"] = momentum_storage(p.nu[ip], getattr(p, a)[ip], h, span)
-            content = np.sum(np.where(np.isfinite(p.nu[ip] * getattr(p, a)[ip]), p.nu[ip] * getattr(p, a)[ip], 0.0) * h,
-                             axis=1)
+            content = momentum_content(p.nu[ip], getattr(p, a)[ip], h)[:, -1]  # the whole channel's
             if content.size >= 3:
                 totals["dM" + a[1] + "_dt"] = float((content[-1] - content[0]) / span)
                 totals["dM" + a[1] + "_dt_err"] = float(np.std(np.diff(content), ddof=1) / span)
         else:  # the curves ỹ = const move with the band and do not reach the walls (docs/physics.md §8)
             out[name], out[name + "_err"] = nan_slabs, nan_slabs.copy()
     if frame == "x-averaged" and "e" in st:
-        span = float(p.t_end[ip[-1]] - p.t_start[ip[0]])
         energy = st["e"][is_]
         out["Se"], out["Se_err"] = momentum_storage(energy, np.ones_like(energy), h, span)
     else:
@@ -376,8 +375,6 @@ def momentum_storage(nu, u, h, span: float) -> tuple[np.ndarray, np.ndarray]:
     holds for any conserved density: with ``nu`` the energy per area and ``u`` = 1 it is the energy balance's
     storage term.
     """
-    from shearstudy.profiles import momentum_split
-
     d = momentum_split(nu, u, h)
     n = d.shape[1]
     if d.shape[0] < 2:
