@@ -10,7 +10,7 @@ import numpy as np
 
 from shearstudy.errors import InputError
 from shearstudy.study.local.slabs import N_BATCHES
-from shearstudy.study.local.steady import _steady_list, combine_runs
+from shearstudy.study.local.steady import SteadyRun, _steady_list, combine_runs
 
 
 # -- 1. momentum balance -----------------------------------------------------------------------------------
@@ -172,6 +172,20 @@ class HeatFluxCheck:
     dEdt_err: float = math.nan
 
 
+def _losses_either_side(r: SteadyRun) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """∫_{−Δ/2}^y χ and ∫_y^{Δ/2} χ at every slab centre [ρ_pU³/8] (slab sums, a slab's own χ counted over half
+    its width) and their variances from the slab errors (independent slabs)."""
+    piece, piece_var = r.chi * r.h, (r.chi_err * r.h) ** 2
+
+    def below(x, own):
+        return np.concatenate([[0.0], np.cumsum(x)[:-1]]) + own * x
+
+    def above(x, own):
+        return np.concatenate([np.cumsum(x[::-1])[::-1][1:], [0.0]]) + own * x
+
+    return below(piece, 0.5), above(piece, 0.5), below(piece_var, 0.25), above(piece_var, 0.25)
+
+
 def heat_flux_check(runs, t0: float | None = None, t1: float | None = None, *,
                     n_batches: int = N_BATCHES) -> HeatFluxCheck:
     """q_y from the energy balance integrated from each wall, against the measured q_y (seeds combined).
@@ -181,13 +195,7 @@ def heat_flux_check(runs, t0: float | None = None, t1: float | None = None, *,
     r = combine_runs(_steady_list(runs, t0, t1, n_batches))
     if not (np.all(np.isfinite(r.chi)) and np.isfinite(r.gamma_wall)):
         raise InputError("runs have no dissipation measurement (measure.dissipation = true is needed for χ and Γ)")
-    h = r.h
-    piece = r.chi * h
-    piece_var = (r.chi_err * h) ** 2
-    above = np.concatenate([np.cumsum(piece[::-1])[::-1][1:], [0.0]]) + 0.5 * piece  # ∫_y^{Δ/2} χ
-    below = np.concatenate([[0.0], np.cumsum(piece)[:-1]]) + 0.5 * piece  # ∫_{−Δ/2}^y χ
-    above_var = np.concatenate([np.cumsum(piece_var[::-1])[::-1][1:], [0.0]]) + 0.25 * piece_var
-    below_var = np.concatenate([[0.0], np.cumsum(piece_var)[:-1]]) + 0.25 * piece_var
+    below, above, below_var, above_var = _losses_either_side(r)
     q_top = r.tau_top * (r.u_top - r.ux) + r.gamma_wall + above
     q_bot = r.tau_bot * (r.u_bot - r.ux) - r.gamma_wall - below
     e_top = np.sqrt((r.tau_top_err * (r.u_top - r.ux)) ** 2 + (r.tau_top * r.ux_err) ** 2 + r.gamma_wall_err**2
@@ -261,11 +269,7 @@ def energy_balance_local(runs, t0: float | None = None, t1: float | None = None,
     if not np.all(np.isfinite(J)) or not np.all(np.isfinite(r.Se)):
         raise InputError("runs have no channel-frame energy flux and energy density in stress.npz (run them with "
                          "this version's measure.stress)")
-    piece, piece_var = r.chi * r.h, (r.chi_err * r.h) ** 2
-    below = np.concatenate([[0.0], np.cumsum(piece)[:-1]]) + 0.5 * piece
-    above = np.concatenate([np.cumsum(piece[::-1])[::-1][1:], [0.0]]) + 0.5 * piece
-    below_var = np.concatenate([[0.0], np.cumsum(piece_var)[:-1]]) + 0.25 * piece_var
-    above_var = np.concatenate([np.cumsum(piece_var[::-1])[::-1][1:], [0.0]]) + 0.25 * piece_var
+    below, above, below_var, above_var = _losses_either_side(r)
     walls = 0.5 * (r.tau_bot * r.u_bot + r.tau_top * r.u_top)
     walls_err = 0.5 * math.hypot(r.tau_bot_err * r.u_bot, r.tau_top_err * r.u_top)
     steady = walls - 0.5 * (below - above)
