@@ -61,7 +61,7 @@ from shearstudy.theory import kinetic
 from shearstudy.checks import number  # noqa: E402
 from shearstudy.errors import InputError  # noqa: E402
 from shearstudy.profiles import MAX_SLABS  # noqa: E402
-from shearstudy.theory.hydro import walls  # noqa: E402
+from shearstudy.theory.hydro.walls import energy_wall, extrapolate_face, shear_wall  # noqa: E402
 
 FIELDS = ("nu", "ux", "uy", "theta")
 
@@ -230,7 +230,7 @@ class HydroSystem:
         tf[1:-1] = 0.5 * (th[1:] + th[:-1])
         # wall ν by second-order extrapolation, kept inside (0, ν_c) (docs/physics.md §3)
         for f, P, Q in ((0, 0, 1), (-1, -1, -2)):
-            nf[f] = walls.extrapolate_face(nu[Q], nu[P], 0.5 * nu[P], nu[P] + 0.5 * (kinetic.NU_C - nu[P]))
+            nf[f] = extrapolate_face(nu[Q], nu[P], 0.5 * nu[P], nu[P] + 0.5 * (kinetic.NU_C - nu[P]))
         tf[0], tf[-1] = th[0], th[-1]
         uyf = np.zeros(self.N + 1)  # u_y = 0 on the walls (Eq. 38)
         uyf[1:-1] = 0.5 * (uy[1:] + uy[:-1])
@@ -332,9 +332,9 @@ class HydroSystem:
                 if mdl.with_lambda:
                     Lam[f] = -kinetic.q_y(nf[f], tf[f], 0.0, 1.0, e, with_lambda=True, coeffs=cw)
                 w = 0 if n_out < 0 else 1
-                sw = walls.shear_wall(nf[f], tf[f], ux[P], U_w, Dx[f], h, e, self.phi, self.wall_forcing["ux"][w])
+                sw = shear_wall(nf[f], tf[f], ux[P], U_w, Dx[f], h, e, self.phi, self.wall_forcing["ux"][w])
                 L_w = Lam[f] * n_out * dnu[f]  # λθ^{3/2} ∂_nν along the outward normal
-                ew = walls.energy_wall(nf[f], tf[f], th[P], U_w - sw.u_face, K[f], L_w, h, e, self.phi, self.Phi,
+                ew = energy_wall(nf[f], tf[f], th[P], U_w - sw.u_face, K[f], L_w, h, e, self.phi, self.Phi,
                                        self.wall_forcing["theta"][w])
                 t_new = max(ew.theta_face, 1e-12)
                 done = abs(t_new - tf[f]) <= 1e-14 * t_new
