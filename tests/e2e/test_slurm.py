@@ -15,6 +15,7 @@ apt-get.
 """
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -57,6 +58,8 @@ def test_cluster_md_shows_the_array_script_as_it_is():
 @pytest.fixture(scope="module")
 def slurm(tmp_path_factory):
     why = slurm_local.unavailable()
+    if why and os.environ.get("CI"):  # CI runs as root with apt: a Slurm it cannot have is a break, not a skip
+        pytest.fail(f"no local Slurm in CI: {why}")
     if why:
         pytest.skip(f"no local Slurm: {why}")
     try:
