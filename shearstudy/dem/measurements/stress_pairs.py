@@ -89,14 +89,15 @@ def atom_slab_sums(y, f, edges) -> dict:
     """The per-atom route of ``measure.stress`` for one step: −[h Σ_{y_i<Y_k} f_i + Σ_{i∈k} f_i (Y_{k+1} − y_i)]
     per slab k (force × length; every atom, wall disks included; atoms outside the edges count in the planes
     above them)."""
-    h = np.diff(edges)
+    h, n = np.diff(edges), edges.size - 1
+    k = np.searchsorted(edges, y, side="right") - 1  # slab k holds edges[k] <= y < edges[k+1]
+    inside = (k >= 0) & (k < n)
+    under = k < 0  # below the lowest edge: in every plane's sum
     out = {}
     for a, name in ((0, "Pxy_c_atoms"), (1, "Pyy_c_atoms")):
-        below = np.array([f[y < Y, a].sum() for Y in edges[:-1]])
-        k = np.searchsorted(edges, y, side="right") - 1
-        inside = (k >= 0) & (k < edges.size - 1)
-        own = np.bincount(k[inside], weights=f[inside, a] * (edges[1:][k[inside]] - y[inside]),
-                          minlength=edges.size - 1)
+        per_slab = np.bincount(k[inside], weights=f[inside, a], minlength=n)
+        below = f[under, a].sum() + np.concatenate([[0.0], np.cumsum(per_slab)[:-1]])  # Σ over y < edges[k]
+        own = np.bincount(k[inside], weights=f[inside, a] * (edges[1:][k[inside]] - y[inside]), minlength=n)
         out[name] = -(h * below + own)
     return out
 
