@@ -19,6 +19,7 @@ import numpy as np
 
 from shearstudy.errors import InputError
 from shearstudy.study.local.slabs import N_BATCHES, window_average
+from shearstudy.study.local.steady import _match, combine_slabs
 
 COMPONENTS = ("Pxy_c", "Pyy_c")
 
@@ -73,8 +74,7 @@ def _one(run, t0: float, t1: float | None, n_batches: int):
                              "measure.stress_pairs = true")
     a, p = windows.load(folder.file(STRESS_PROFILES)), windows.load(folder.file(STRESS_PAIRS_PROFILES))
     t1 = float(p["t_end"][-1]) if t1 is None else t1
-    common = np.intersect1d(np.round(a["t_end"], 6), np.round(p["t_end"], 6))
-    ia, ip = np.searchsorted(np.round(a["t_end"], 6), common), np.searchsorted(np.round(p["t_end"], 6), common)
+    ia, ip = _match(a["t_end"], p["t_end"])
     keep = (p["t_start"][ip] >= t0 - 1e-9) & (p["t_end"][ip] <= t1 + 1e-9)
     if not keep.any():
         raise InputError(f"t0, t1 = {t0:g}, {t1:g}: no window of {folder.path} holds both stress files")
@@ -104,8 +104,6 @@ def stress_methods(runs: Sequence, t0: float | None = None, t1: float | None = N
                    n_batches: int = N_BATCHES) -> StressMethods:
     """Compare the routes over the windows inside [t0, t1] of each run folder in ``runs`` (seeds of one case,
     one set of slabs), or inside each run's own (t0, t1) of ``windows``; returns a :class:`StressMethods`."""
-    from shearstudy.study.measurements import combine
-
     if isinstance(runs, (str, Path)):
         runs = [runs]
     if windows is None:
@@ -114,26 +112,20 @@ def stress_methods(runs: Sequence, t0: float | None = None, t1: float | None = N
         windows = [(t0, t1)] * len(runs)
     elif len(windows) != len(runs):
         raise InputError(f"windows must give one (t0, t1) per run ({len(runs)}), got {len(windows)}")
+    if not runs:
+        raise InputError("runs must name at least one run folder")
     per = [_one(r, a, b, n_batches) for r, (a, b) in zip(runs, windows)]
     t0 = min(a for a, _ in windows)
     t1 = None if any(b is None for _, b in windows) else max(b for _, b in windows)
-    if not per:
-        raise InputError("runs must name at least one run folder")
     edges = per[0]["y_edges"]
     if any(q["y_edges"].shape != edges.shape or not np.allclose(q["y_edges"], edges) for q in per):
         raise InputError("runs must share one set of slabs to be compared together")
-
-    def seeds_combined(key, c):
-        vals = np.array([q[key, c][0] for q in per])
-        es = np.array([q[key, c][1] for q in per])
-        both = [combine(vals[:, k], es[:, k]) for k in range(vals.shape[1])]
-        return np.array([m for m, _ in both]), np.array([e for _, e in both])
 
     mean = {key: {} for key in ("pairs", "atoms", "lammps", "diff")}
     err = {key: {} for key in mean}
     for key in mean:
         for c in COMPONENTS:
-            mean[key][c], err[key][c] = seeds_combined(key, c)
+            mean[key][c], err[key][c] = combine_slabs([q[key, c][0] for q in per], [q[key, c][1] for q in per])
     same_steps = all(q["same_steps"] for q in per)
     with np.errstate(invalid="ignore", divide="ignore"):  # slabs no disk reached: NaN, left out of the RMS
         z = {c: (mean["pairs"][c] - mean["atoms"][c]) / err["atoms"][c] for c in COMPONENTS}

@@ -419,6 +419,16 @@ _WALL_SCALARS = ("u_top", "u_bot", "tau_top", "tau_bot", "p_top", "p_bot", "gamm
                  "dMx_dt", "dMy_dt")
 
 
+def combine_slabs(values, errors) -> tuple[np.ndarray, np.ndarray]:
+    """Slab by slab over seeds (rows of ``values``, ``errors``: seeds × slabs), the seed mean ± the larger of the
+    seed-to-seed standard error and the combined within-seed error (:func:`shearstudy.study.measurements.combine`)."""
+    from shearstudy.study.measurements import combine
+
+    v, e = np.asarray(values, float), np.asarray(errors, float)
+    both = [combine(v[:, k], e[:, k]) for k in range(v.shape[1])]
+    return np.array([m for m, _ in both]), np.array([b for _, b in both])
+
+
 def combine_runs(runs: Sequence[SteadyRun], label: str | None = None) -> SteadyRun:
     """The seed mean of steady runs on the same slabs: every slab field and wall value as the mean over seeds ±
     the larger of the seed-to-seed standard error and the combined within-seed error
@@ -441,11 +451,8 @@ def combine_runs(runs: Sequence[SteadyRun], label: str | None = None) -> SteadyR
             raise InputError(f"runs must share one restitution e to be combined (got {ref.e:g} and {r.e:g})")
     kw = {}
     for name in _SLAB_FIELDS:
-        v = np.array([getattr(r, name) for r in runs])
-        e = np.array([getattr(r, name + "_err") for r in runs])
-        pairs = [combine(v[:, k], e[:, k]) for k in range(v.shape[1])]
-        kw[name] = np.array([a for a, _ in pairs])
-        kw[name + "_err"] = np.array([b for _, b in pairs])
+        kw[name], kw[name + "_err"] = combine_slabs([getattr(r, name) for r in runs],
+                                                    [getattr(r, name + "_err") for r in runs])
     for name in _WALL_SCALARS:
         vals = [getattr(r, name) for r in runs]
         errs = [getattr(r, name + "_err", 0.0) for r in runs]
