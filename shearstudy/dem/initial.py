@@ -64,7 +64,7 @@ def profile_for(spec: str) -> dict:
 
     folder = RunFolder(path)
     prof = folder.profiles()
-    t_steady = (folder.summary() or {}).get("t_steady") if folder.has("summary.json") else None
+    t_steady = (folder.summary() or {}).get("t_steady")
     start = t_steady if t_steady is not None else prof.t_start[int(0.9 * prof.n_windows)]
     return _mean(prof.select(prof.t_start >= start - 1e-9))
 
