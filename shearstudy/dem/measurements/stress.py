@@ -20,11 +20,11 @@ paper's units (stress ρ_pU²/4, heat flux ρ_pU³/8; docs/physics.md §8 derive
   contacts inside one slab; the error is second order in σ/h-scale gradients), q^c_y = Σ_i −(S_xy c_x + S_yy
   c_y) with LAMMPS's S = −½Σ_j r_ij⊗F_ij and c = v − u the velocity in the slab's flow frame, as the kinetic
   part (the deck sums the channel-frame −S·v, the energy flux J^c_y, and the slab's mean flow times the
-  summed S is taken off);
+  summed S is taken off).  LAMMPS keeps only r_x F_y of the off-diagonal pair, which equals r_y F_x for
+  central forces: with friction the antisymmetric (couple) part is missing from q^c_y;
 * the energy flux in the channel frame, J_y = Σ ½(m|v|² + Iω²) v_y/(L h) + J^c_y (= q_y + P_xy u_x + P_yy
   u_y), and the kinetic energy per area e = Σ ½(m|v|² + Iω²)/(L h), for the energy balance with its storage
-  term (docs/physics.md §8).  LAMMPS keeps only r_x F_y of the off-diagonal pair, which equals
-  r_y F_x for central forces: with friction the antisymmetric (couple) part is missing from q^c_y.
+  term (docs/physics.md §8).
 
 Written per window to ``stress.npz`` (arrays over slabs, with block errors ``*_err``; ``P*_plane`` at the slab
 edges); with ``measure.band`` the same quantities against the distance from the band centreline go to
