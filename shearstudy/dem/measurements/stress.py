@@ -74,6 +74,22 @@ FIELDS = {
 }
 
 
+def collisional_slabs(C: dict, geo: dict, L: float) -> tuple[dict, dict]:
+    """The collisional P_xy, P_yy (keys "x", "y") of every deck bin from its per-bin force sums, LAMMPS units.
+
+    ``C`` maps ``fx, fy, fxy, fyy`` to the step-averaged Σ f_a and Σ f_a y of each bin (``geo``'s ``y0``, ``h``,
+    ``bins``; σ); ``L`` the box length (σ).  Returns (slab averages, method of planes at every bin edge): by the
+    method of planes P^c_ay(Y) = −(1/L) Σ_{y_i < Y} f_ia, and its slab average is
+    −[h Σ_{y_i < Y_k} f_ia + Σ_{i ∈ k} f_ia (Y_{k+1} − y_i)] / (L h) (module docstring, docs/physics.md §8)."""
+    h = geo["h"]
+    below = {a: np.concatenate([[0.0], np.cumsum(C["f" + a])]) for a in ("x", "y")}  # Σ f over bins below edge
+    plane = {a: -below[a] / L for a in ("x", "y")}
+    top = geo["y0"] + h * np.arange(1, geo["bins"] + 1)  # upper edge of every bin
+    # Σ_{i∈k} f_i (Y_{k+1} − y_i) = Y_{k+1} Σ f − Σ f y
+    slab = {a: -(h * below[a][:-1] + top * C["f" + a] - C[f"f{a}y"]) / (L * h) for a in ("x", "y")}
+    return slab, plane
+
+
 class Stress(Measurement):
     """Stress and heat flux per slab of the channel, x-averaged (``stress.npz``)."""
 
@@ -156,11 +172,7 @@ class Stress(Measurement):
             qy_rot = 0.5 * inertia * wwcy / norm
         p = g.get("pad", 0)
         inner = slice(p, p + self.edges.size - 1)
-        below = {a: np.concatenate([[0.0], np.cumsum(C["f" + a])]) for a in ("x", "y")}  # Σ f over bins below edge
-        plane = {a: -below[a] / L for a in ("x", "y")}  # method of planes at every bin edge
-        top = g["y0"] + h * np.arange(1, g["bins"] + 1)  # upper edge of every bin
-        # Σ_{i∈k} f_i (Y_{k+1} − y_i) = Y_{k+1} Σ f − Σ f y
-        slab = {a: -(h * below[a][:-1] + top * C["f" + a] - C[f"f{a}y"]) / slab_area for a in ("x", "y")}
+        slab, plane = collisional_slabs(C, g, L)
         u = s.units
         # the per-atom virial's energy flux uses each disk's own velocity: in the slab's flow frame it loses the
         # work of the collisional stress on the mean flow, u_x Σ(−S_xy) + u_y Σ(−S_yy) (the half-split sums)
