@@ -8,6 +8,7 @@ dissipation and band measurements on.  Sampling keeps its interval in time (0.2,
     python analysis/benchmarks/timestep_steady.py run --source /path/to/literal-runs --restart-step 7500000 \\
         --work /path/to/work [--t-branch 600] [--jobs 2]
     python analysis/benchmarks/timestep_steady.py summarize --work /path/to/work
+    python analysis/benchmarks/timestep_steady.py rejudge   # the committed JSON again, e.g. after a rule change
 
 ``run`` writes one run folder per case and factor under ``--work`` (not committed: they are regenerable);
 ``summarize`` compares every δt with the literal one (steady energy balance, wall stresses on both walls,
@@ -94,11 +95,18 @@ def main(argv=None) -> int:
     r.add_argument("--jobs", type=int, default=2)
     s = sub.add_parser("summarize", help="compare the branches and write the tables")
     s.add_argument("--work", required=True)
+    sub.add_parser("rejudge", help="judge the committed timestep_steady.json again (no run folders needed)")
     a = ap.parse_args(argv)
     if a.what == "run":
         return run(a)
-    from timestep_summary import summarize  # noqa: E402  (analysis/benchmarks/timestep_summary.py)
+    from timestep_summary import judge, summarize, write  # noqa: E402  (analysis/benchmarks/timestep_summary.py)
 
+    if a.what == "rejudge":
+        result = json.loads((OUT / "timestep_steady.json").read_text())
+        result.setdefault("made_by", {})["rejudged_by"] = {
+            "command": "python analysis/benchmarks/timestep_steady.py rejudge", "version": shearstudy.__version__}
+        write(judge(result), OUT)
+        return 0
     summarize(Path(a.work), OUT, version=shearstudy.__version__)
     return 0
 

@@ -20,8 +20,15 @@ Threshold: a δt is accepted when every calibrated |z| ≤ 2 and, per group, the
 "within one combined error" on average, with the combined error no smaller than two branches of the same
 physics actually differ (with some ten comparisons per δt, asking every single |z| ≤ 1 would reject the null
 itself).  The binary-collision quantities (ē, β) are deterministic up to the impact phase: their error is the
-phase scatter, they have no null, and they are held to the same z without calibration.  The preset takes the
-largest δt such that it and every smaller one are accepted.
+phase scatter, they have no null, and they are held to the same z without calibration.
+
+What is judged is what the study measures and what its theory takes in (:data:`JUDGED`): ē, the only
+property of a binary collision the kinetic theory uses (Eq. (12) turns ē and μ into the theory's e; no β enters
+any closure or wall law, and the wall laws the study compares are measured from the steady state itself, in
+the wall-stress and energy groups), and every steady-state group.  β(10°), β(60°) are reported, not judged:
+they describe the contact law's integration, which the steady groups show the state does not feel.  The two
+paper scenes share k_n, η_n and so the contact duration: they take **one** δt, the largest such that it and every
+smaller one are accepted in both cases (:func:`choose`).
 """
 
 from __future__ import annotations
@@ -199,33 +206,61 @@ def summarize(work: Path, out: Path, version: str = "") -> dict:
                 continue
             row = {"case": case, **_compare(runs[f], ref, scene, H, f, collisions(scene, f))}
             raw = _group_rms(row)
-            row["group_rms_z_raw"] = raw
-            row["group_rms_z"] = {g: v / calib.get(g, 1.0) for g, v in raw.items()}
-            group_of = {n: g for g, names in GROUPS.items() for n in names}
-            zc = [abs(v) / calib.get(group_of.get(n, ""), 1.0) for n, v in row["z"].items() if np.isfinite(v)]
-            row["max_abs_z"] = max(zc) if zc else math.nan
-            worst = max(row["z"], key=lambda n: abs(row["z"][n]) / calib.get(group_of.get(n, ""), 1.0)
-                        if np.isfinite(row["z"][n]) else -1)
-            row["worst"] = worst
-            row["accepted"] = bool(row["max_abs_z"] <= 2.0 and all(v <= 1.0 for v in row["group_rms_z"].values()
-                                                                  if np.isfinite(v)))
-            row["rejected_by"] = sorted([g for g, v in row["group_rms_z"].items() if v > 1.0] +
-                                        ([f"|z| {worst}"] if row["max_abs_z"] > 2.0 else []))
+            row["group_rms_z_raw"] = raw  # calibrated and judged by judge()
             rows.append(row)
-    chosen = {}
-    for case in by_case:
-        best = 1.0
-        for r in sorted((r for r in rows if r["case"] == case), key=lambda r: r["factor"]):
-            if not r["accepted"]:
-                break
-            best = r["factor"]
-        chosen[case] = best
-    result = {"rows": rows, "nulls": nulls, "chosen_factor": chosen,
-              "chosen_dt": {c: f * paper.DT for c, f in chosen.items()},
-              "threshold": "every calibrated |z| <= 2 and calibrated RMS z <= 1 per group (calibration: the fresh "
-                           "δt×1 branch against δt×1)", "t_skip": T_SKIP,
+    result = {"rows": rows, "nulls": nulls, "t_skip": T_SKIP,
               "made_by": {"command": "python analysis/benchmarks/timestep_steady.py summarize --work WORK",
                           "version": version}}
+    return write(judge(result), out)
+
+
+#: what decides a δt (module docstring): ē, the theory's input through Eq. (12), and every steady-state group
+JUDGED = ("ebar", "wall_power", "dEdt", "loss_direct", "tau_top", "tau_bot", "p_top", "p_bot", "contact_frac",
+          "multibody_frac")
+JUDGED_GROUPS = ("theory input", "energy balance", "wall stresses", "contacts", "profiles xavg", "profiles band")
+
+
+def judge(result: dict) -> dict:
+    """Accept or reject every row of ``result`` on :data:`JUDGED` (calibrated z) and choose the δt (:func:`choose`).
+
+    Works on the rows alone (their raw z, raw group RMS and the nulls' calibration), so a committed
+    ``timestep_steady.json`` can be judged again without its run folders."""
+    group_of = {n: g for g, names in GROUPS.items() for n in names}
+    for row in result["rows"]:
+        calib = result["nulls"].get(row["case"], {}).get("calibration", {})
+        z = {n: v for n, v in row["z"].items() if n in JUDGED and np.isfinite(v)}
+        zc = {n: abs(v) / calib.get(group_of.get(n, ""), 1.0) for n, v in z.items()}
+        groups = {g: v / calib.get(g, 1.0) for g, v in row["group_rms_z_raw"].items() if g != "collisions"}
+        if "ebar" in z:
+            groups["theory input"] = abs(z["ebar"])
+        row["group_rms_z"] = groups
+        row["max_abs_z"] = max(zc.values()) if zc else math.nan
+        row["worst"] = max(zc, key=zc.get) if zc else ""
+        row["accepted"] = bool(row["max_abs_z"] <= 2.0 and all(v <= 1.0 for v in groups.values() if np.isfinite(v)))
+        row["rejected_by"] = sorted([g for g, v in groups.items() if v > 1.0] +
+                                    ([f"|z| {row['worst']}"] if row["max_abs_z"] > 2.0 else []))
+    factor = choose(result["rows"])
+    cases = sorted({r["case"] for r in result["rows"]})
+    result["chosen_factor"] = {c: factor for c in cases}
+    result["chosen_dt"] = {c: factor * paper.DT for c in cases}
+    result["threshold"] = ("every calibrated |z| <= 2 and calibrated RMS z <= 1 per group (calibration: the fresh "
+                           "δt×1 branch against δt×1) over " + ", ".join(JUDGED_GROUPS) +
+                           "; β of binary collisions reported, not judged; one δt for both cases")
+    return result
+
+
+def choose(rows: list[dict]) -> float:
+    """The largest δt factor such that it and every smaller one are accepted in every case (1 if none is)."""
+    best = 1.0
+    for f in sorted({r["factor"] for r in rows}):
+        if not all(r["accepted"] for r in rows if r["factor"] == f):
+            break
+        best = f
+    return best
+
+
+def write(result: dict, out: Path) -> dict:
+    """``timestep_steady.{json,md}`` and the Pareto plot into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     (out / "timestep_steady.json").write_text(json.dumps(result, indent=1, default=float) + "\n")
     (out / "timestep_steady.md").write_text(markdown(result) + "\n")
@@ -267,6 +302,8 @@ def markdown(result: dict) -> str:
                      f"{', '.join(f'{px.get(k, math.nan):.2f}' for k in FIELDS)} | "
                      f"{', '.join(f'{pb.get(k, math.nan):.2f}' for k in FIELDS)} | {gs} | {verdict} |")
     lines += ["", "z of ē and β (binary collisions, 16 impact phases) is raw: they are deterministic up to the phase.",
+              "Judged: ē (the theory's input, through Eq. (12)) and the steady-state groups; β is reported, not "
+              "judged (no closure or wall law uses it).  One δt for both cases (they share the contact duration).",
               "Run time per 2σ/U is each branch's own wall time; the branches ran two at a time on a shared machine.",
               "", "Values (mean ± error) per quantity:", ""]
     for r in [*result["nulls"].values(), *result["rows"]]:
