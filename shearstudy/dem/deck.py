@@ -55,6 +55,19 @@ def pair_lines(law: LammpsParams) -> list[str]:
             f"pair_coeff      {WALL} {WALL} gran/hooke/history 2   # never used (wall-wall pairs excluded)"]
 
 
+def restored_pair_lines(law: LammpsParams) -> list[str]:
+    """The pair settings again, right after ``read_restart`` (docs/lammps.md).
+
+    LAMMPS's granular Hooke styles write their constants to a restart but not their ``limit_damping`` flag, and
+    do not initialise it when they are rebuilt from one: a resumed or branched run then zeroes the attractive
+    damping force at the end of a contact, or not, by chance (measured: a resumed run's contact forces differ
+    from the contact law's in some runs and not in others).  Issuing the same style again only re-reads its
+    settings and keeps the contact history; a ``hybrid`` style is rebuilt instead, so there the tangential
+    history of the contacts open at the restart starts again from zero."""
+    return ["# pair settings again: a restart does not keep the limit_damping flag (docs/lammps.md)",
+            *pair_lines(law)]
+
+
 def lammps_contact(scene: Scene) -> LammpsParams:
     """Eqs. (3)–(4) -> LAMMPS parameters through m_eff = m/2 (:mod:`shearstudy.contact`)."""
     return scene.contact_law.lammps
@@ -117,7 +130,7 @@ def resume_setup(scene: Scene, restart_file: str, dump_path: str = "dump.lammpst
     Eq. (8) wall velocities at the checkpoint.
     """
     rows = (["atom_modify     map array", f"read_restart    {restart_file}", "comm_modify     vel yes"]
-            + _neighbours(scene) + _fixes(scene, dump_path, append_dump=True, wall_v=wall_v, omp=omp)
+            + restored_pair_lines(lammps_contact(scene)) + _neighbours(scene) + _fixes(scene, dump_path, append_dump=True, wall_v=wall_v, omp=omp)
             + _checkpoints(scene, restart_path))
     return "\n".join(rows)
 
@@ -132,7 +145,7 @@ def branch_setup(scene: Scene, restart_file: str, dump_path: str = "dump.lammpst
     """
     rows = (["atom_modify     map array", f"read_restart    {restart_file}", "comm_modify     vel yes",
              "reset_timestep  0   # a branch counts its own steps"]
-            + _neighbours(scene) + _fixes(scene, dump_path, omp=omp, wall_ids=("branchtop", "branchbot"))
+            + restored_pair_lines(lammps_contact(scene)) + _neighbours(scene) + _fixes(scene, dump_path, omp=omp, wall_ids=("branchtop", "branchbot"))
             + _checkpoints(scene, restart_path))
     return "\n".join(rows)
 

@@ -120,3 +120,18 @@ def test_binary_collision_converges_to_closed_form_restitution():
     err_fine = abs(_head_on_restitution(law, s.dt_lammps / 4) - e_closed)
     assert err_paper < 5e-3
     assert err_fine < err_paper / 3 and err_fine < 1.5e-3
+
+
+@pytest.mark.parametrize("wall_friction", [True, False])
+def test_restarts_issue_the_pair_settings_again(wall_friction):
+    """A restart does not keep gran/hooke's limit_damping flag: resume and branch decks issue the scene's own
+    pair_style and pair_coeff lines right after read_restart, as the first deck did."""
+    from shearstudy.dem.deck import branch_setup, resume_setup
+
+    s = scene_mod.shipped("quick").with_values({"walls.friction": wall_friction})
+    first = [ln for ln in shear_deck(s).setup.splitlines() if ln.startswith(("pair_style", "pair_coeff"))]
+    assert first == pair_lines(lammps_contact(s)) and first
+    for text in (resume_setup(s, "R"), branch_setup(s, "R")):
+        rows = text.splitlines()
+        after = rows[rows.index("read_restart    R") + 1:]
+        assert [ln for ln in after if ln.startswith(("pair_style", "pair_coeff"))] == first

@@ -24,7 +24,8 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
     """A run killed with SIGKILL mid-way resumes from its last checkpoint to the planned end:
     every sample step appears exactly once, windows before the checkpoint are untouched, and the
     resumed trajectory continues the uninterrupted one (to rounding at first, then statistically)."""
-    s = _quick(**{"time.t_end": 20.0, "measure.window": 4.0, "time.checkpoint": 4.0})
+    s = _quick(**{"time.t_end": 20.0, "measure.window": 4.0, "time.checkpoint": 4.0,
+                  "measure.stress": True, "measure.stress_pairs": True})
     ref = run_scene(s, tmp_path / "ref", progress=False)
     run_dir = prepare(s, tmp_path / "killed")
     proc = subprocess.Popen(worker_command(run_dir, progress=False), start_new_session=True)
@@ -66,6 +67,15 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
     assert abs(pb.ux[late].mean(0)[-1] - pa.ux[late].mean(0)[-1]) < 0.15
     assert B["E"][~before].mean() == pytest.approx(A["E"][~before].mean(), rel=0.1)
     assert ref["n_samples"] == len(A["step"])
+    # the resumed run applies the contact law it started with: every contact LAMMPS lists carries the force the
+    # disks feel, before and after the restart (a restart drops gran/hooke's limit_damping flag unless the deck
+    # issues the pair settings again; the attractive end of a contact then vanishes at random)
+    pairs = np.load(run_dir / "stress-pairs.npz")
+    for k in ("Pxy_c", "Pyy_c"):
+        a, b = pairs[k], pairs[k + "_atoms"]
+        # with friction the rebuilt tangential force moves its damping to the half step: ~1e-5 of the stress here
+        # (tests/lammps/test_stress_pairs.py); a dropped attractive end of a contact is 1e-2 to 1 of a slab's
+        assert np.nanmax(np.abs(a - b)) <= 1e-3 * np.nanmax(np.abs(b))
 
 
 def test_a_run_at_its_cap_continues_to_a_raised_cap(tmp_path):
