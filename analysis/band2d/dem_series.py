@@ -1,0 +1,93 @@
+"""The DEM's box-length series: the dense band's wavelength, undulation amplitude and drift against L.
+
+    python analysis/band2d/dem_series.py --run L=RUN_DIR [--run L=RUN_DIR ...] [--out analysis/band2d/dem_series.json]
+
+Each RUN_DIR is a run of a paper case at box length L (σ) with the band measurement (``measure.band``); the
+L = 180σ entry of each case comes from the committed study (``analysis/study/results.json``, four cold-start
+seeds per case), measured by the same function.  Every run is judged steady by the study's criterion
+(``shearstudy.study.steadystate.case_steadiness``) and its band is summarised over the steady windows by the
+study's own ``band_statistics`` (the numbers of ``cases[case]["band"]``):
+
+* ``wavelength`` (σ): median over the steady samples of L / the dominant Fourier mode of the fitted centreline;
+* ``amplitude`` (σ): mean over the steady samples of ½(max − min) of the fitted centreline (one sample's fit,
+  so it includes the fit's own noise: a flat band of finite N has a nonzero amplitude);
+* ``drift`` (σ per 2σ/U): OLS slope of the centreline's mean height with its correlated error (motion across
+  the channel; the band measurement keeps each sample's amplitude and wavelength, not its phase, so a travel
+  of the undulation along x is not measured); ``centre_std`` (σ) and ``diffusion`` (σ²/(2σ/U)) its wander.
+
+Writes the JSON (every number, the runs, the command and the package version) and prints a table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import shearstudy
+from shearstudy.study import measurements as meas
+from shearstudy.study import steadystate
+
+ROOT = Path(__file__).resolve().parents[2]
+STUDY = ROOT / "analysis" / "study" / "results.json"
+KEYS = ("wavelength", "amplitude", "amplitude_err", "drift", "drift_err", "centre_std", "diffusion", "diffusion_err",
+        "peak_nu_band", "width_band", "n_seeds")
+UNITS = {"L": "sigma", "wavelength": "sigma", "amplitude": "sigma", "drift": "sigma per 2sigma/U",
+         "centre_std": "sigma", "diffusion": "sigma^2 per 2sigma/U", "t_steady": "2sigma/U", "peak_nu_band": "1",
+         "width_band": "sigma"}
+
+
+def of_run(path: Path) -> dict:
+    runs = meas.load_runs([path])
+    steady = steadystate.case_steadiness(runs)
+    s = steady.seeds[0]
+    if not s.steady:
+        return {"run": path.name, "steady": False, "t_end": s.t_end}
+    xavg = meas.steady_ensemble(runs, steady)
+    band = steadystate.steady_band_ensemble(runs, steady)
+    b = steadystate.band_statistics(runs, steady, xavg, band).as_dict()
+    return {"run": path.name, "steady": True, "t_steady": s.t_steady, "t_end": s.t_end,
+            "N": runs[0].scene.particles.n, **{k: b[k] for k in KEYS}}
+
+
+def committed(case: str) -> dict:
+    b = json.loads(STUDY.read_text())["cases"][case]["band"]
+    return {"run": "analysis/study (committed, 4 cold-start seeds)", "steady": True, **{k: b[k] for k in KEYS}}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python analysis/band2d/dem_series.py")
+    ap.add_argument("--run", action="append", default=[], help="L=RUN_DIR (L in σ); the case is read from the run")
+    ap.add_argument("--out", type=Path, default=ROOT / "analysis" / "band2d" / "dem_series.json")
+    a = ap.parse_args(argv)
+    out: dict = {}
+    for spec in a.run:
+        L, path = spec.split("=", 1)
+        path = Path(path)
+        case = "rotational" if meas.load_runs([path])[0].scene.contact.tangential else "nonrotational"
+        out.setdefault(case, {})[str(float(L))] = of_run(path)
+    for case in list(out):
+        out[case].setdefault("180.0", committed(case))
+        out[case] = dict(sorted(out[case].items(), key=lambda kv: float(kv[0])))
+    res = {"units": UNITS, "dem": out,
+           "made_by": {"command": " ".join(["python", "analysis/band2d/dem_series.py",
+                                            *(argv if argv is not None else sys.argv[1:])]),
+                       "version": shearstudy.__version__}}
+    a.out.write_text(json.dumps(res, indent=1, default=float) + "\n")
+    for case, rows in out.items():
+        print(f"{case}:")
+        for L, r in rows.items():
+            if not r.get("steady"):
+                print(f"  L = {L}: not steady")
+                continue
+            f = lambda k: r.get(k) if r.get(k) is not None else math.nan  # noqa: E731
+            print(f"  L = {float(L):5.0f}: wavelength {f('wavelength'):6.1f}  amplitude {f('amplitude'):.2f} ± "
+                  f"{f('amplitude_err'):.2f}  drift {f('drift'):+.2e} ± {f('drift_err'):.1e}  centre std "
+                  f"{f('centre_std'):.2f}  ({r['run']})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
