@@ -639,12 +639,16 @@ def _structure_ok(record, n_sigma: float, reported=POSITION_NAMES) -> bool:
                if name not in reported)
 #: the same three measured in the band's own frame when the run has the band measurement (``measure.band``):
 #: the x-averaged peak also grows as an undulating band straightens, which is not the band changing
-BAND_ORDER_NAMES = ("band_nu_peak", "band_centre", "band_width")
+#: and the amplitude of its undulation: a band that is still bending (the undulation grows from a flat warm start
+#: over ~1000 time units, with the box's longest wavelengths) is not the steady state, however still its
+#: cross-section holds
+BAND_ORDER_NAMES = ("band_nu_peak", "band_centre", "band_width", "band_amplitude")
 
 
-def band_order(band_profiles, centre_per_window) -> dict:
+def band_order(band_profiles, centre_per_window, amplitude_per_window=None) -> dict:
     """Per window: the peak of the band-frame ν (running mean over 5σ, as the x-averaged order parameter), the
-    band's full width at half maximum (σ) and its centreline height (σ); NaN where a window has no band."""
+    band's full width at half maximum (σ), its centreline height (σ) and, when given, the amplitude of the
+    centreline's undulation (σ, the window's mean of ½(max − min) over x); NaN where a window has no band."""
     from shearstudy.dem.band import profile_width
     from shearstudy.dem.order import smoothed
 
@@ -658,8 +662,11 @@ def band_order(band_profiles, centre_per_window) -> dict:
         else:
             peak.append(math.nan)
             width.append(math.nan)
-    return {"band_nu_peak": np.array(peak), "band_width": np.array(width),
-            "band_centre": np.asarray(centre_per_window, float)}
+    out = {"band_nu_peak": np.array(peak), "band_width": np.array(width),
+           "band_centre": np.asarray(centre_per_window, float)}
+    if amplitude_per_window is not None:
+        out["band_amplitude"] = np.asarray(amplitude_per_window, float)
+    return out
 
 
 def wall_power(ts: Mapping[str, np.ndarray], scene) -> np.ndarray:
@@ -738,7 +745,7 @@ def _band_of(folder, prof) -> tuple[dict, Profiles] | None:
     line = load(folder.file(BAND_LINE))
     if bp.n_windows != prof.n_windows or np.asarray(line["t_end"]).size != prof.n_windows:
         return None
-    return band_order(bp, line["mean_window"]), bp
+    return band_order(bp, line["mean_window"], line.get("amplitude_window")), bp
 
 
 def of_run(folder, scene=None, tracker: SteadinessTracker | None = None, frame: str = "channel") -> Steadiness:

@@ -407,3 +407,25 @@ def test_with_a_band_the_momentum_content_is_reported_not_judged(rng):
     assert reported.t_steady is not None and reported.t_steady < judged.t_steady
     change, err = reported.blocks[0].trend[st.MOMENTUM_NAME]
     assert abs(change) > 2 * err  # the drift is there, reported
+
+
+def test_a_band_still_bending_is_not_steady_until_its_undulation_stops_growing(rng):
+    """The band's undulation grows from a flat start (as a warm start's does, 0.2σ -> 3.7σ over ~1500 time units at
+    L = 360σ) while its cross-section (peak, width) holds: the amplitude, which band_order gives when the band
+    line has it, is judged, so the onset comes late in the growth (where what is left of it is within the errors),
+    not at the start; a band whose undulation holds still is steady from the first blocks."""
+    prof = Profiles(y_edges=np.linspace(-90, 90, 181), t_start=np.array([0.0, 4.0]), t_end=np.array([4.0, 8.0]),
+                    nu=np.tile(0.05 + 0.6 * np.exp(-Y**2 / 128), (2, 1)), theta=np.ones((2, 180)),
+                    ux=np.zeros((2, 180)), uy=np.zeros((2, 180)), meta={})
+    names = st.band_order(prof, [0.0, 0.0], amplitude_per_window=[1.0, 2.0])
+    assert "band_amplitude" in names and "band_amplitude" not in st.band_order(prof, [0.0, 0.0])
+    assert "band_amplitude" not in st.POSITION_NAMES  # judged, not reported
+    growth = lambda t: 0.2 + 3.5 * np.clip(t / 1600.0, 0, 1)  # noqa: E731
+    ops = {"band_nu_peak": (lambda t: 0.70 + 0 * t, 0.01), "band_width": (lambda t: 21.5 + 0 * t, 0.5),
+           "band_amplitude": (growth, 0.3)}
+    run = synthetic_run(rng, 3200, order=ops)
+    res = st.steadiness(*run[:4], order=run[4])
+    assert res.steady and res.t_steady >= 1200.0
+    flat = dict(ops, band_amplitude=(lambda t: 3.7 + 0 * t, 0.3))
+    run = synthetic_run(rng, 3200, order=flat)
+    assert st.steadiness(*run[:4], order=run[4]).t_steady <= 400.0

@@ -102,9 +102,10 @@ class BandFrame(Measurement):
         from shearstudy.dem.steadiness import band_order
 
         centre = np.concatenate([np.asarray(self.store.rows.get("mean_window", []), float)])
+        amplitude = np.concatenate([np.asarray(self.store.rows.get("amplitude_window", []), float)])
         if centre.size != prof.n_windows:
             return None
-        return band_order(prof, centre)
+        return band_order(prof, centre, amplitude if amplitude.size == centre.size else None)
 
     def close_window(self, t0, t1):
         if not self.ctx.root:
