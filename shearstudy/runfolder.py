@@ -64,6 +64,8 @@ STRESS_PAIRS_PROFILES = "stress-pairs.npz"
 DISSIPATION_BAND_PROFILES = "dissipation-band.npz"
 BAND_PROFILES = "band.npz"
 BAND_LINE = "band_line.npz"
+HOMOGENEOUS_SERIES = "homogeneous.csv"  # a Lees-Edwards box's stress, energy and shear power per sample
+PAIR_DISTRIBUTION = "pairs-rdf.npz"  # its g(r) near contact per window
 SUMMARY = "summary.json"
 STATEPOINT = "statepoint.json"
 DUMP = "dump.lammpstrj"
@@ -73,7 +75,7 @@ _RESTART = re.compile(r"^restart\.(\d+)$")
 #: files a run writes while sampling: a fresh run clears any it finds, resume keeps them
 SAMPLED = (SUMMARY, PROFILES, SERIES, LOG, DUMP, ORDER, SNAPSHOTS, DISSIPATION_SERIES, DISSIPATION_PROFILES,
            STRESS_PROFILES, BAND_PROFILES, BAND_LINE, STRESS_BAND_PROFILES, DISSIPATION_BAND_PROFILES,
-           STRESS_PAIRS_PROFILES)
+           STRESS_PAIRS_PROFILES, HOMOGENEOUS_SERIES, PAIR_DISTRIBUTION)
 
 STATUSES = ("finished", "stopped", "interrupted", "running", "new")
 

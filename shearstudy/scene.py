@@ -39,6 +39,10 @@ REQUIRED = object()  # sentinel default: the key must be given
 #: 0.45 (random sequential adsorption jams at 0.547 in 2D); the worker also checks the count
 NU_PLACEMENT_MAX = 0.40
 
+#: densest area fraction of a Lees–Edwards box: its disks are placed at random with a smaller diameter and grown
+#: (shearstudy.dem.lees_edwards), which reaches beyond the channel's placement but not hexagonal packing 0.9069
+NU_LEES_EDWARDS_MAX = 0.85
+
 #: the largest time step allowed, as a fraction of the binary contact duration t_c
 MAX_DT_FRACTION_OF_CONTACT = 0.25
 
@@ -60,9 +64,18 @@ class Particles:
 
 @dataclass(frozen=True)
 class Box:
-    height: float = spec(lo=0, lo_open=True, units="σ", doc="channel height Δ between the wall crests")
+    height: float = spec(lo=0, lo_open=True, units="σ", doc="channel height Δ between the wall crests "
+                                                             "(lees-edwards: the periodic box height L_y)")
     nubar: float = spec(lo=0, hi=NU_PLACEMENT_MAX, lo_open=True, units="1",
-                        doc="mean area fraction ν̄ = N π d²/4 / (L Δ); sets the box length L")
+                        doc="mean area fraction ν̄ = N π d²/4 / (L Δ); sets the box length L "
+                            f"(with kind = 'lees-edwards' allowed up to {NU_LEES_EDWARDS_MAX})")
+    kind: str = spec("channel", choices=("channel", "lees-edwards"),
+                     doc="'channel': disks between bumpy walls at ±U/2 (the paper's plane shear); 'lees-edwards': "
+                         "homogeneous simple shear of a periodic triclinic box at box.shear_rate, no walls "
+                         "(shearstudy.dem.lees_edwards)")
+    shear_rate: float = spec(0.0, lo=0, units="U/(2σ)",
+                             doc="with kind = 'lees-edwards': the imposed shear rate ∂_y u_x (paper units, "
+                                 "velocity U/2 per σ); required there, ignored in a channel")
 
 
 @dataclass(frozen=True)
@@ -410,6 +423,10 @@ def _check_value(key: str, value, f: dataclasses.Field, problems: list[str]):
 def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
     """Rules that involve more than one key; each message names the keys it involves."""
     d = s.particles.diameter
+    if s.box.kind == "lees-edwards":
+        from shearstudy.lees_edwards import scene_problems
+
+        problems.extend(scene_problems(s, raw))
     if s.walls.spacing - s.walls.diameter >= d:
         problems.append(f"walls.spacing = {s.walls.spacing}: the gap between wall disks must be smaller than "
                         f"a disk, i.e. spacing < walls.diameter + particles.diameter = {s.walls.diameter + d}")
@@ -530,6 +547,17 @@ def _good_name(name: str) -> bool:
     return 0 < len(name.encode("utf-8")) <= NAME_MAX and name.isprintable() and not set("/\\") & set(name) and not name.startswith(".")
 
 
+def _kind_range(raw: dict, key: str, f):
+    """The declared key ``f``, with the range a Lees–Edwards box allows where it differs from the channel's: its
+    area fraction goes up to :data:`NU_LEES_EDWARDS_MAX` (its disks are grown, not only placed)."""
+    box = raw.get("box")
+    if key == "box.nubar" and isinstance(box, dict) and box.get("kind") == "lees-edwards":
+        from types import SimpleNamespace
+
+        return SimpleNamespace(type=f.type, default=f.default, metadata={**f.metadata, "hi": NU_LEES_EDWARDS_MAX})
+    return f
+
+
 def from_dict(raw: dict, source: str = "scene", recorded: bool = False) -> Scene:
     """Validate a raw (TOML-shaped) dict; raise :class:`SceneError` listing every problem.
 
@@ -553,6 +581,7 @@ def from_dict(raw: dict, source: str = "scene", recorded: bool = False) -> Scene
         values = {}
         for name, f in names.items():
             key = f"{sec}.{name}"
+            f = _kind_range(raw, key, f)
             if name in given:
                 v = _check_value(key, given[name], f, problems)
                 if v is not None:

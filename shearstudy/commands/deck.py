@@ -17,7 +17,7 @@ def register(sub) -> None:
 
 def main(args) -> int:
     from shearstudy.cli import load_scene, writable_file
-    from shearstudy.dem.deck import shear_deck
+    from shearstudy.dem.decks import shear_deck
 
     scene = load_scene(args.scene)
     out = None if args.out == "-" else writable_file(args.out or f"{scene.name}.lmp")

@@ -271,12 +271,7 @@ def _fixes(s: Scene, dump_path: str, append_dump: bool = False,
                  "compute         fbot wbot reduce sum fx fy",
                  f"fix             wallforce all ave/time {k} {S // k} {S} c_ftop[1] c_ftop[2] c_fbot[1] c_fbot[2]"]
     if s.measure.contacts:
-        rows += ["",
-                 "# contacts among mobile disks (Sec. V: fraction in contact, multibody)",
-                 "compute         ncontact mobile contact/atom mobile",
-                 "variable        incontact atom c_ncontact>0",
-                 "variable        multibody atom c_ncontact>1",
-                 "compute         contacts mobile reduce sum v_incontact v_multibody c_ncontact"]
+        rows += [""] + contact_lines()
     if s.measure.dissipation:
         rows += [""] + dissipation_lines(s)
     if s.measure.stress:
@@ -296,6 +291,15 @@ def _fixes(s: Scene, dump_path: str, append_dump: bool = False,
              "fix             2d all enforce2d   # last fix: zero z motion and in-plane spin axes",
              ""]
     return rows
+
+
+def contact_lines() -> list[str]:
+    """The contact fractions among mobile disks (measure.contacts), read by ``series.Contacts``."""
+    return ["# contacts among mobile disks (Sec. V: fraction in contact, multibody)",
+            "compute         ncontact mobile contact/atom mobile",
+            "variable        incontact atom c_ncontact>0",
+            "variable        multibody atom c_ncontact>1",
+            "compute         contacts mobile reduce sum v_incontact v_multibody c_ncontact"]
 
 
 def stress_bins(s: Scene) -> dict:

@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from shearstudy import __version__
-from shearstudy.dem.deck import shear_deck
+from shearstudy.dem.decks import shear_deck
 from shearstudy.dem.engine import mpiexec, usable_cores, worker_env
 from shearstudy.errors import RunAborted, RunInterrupted, ShearstudyError
 from shearstudy.runfolder import DECK, INITIAL, RUN_INFO, SAMPLED, RunFolder, write_json

@@ -28,8 +28,8 @@ import numpy as np
 
 from shearstudy import __version__, scene as scene_mod
 from shearstudy.contact import theory_restitution
-from shearstudy.dem import checkpoints, monitors
-from shearstudy.dem.deck import branch_setup, resume_setup, shear_deck
+from shearstudy.dem import checkpoints, lees_edwards, monitors
+from shearstudy.dem.decks import branch_setup, resume_setup, shear_deck
 from shearstudy.dem.refresh import refresh_velocities
 from shearstudy.dem.engine import new_lammps
 from shearstudy.dem.measurements import Frame, RunContext, measurements_for
@@ -186,9 +186,10 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
     if steadiness is not None and resume:
         steadiness.resume(step)
     bar, row, measures, refreshed = None, {}, [], None
+    homogeneous = lees_edwards.is_lees_edwards(scene)
     try:
         lmp.commands_string(setup)
-        placed = lmp.get_natoms() - 2 * scene.n_wall
+        placed = lmp.get_natoms() - (lees_edwards.wall_atoms(scene) if homogeneous else 2 * scene.n_wall)
         if placed != scene.particles.n:
             raise RunAborted(f"random placement fitted only {placed} of particles.n = {scene.particles.n} disks "
                              f"at box.nubar = {scene.box.nubar:g}; lower box.nubar (placement reliably reaches "
@@ -209,10 +210,12 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
             bar = tqdm(total=n_steps, initial=step, unit="step", unit_scale=True,
                        desc=f"shearstudy {scene.name}", file=sys.stderr, mininterval=1.0, dynamic_ncols=True)
         first = True
+        # a sheared periodic box: every chunk is part of one run for fix deform (shearstudy.dem.lees_edwards)
+        keywords = lees_edwards.run_keywords(scene, step) if homogeneous else ""
         while step < n_steps:
             flags.check(step, scene)
             try:
-                lmp.command(f"run {S} pre {'yes' if first else 'no'} post no")
+                lmp.command(f"run {S}{keywords} pre {'yes' if first else 'no'} post no")
             except Exception as exc:  # LAMMPS errors (lost atoms, ...) arrive as plain Exceptions
                 raise RunAborted(f"LAMMPS stopped during steps {step}-{step + S} "
                                  f"(t = {step * scene.time.dt:g}-{(step + S) * scene.time.dt:g}, units 2σ/U): "

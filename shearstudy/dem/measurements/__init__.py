@@ -17,6 +17,8 @@ def measurements_for(ctx: RunContext) -> list[Measurement]:
     from shearstudy.dem.measurements import dissipation, profiles, series, snapshots, stress
 
     s = ctx.scene
+    if s.box.kind == "lees-edwards":
+        return _homogeneous(ctx)
     out: list[Measurement] = [series.Energy(ctx)]
     if s.measure.wall_forces or s.walls.dynamics == "eq8":
         out.append(series.WallForces(ctx))
@@ -39,4 +41,22 @@ def measurements_for(ctx: RunContext) -> list[Measurement]:
         from shearstudy.dem.measurements import band
 
         out.append(band.BandFrame(ctx))
+    return out
+
+
+def _homogeneous(ctx: RunContext) -> list[Measurement]:
+    """A Lees–Edwards box (no walls, no band frame): the energy, contacts, the profiles across the box (its
+    uniformity), snapshots, the box's stress and shear power, and the contact losses on its sheared images."""
+    from shearstudy.dem.measurements import homogeneous, profiles, series, snapshots
+
+    s = ctx.scene
+    out: list[Measurement] = [series.Energy(ctx)]
+    if s.measure.contacts:
+        out.append(series.Contacts(ctx))
+    out.append(profiles.XProfiles(ctx))
+    if s.measure.snapshot_times:
+        out.append(snapshots.Snapshots(ctx))
+    out.append(homogeneous.HomogeneousShear(ctx))
+    if s.measure.dissipation:
+        out.append(homogeneous.HomogeneousDissipation(ctx))
     return out

@@ -100,6 +100,14 @@ class Dissipation(Measurement):
         tang = -(vals[:, 1] * vals[:, 3] + vals[:, 2] * vals[:, 4]) if vals.shape[1] >= 5 else np.zeros(len(vals))
         return ids[:, 0] - 1, ids[:, 1] - 1, vals[:, 0], tang
 
+    def _separation(self, frame: Frame, i, j):
+        """Branch x_i − x_j and relative velocity v_i − v_j of each pair on the periodic image LAMMPS used, and the
+        height of its midpoint (σ, LAMMPS velocity units)."""
+        x, v = frame.x, frame.v
+        d = x[i, :2] - x[j, :2]
+        d[:, 0] -= self.scene.length * np.round(d[:, 0] / self.scene.length)  # the periodic image LAMMPS used
+        return d, v[i, :2] - v[j, :2], 0.5 * (x[i, 1] + x[j, 1])
+
     def sample(self, frame: Frame) -> dict:
         if not self.ctx.root:
             return {}
@@ -108,14 +116,13 @@ class Dissipation(Measurement):
         to_paper = 1.0 / s.units.power  # LAMMPS power -> (m U²/2)/(2σ/U)
         i, j, r, tang = self._pairs()
         overlap = self.radius[i] + self.radius[j] - r
-        d = x[i, :2] - x[j, :2]
-        d[:, 0] -= s.length * np.round(d[:, 0] / s.length)  # the periodic image LAMMPS used
-        vn = np.sum((v[i, :2] - v[j, :2]) * d, axis=1) / np.where(r > 0, r, 1.0)
+        d, dv, ymid_all = self._separation(frame, i, j)
+        vn = np.sum(dv * d, axis=1) / np.where(r > 0, r, 1.0)
         m_eff = self.mass[i] * self.mass[j] / (self.mass[i] + self.mass[j])
         power = m_eff * self.gamma_n * vn * vn * to_paper
         tang = tang * to_paper
         bulk = mob[i] & mob[j]
-        ymid = 0.5 * (x[i, 1] + x[j, 1])[bulk]
+        ymid = ymid_all[bulk]
         per_slab_n, per_slab_t = self._bin(ymid, power[bulk]), self._bin(ymid, tang[bulk])
         row = {"step": frame.step, "t": frame.t, "D_pp": float(power[bulk].sum()), "D_pw": float(power[~bulk].sum()),
                "E_el": float(np.sum(0.5 * self.Kn * overlap**2)) / s.units.energy,

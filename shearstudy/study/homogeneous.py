@@ -1,0 +1,186 @@
+"""What a Lees–Edwards run says about the constitutive functions (docs/physics.md §10): its steady state, means with
+correlated errors, its uniformity, and the ratios to each closure at the measured ν and θ.
+
+Everything is in the paper's units (stress ρ_pU²/4, temperature U²/8, loss rate ρ_pU³/(8σ), γ̇ = ∂_y u_x in
+U/(2σ)).  From the run folder of a ``box.kind = "lees-edwards"`` scene (``homogeneous.csv``, ``dissipation.csv``,
+``profiles.npz``, ``pairs-rdf.npz``):
+
+* **steady** by the package's criterion (:mod:`shearstudy.dem.steadiness`) with the shear power −γ̇ A P_xy in the
+  place of the wall power and the energy about the imposed shear (plus the elastic energy of the contacts) in the
+  place of E: every block balances energy, no order parameter of the profiles trends, consecutive blocks'
+  profiles agree.  Everything below is averaged from the onset ``t_steady`` to the end.
+* **means and errors**: every derived number f (η, the ratios, ...) is computed from the means of its inputs, and
+  its error from the scatter of f over :data:`N_BATCHES` contiguous batches of the steady samples (batch means,
+  valid for batches longer than the correlation time; :func:`shearstudy.stats.batch_means` for single series).
+* **pressure** p = (P_xx + P_yy)/2 (kinetic + collisional); Z = 2p/(νθ), the compressibility factor, is
+  1 + (1+e)νg for every closure (Table I's pθ = ½[ν + (1+e)ν²g]θ).
+* **viscosity** η = −2 P_xy/(θ^½ γ̇) (the paper's η, twice the usual μ, docs/closures.md §1).
+* **loss** Γ per area from the measured contact losses (``measure.dissipation``), against −P_xy γ̇, the shear work
+  per area: equal in the steady state (the conservation check, ``work_over_loss``).
+* **g(σ⁺)** from g(r): the log-linear extrapolation to r = σ of the first three bins at r ≥ σ (as
+  docs/physics.md §8 does in the channel); and g_eff = P^c_yy/[½(1+ē)ν²θ], the contact value the collisional
+  stress implies (with the normal restitution ē of the contact law).
+* **uniformity**: ν(y), u_x(y) − γ̇ y and θ(y) over the steady windows against flat (ν̄, 0, their ν-weighted
+  mean), reduced χ² with errors from the window scatter; uniform when each is ≤ :data:`UNIFORM_CHI2`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from shearstudy import stats
+from shearstudy.contact import theory_restitution
+from shearstudy.dem import steadiness as steady_mod
+from shearstudy.dem.measurements.windows import load as load_windows
+from shearstudy.dem.order import order_parameters
+from shearstudy.errors import InputError
+from shearstudy.runfolder import HOMOGENEOUS_SERIES, PAIR_DISTRIBUTION
+from shearstudy.theory import kinetic
+
+N_BATCHES = 10
+#: the largest reduced χ² of a profile against flat that still counts as uniform (the criterion's chi2_max)
+UNIFORM_CHI2 = steady_mod.DEFAULTS["chi2_max"]
+CLOSURES = ("paper", "enskog", "garzo-dufty")
+
+
+def _batched(fn, series: dict, n_batches: int = N_BATCHES) -> tuple[float, float]:
+    """fn(means) over all samples and its error from the scatter of fn over contiguous batches."""
+    n = min(len(v) for v in series.values())
+    full = fn({k: float(np.mean(v[:n])) for k, v in series.items()})
+    b = n // n_batches
+    vals = [fn({k: float(np.mean(v[i * b:(i + 1) * b])) for k, v in series.items()}) for i in range(n_batches)]
+    return float(full), float(np.std(vals, ddof=1) / math.sqrt(n_batches))
+
+
+def steadiness_of(folder, scene):
+    """The package's criterion on the run, with the shear power and the energy about the imposed shear."""
+    h = folder.timeseries(HOMOGENEOUS_SERIES)
+    prof = folder.profiles()
+    E = np.asarray(h["E_pec"], float).copy()
+    dis = folder.dissipation_series()
+    if dis is not None and dis["t"].size == h["t"].size:
+        E = E + dis["E_el"]
+    op = order_parameters(prof, nubar=scene.box.nubar)
+    order = {**{k: np.asarray(op[k], float) for k in steady_mod.ORDER_NAMES}, **steady_mod.momentum_order(prof)}
+    n = min(int(np.searchsorted(h["t"], prof.t_end[-1] + 1e-9)), h["t"].size)
+    return steady_mod.tracker_for(scene).update(h["t"][:n], E[:n], h["P_shear"][:n], prof.t_end, order, prof,
+                                                prof.t_start)
+
+
+def contact_value(r_edges, g) -> float:
+    """g(σ⁺): log-linear extrapolation to r = σ (= 1) of the first three bins with r ≥ σ."""
+    centres = 0.5 * (r_edges[1:] + r_edges[:-1])
+    k = np.flatnonzero(r_edges[:-1] >= 1.0 - 1e-9)[:3]
+    gk = g[k]
+    if k.size < 3 or np.any(gk <= 0):
+        return float("nan")
+    a, b = np.polyfit(centres[k] - 1.0, np.log(gk), 1)
+    return float(np.exp(b))
+
+
+def _uniformity(prof, keep, rate: float) -> dict:
+    """Reduced χ² of ν(y), u_x(y) − γ̇y, θ(y) against flat over the windows ``keep`` (module docstring)."""
+    y = prof.y
+    out = {}
+    nu = prof.nu[keep]
+    fields = {"nu": nu, "ux_minus_shear": prof.ux[keep] - rate * y[None, :], "theta": prof.theta[keep]}
+    for name, a in fields.items():
+        m = np.nanmean(a, axis=0)
+        err = stats.nansem(a)
+        if name == "nu":
+            ref = float(np.nanmean(m))
+        elif name == "theta":
+            w = np.nanmean(nu, axis=0)
+            ref = float(np.nansum(w * m) / np.nansum(w))
+        else:
+            ref = 0.0
+        ok = np.isfinite(err) & (err > 0)
+        pulls = (m[ok] - ref) / err[ok]
+        out[name] = {"chi2_dof": float(np.mean(pulls ** 2)) if ok.any() else float("nan"),
+                     "max_pull": float(np.max(np.abs(pulls))) if ok.any() else float("nan"),
+                     "profile": m.tolist(), "error": err.tolist(), "reference": ref}
+    out["y"] = y.tolist()
+    out["uniform"] = bool(all(out[k]["chi2_dof"] <= UNIFORM_CHI2 for k in fields))
+    return out
+
+
+def analyse(folder, closures=CLOSURES) -> dict:
+    """The steady homogeneous state of a Lees–Edwards run folder and its ratios to ``closures`` (module docstring)."""
+    scene = folder.scene()
+    if scene.box.kind != "lees-edwards":
+        raise InputError(f"{folder.path}: box.kind = {scene.box.kind!r}; this analysis needs 'lees-edwards'")
+    if not scene.measure.dissipation:
+        raise InputError(f"{folder.path}: measure.dissipation = false; the loss rate needs it")
+    verdict = steadiness_of(folder, scene)
+    out = {"scene": scene.name, "N": scene.particles.n, "L_x": scene.length, "L_y": scene.box.height,
+           "nu": scene.box.nubar, "shear_rate": scene.box.shear_rate, "dt": scene.time.dt, "t_end": scene.time.t_end,
+           "tangential": scene.contact.tangential, "t_steady": verdict.t_steady,
+           "steady_criterion": verdict.criterion, "energy_ratio": verdict.energy_ratio,
+           "energy_ratio_err": verdict.energy_ratio_err}
+    if verdict.t_steady is None:
+        out["steady"] = False
+        return out
+    out["steady"] = True
+    h = folder.timeseries(HOMOGENEOUS_SERIES)
+    dis = folder.dissipation_series()
+    keep = h["t"] > verdict.t_steady
+    if dis is None or dis["t"].size != h["t"].size:
+        raise InputError(f"{folder.path}: dissipation.csv does not have one row per sample of {HOMOGENEOUS_SERIES}")
+    u = scene.units
+    area = scene.length * scene.box.height
+    loss = (dis["D_pp"] + np.nan_to_num(dis["Dt_pp"])) * u.power / area / u.loss_rate  # per area, ρ_pU³/(8σ)
+    s = {k: np.asarray(h[k], float)[keep] for k in ("Pk_xx", "Pk_yy", "Pk_xy", "Pc_xx", "Pc_yy", "Pc_xy", "theta")}
+    s["loss"] = loss[keep]
+    rot = scene.contact.tangential
+    if rot:
+        s.update(omega=np.asarray(h["omega"], float)[keep], theta_rot=np.asarray(h["theta_rot"], float)[keep])
+    theory = theory_restitution(scene.contact_law)
+    e, ebar, nu, rate = theory["e"], theory["ebar"], scene.box.nubar, scene.box.shear_rate
+    out.update(e=e, ebar=ebar, mu=theory["mu"], n_samples=int(keep.sum()))
+    meas = {
+        "P_xx": lambda m: m["Pk_xx"] + m["Pc_xx"], "P_yy": lambda m: m["Pk_yy"] + m["Pc_yy"],
+        "P_xy": lambda m: m["Pk_xy"] + m["Pc_xy"], "Pc_yy": lambda m: m["Pc_yy"], "theta": lambda m: m["theta"],
+        "p": lambda m: 0.5 * (m["Pk_xx"] + m["Pc_xx"] + m["Pk_yy"] + m["Pc_yy"]),
+        "Z": lambda m: (m["Pk_xx"] + m["Pc_xx"] + m["Pk_yy"] + m["Pc_yy"]) / (nu * m["theta"]),
+        "eta": lambda m: -2.0 * (m["Pk_xy"] + m["Pc_xy"]) / (math.sqrt(m["theta"]) * rate),
+        "loss": lambda m: m["loss"], "shear_work": lambda m: -(m["Pk_xy"] + m["Pc_xy"]) * rate,
+        "work_over_loss": lambda m: -(m["Pk_xy"] + m["Pc_xy"]) * rate / m["loss"],
+        "normal_stress_difference": lambda m: (m["Pk_xx"] + m["Pc_xx"] - m["Pk_yy"] - m["Pc_yy"]) /
+                                              (0.5 * (m["Pk_xx"] + m["Pc_xx"] + m["Pk_yy"] + m["Pc_yy"])),
+        "g_eff": lambda m: m["Pc_yy"] / (0.5 * (1 + ebar) * nu * nu * m["theta"]),
+        "shear_over_thermal": lambda m: rate / math.sqrt(m["theta"]),
+    }
+    if rot:
+        meas.update(spin_over_vorticity=lambda m: m["omega"] / (-0.5 * rate), theta_rot=lambda m: m["theta_rot"],
+                    theta_rot_over_theta=lambda m: m["theta_rot"] / m["theta"])
+    out["measured"] = {k: _batched(f, s) for k, f in meas.items()}
+    # g(σ⁺) from the pair distribution of the steady windows, error from their scatter in batches
+    rdf = load_windows(folder.file(PAIR_DISTRIBUTION))
+    wkeep = np.asarray(rdf["t_start"]) >= verdict.t_steady - 1e-9
+    gw = np.asarray(rdf["g"])[wkeep]
+    gs = [contact_value(rdf["r_edges"], b.mean(axis=0)) for b in np.array_split(gw, min(N_BATCHES, len(gw)))]
+    out["measured"]["g_contact"] = (contact_value(rdf["r_edges"], gw.mean(axis=0)),
+                                    float(np.std(gs, ddof=1) / math.sqrt(len(gs))) if len(gs) > 1 else float("nan"))
+    # the closures at the measured ν and θ
+    ratios = {}
+    for name in closures:
+        def against(m, name=name):
+            c = kinetic.coefficients(nu, e, closure=name)
+            th = m["theta"]
+            p_c = float(c.p) * th
+            eta_c = float(c.eta)
+            chi_c = float(c.model.chi(c, th, 0.0, dux=rate))
+            return p_c, eta_c, chi_c
+        ratios[name] = {
+            "p": _batched(lambda m: 0.5 * (m["Pk_xx"] + m["Pc_xx"] + m["Pk_yy"] + m["Pc_yy"]) / against(m)[0], s),
+            "eta": _batched(lambda m: -2.0 * (m["Pk_xy"] + m["Pc_xy"]) / (math.sqrt(m["theta"]) * rate) / against(m)[1], s),
+            "loss": _batched(lambda m: m["loss"] / against(m)[2], s),
+            "g": _batched(lambda m: 1.0, s)[0] * float(out["measured"]["g_contact"][0]
+                                                       / float(kinetic.coefficients(nu, e, closure=name).g)),
+        }
+    out["ratios"] = ratios
+    prof = folder.profiles()
+    out["uniformity"] = _uniformity(prof, prof.t_start >= verdict.t_steady - 1e-9, rate)
+    return out
