@@ -104,3 +104,62 @@ def update(file: str | Path, section: str, values: dict, made_by: dict) -> Path:
     doc[section] = {**values, "made_by": made_by}
     p.write_text(json.dumps(doc, indent=1) + "\n")
     return p
+
+
+# -- the closure measured in homogeneous shear (``shearstudy/data/closure-dem.json``) ------------------------------
+CLOSURE_FORMAT = "shearstudy-closure-dem"
+#: the ratios the file holds, measured over the ``enskog`` closure's at the measured ν and θ
+CLOSURE_RATIOS = ("p", "eta", "loss")
+
+
+def closure_path() -> Path:
+    """The shipped fits of the ``dem-calibrated`` closure (written by ``analysis/closure/calibrate.py``)."""
+    return Path(str(resources.files("shearstudy").joinpath("data/closure-dem.json")))
+
+
+@dataclass(frozen=True)
+class RatioFit:
+    """r(ν) = 1 + Σ_{k=1}^{K} a_k ν^k, a measured ratio to the ``enskog`` closure with its dilute limit fixed to 1
+    (Chapman–Enskog), fitted on ν ≤ ``nu_max`` and held at r(ν_max) beyond it; ``cov`` the covariance of the a_k."""
+
+    coeffs: tuple[float, ...]
+    cov: tuple[tuple[float, ...], ...]
+    nu_max: float
+
+    def __call__(self, nu):
+        import numpy as np
+
+        x = np.minimum(np.asarray(nu, float), self.nu_max)
+        return 1.0 + sum(a * x ** (k + 1) for k, a in enumerate(self.coeffs))
+
+    def derivative(self, nu):
+        import numpy as np
+
+        nu = np.asarray(nu, float)
+        x = np.minimum(nu, self.nu_max)
+        d = sum((k + 1) * a * x ** k for k, a in enumerate(self.coeffs))
+        return np.where(nu > self.nu_max, 0.0, d)
+
+    def error(self, nu):
+        """Standard error of r(ν) from the fit's covariance (its uncertainty band)."""
+        import numpy as np
+
+        x = np.minimum(np.asarray(nu, float), self.nu_max)
+        basis = np.stack([x ** (k + 1) for k in range(len(self.coeffs))], axis=-1)
+        return np.sqrt(np.einsum("...i,ij,...j->...", basis, np.asarray(self.cov), basis))
+
+
+def closure_fits(mu: float, file: str | Path | None = None) -> dict[str, RatioFit]:
+    """The ``dem-calibrated`` ratio fits (:data:`CLOSURE_RATIOS`) of the contact law with friction ``mu``."""
+    p = Path(file) if file is not None else closure_path()
+    if not p.exists():
+        raise ShearstudyError(f"closure calibration file not found: {p} (analysis/closure/calibrate.py writes it)")
+    doc = json.loads(p.read_text())
+    if doc.get("format") != CLOSURE_FORMAT:
+        raise ShearstudyError(f"{p} is not a shearstudy closure calibration (format {doc.get('format')!r})")
+    key = "mu=0" if mu == 0 else f"mu={mu:g}"
+    law = (doc.get("laws") or {}).get(key)
+    if law is None:
+        raise ShearstudyError(f"closure calibration has no contact law {key} (it holds {', '.join(doc.get('laws', {}))})")
+    return {name: RatioFit(tuple(law[name]["coeffs"]), tuple(tuple(r) for r in law[name]["cov"]),
+                           float(law[name]["nu_max"])) for name in CLOSURE_RATIOS}

@@ -26,7 +26,8 @@ def add_closure_options(parser) -> None:
                         help="constitutive relations: " + ", ".join(CLOSURES) + " (default paper: Table I "
                              "and Eq. 23 as printed; see docs/closures.md)")
     parser.add_argument("--mu", type=number(0, 1, symbol="mu"), metavar="MU",
-                        help="friction whose measured homogeneous-cooling ratio --closure measured-cooling uses "
+                        help="friction whose measured homogeneous-cooling ratio --closure measured-cooling uses, "
+                             "or whose homogeneous-shear fits --closure dem-calibrated uses "
                              "(0 or 0.2, from the package calibration)")
     parser.add_argument("--ekt-c", type=positive_float, metavar="C",
                         help=f"correlation-length coefficient c of --closure ekt, > 0 (default {EKT_C:g})")
@@ -39,8 +40,8 @@ def closure_from_args(args):
 
     params = {}
     if args.mu is not None:
-        if args.closure != "measured-cooling":
-            raise InputError("--mu applies to --closure measured-cooling only")
+        if args.closure not in ("measured-cooling", "dem-calibrated"):
+            raise InputError("--mu applies to --closure measured-cooling and dem-calibrated only")
         params["mu"] = args.mu
     if args.ekt_c is not None:
         if args.closure != "ekt":
@@ -48,6 +49,9 @@ def closure_from_args(args):
         params["c"] = args.ekt_c
     if args.closure == "measured-cooling" and "mu" not in params:
         raise InputError("--closure measured-cooling needs --mu MU, the friction of the measured cooling (0 or 0.2)")
+    if args.closure == "dem-calibrated" and "mu" not in params:
+        raise InputError("--closure dem-calibrated needs --mu MU, the friction of the contact law measured in "
+                         "homogeneous shear (0 or 0.2)")
     return get_closure(args.closure, params or None)
 
 
@@ -85,6 +89,8 @@ def register(subparsers) -> None:
 
 
 def run_coeffs(args) -> int:
+    import numpy as np
+
     from shearstudy.theory.kinetic import coefficients
 
     closure = closure_from_args(args)
@@ -92,14 +98,18 @@ def run_coeffs(args) -> int:
     names = ("nu", "g", "p", "xi", "eta", "kappa", "lambda")
     if args.json:
         out = {k: [float(v) for v in table[k]] for k in names}
-        out.update(closure=table["closure"], chi_factor=float(table["chi_factor"]))
+        chi = np.asarray(table["chi_factor"], float)  # dem-calibrated: one per ν
+        out.update(closure=table["closure"], chi_factor=float(chi) if chi.ndim == 0 else chi.tolist())
         if closure.params:
             out["closure_params"] = closure.params
         print(json.dumps(out))
         return 0
     head = "Jenkins-Richman coefficients (Table I, kappa prefactor sqrt(2 pi))" if closure.name == "paper" else \
         f"coefficients of closure {closure.describe()}"
-    print(f"{head}, e = {args.e:g}; loss prefactor {float(table['chi_factor']):.6g} x Eq. (23)")
+    chi = np.asarray(table["chi_factor"], float)
+    print(f"{head}, e = {args.e:g}; loss prefactor " + (f"{float(chi):.6g}" if chi.ndim == 0 else
+                                                        "(per nu) " + " ".join(f"{x:.6g}" for x in chi))
+          + " x Eq. (23)")
     print("".join(f"{k:>14}" for k in names))
     for row in zip(*(table[k] for k in names)):
         print("".join(f"{v:14.6g}" for v in row))

@@ -21,7 +21,8 @@ U/(2σ)).  From the run folder of a ``box.kind = "lees-edwards"`` scene (``homog
   docs/physics.md §8 does in the channel); and g_eff = P^c_yy/[½(1+ē)ν²θ], the contact value the collisional
   stress implies (with the normal restitution ē of the contact law).
 * **uniformity**: ν(y), u_x(y) − γ̇ y and θ(y) over the steady windows against flat (ν̄, 0, their ν-weighted
-  mean), reduced χ² with errors from the window scatter; uniform when each is ≤ :data:`UNIFORM_CHI2`.
+  mean), reduced χ² with errors from the scatter of batches of consecutive windows; uniform when each is
+  ≤ :data:`UNIFORM_CHI2`.
 """
 
 from __future__ import annotations
@@ -40,6 +41,8 @@ from shearstudy.runfolder import HOMOGENEOUS_SERIES, PAIR_DISTRIBUTION
 from shearstudy.theory import kinetic
 
 N_BATCHES = 10
+#: the box's mean temperature per window, an order parameter of the steadiness criterion (judged)
+THETA_NAME = "theta_mean"
 #: the largest reduced χ² of a profile against flat that still counts as uniform (the criterion's chi2_max)
 UNIFORM_CHI2 = steady_mod.DEFAULTS["chi2_max"]
 CLOSURES = ("paper", "enskog", "garzo-dufty")
@@ -55,7 +58,19 @@ def _batched(fn, series: dict, n_batches: int = N_BATCHES) -> tuple[float, float
 
 
 def steadiness_of(folder, scene):
-    """The package's criterion on the run, with the shear power and the energy about the imposed shear."""
+    """The package's criterion on the run, with the shear power and the energy about the imposed shear, (a) and
+    (b) as in the channel, with the box's mean temperature (ν-weighted over the slabs, per window) among the
+    order parameters, and without (c): the profiles of consecutive blocks are not compared, since the averaged
+    profiles are tested against flat instead (:func:`_uniformity`), which a homogeneous state must be and which
+    also fails where consecutive blocks differ.  (In the box the windows of a block are correlated by the slow
+    transverse modes, so (c)'s errors were too small: it failed blocks of a state whose energy, temperature and
+    density peak were steady.)
+
+    The x-momentum content ½[M_below − M_above] about the box's centre is reported, not judged: in a periodic
+    sheared box it is the amplitude of the slowest transverse mode of u_x − γ̇y, which fluctuates with a
+    correlation time ~ ρL_y²/η (hundreds of time units in a dilute box) that no block can resolve, so its
+    wander looked like a drift (as the band's position does in the channel, docs/physics.md §9).  Whether the
+    averaged flow is the imposed one is judged by the uniformity of u_x − γ̇y instead (:func:`_uniformity`)."""
     h = folder.timeseries(HOMOGENEOUS_SERIES)
     prof = folder.profiles()
     E = np.asarray(h["E_pec"], float).copy()
@@ -64,9 +79,15 @@ def steadiness_of(folder, scene):
         E = E + dis["E_el"]
     op = order_parameters(prof, nubar=scene.box.nubar)
     order = {**{k: np.asarray(op[k], float) for k in steady_mod.ORDER_NAMES}, **steady_mod.momentum_order(prof)}
+    # a parameter constant over every window (no dense band: cluster width 0) carries no trend and no error
+    order = {k: v for k, v in order.items() if np.nanstd(v) > 0}
+    nu_w = np.nan_to_num(prof.nu)
+    order[THETA_NAME] = np.sum(nu_w * np.nan_to_num(prof.theta), axis=1) / np.sum(nu_w, axis=1)
     n = min(int(np.searchsorted(h["t"], prof.t_end[-1] + 1e-9)), h["t"].size)
-    return steady_mod.tracker_for(scene).update(h["t"][:n], E[:n], h["P_shear"][:n], prof.t_end, order, prof,
-                                                prof.t_start)
+    tracker = steady_mod.SteadinessTracker(
+        windows_per_block=max(2, round(scene.time.steady_block / scene.measure.window)),
+        reported=steady_mod.POSITION_NAMES + (steady_mod.MOMENTUM_NAME,))
+    return tracker.update(h["t"][:n], E[:n], h["P_shear"][:n], prof.t_end, order, None, prof.t_start)
 
 
 def contact_value(r_edges, g) -> float:
@@ -88,7 +109,9 @@ def _uniformity(prof, keep, rate: float) -> dict:
     fields = {"nu": nu, "ux_minus_shear": prof.ux[keep] - rate * y[None, :], "theta": prof.theta[keep]}
     for name, a in fields.items():
         m = np.nanmean(a, axis=0)
-        err = stats.nansem(a)
+        # errors from batches of consecutive windows (windows are correlated over the slow modes of the box)
+        batches = [np.nanmean(b, axis=0) for b in np.array_split(a, min(N_BATCHES, len(a)))]
+        err = stats.nansem(np.array(batches))
         if name == "nu":
             ref = float(np.nanmean(m))
         elif name == "theta":
@@ -177,8 +200,8 @@ def analyse(folder, closures=CLOSURES) -> dict:
             "p": _batched(lambda m: 0.5 * (m["Pk_xx"] + m["Pc_xx"] + m["Pk_yy"] + m["Pc_yy"]) / against(m)[0], s),
             "eta": _batched(lambda m: -2.0 * (m["Pk_xy"] + m["Pc_xy"]) / (math.sqrt(m["theta"]) * rate) / against(m)[1], s),
             "loss": _batched(lambda m: m["loss"] / against(m)[2], s),
-            "g": _batched(lambda m: 1.0, s)[0] * float(out["measured"]["g_contact"][0]
-                                                       / float(kinetic.coefficients(nu, e, closure=name).g)),
+            "g": tuple(float(x) / float(kinetic.coefficients(nu, e, closure=name).g)
+                       for x in out["measured"]["g_contact"]),
         }
     out["ratios"] = ratios
     prof = folder.profiles()

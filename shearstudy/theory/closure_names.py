@@ -2,10 +2,11 @@
 without importing the theory (docs/closures.md; the models are in :mod:`shearstudy.theory.kinetic`)."""
 
 #: the closures :func:`shearstudy.theory.kinetic.get_closure` accepts
-CLOSURES = ("paper", "enskog", "garzo-dufty", "ekt", "measured-cooling")
+CLOSURES = ("paper", "enskog", "garzo-dufty", "ekt", "measured-cooling", "dem-calibrated")
 
 #: the ``closure_params`` each closure takes
-PARAMS = {"paper": (), "enskog": (), "garzo-dufty": (), "ekt": ("c",), "measured-cooling": ("mu",)}
+PARAMS = {"paper": (), "enskog": (), "garzo-dufty": (), "ekt": ("c",), "measured-cooling": ("mu",),
+          "dem-calibrated": ("mu",)}
 
 #: default correlation-length coefficient c of the ``ekt`` closure (docs/closures.md §4)
 EKT_C = 1.0

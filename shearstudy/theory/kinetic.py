@@ -263,6 +263,7 @@ class Closure:
     c: float | None = None
     mu: float | None = None
     cooling_ratio: float | None = None
+    fits: tuple | None = field(default=None, repr=False)  # dem-calibrated: ((name, RatioFit), ...)
 
     @property
     def params(self) -> dict:
@@ -275,7 +276,7 @@ class Closure:
 
     def _table(self):
         return {"paper": _table_paper, "measured-cooling": _table_paper, "enskog": _table_enskog,
-                "ekt": _table_enskog, "garzo-dufty": _table_gd}[self.name]
+                "ekt": _table_enskog, "garzo-dufty": _table_gd, "dem-calibrated": _table_enskog}[self.name]
 
     def loss_factors(self, e) -> tuple[float, float]:
         """Prefactors of the two terms of Eq. (23) relative to the print: (θ^{3/2} term, ∂_y u_y term).
@@ -298,8 +299,15 @@ class Closure:
         n2g, dn2g = nu2g_and_derivative(nu, e)
         xi_, eta_, kappa_, lam_ = self._table()(nu, n2g, dn2g, e)
         homog, compression = self.loss_factors(e)
+        p_, dp_ = _p(nu, n2g, e), _dalpha(dn2g, e)
+        if self.name == "dem-calibrated":  # docs/closures.md §7: enskog times the ratios measured in uniform shear
+            r = dict(self.fits)
+            rp = r["p"](nu)
+            p_, dp_ = p_ * rp, dp_ * rp + p_ * r["p"].derivative(nu)
+            eta_ = eta_ * r["eta"](nu)
+            homog = compression = 2.0 * r["loss"](nu)
         return Coefficients(nu=nu, e=float(e), closure=self.name, g=n2g / (nu * nu), nu2g=n2g, dnu2g=dn2g,
-                            p=_p(nu, n2g, e), dp=_dalpha(dn2g, e), xi=xi_, eta=eta_, kappa=kappa_, lam=lam_,
+                            p=p_, dp=dp_, xi=xi_, eta=eta_, kappa=kappa_, lam=lam_,
                             loss_base=_xi(n2g, e), chi_factor=homog, chi_u_factor=compression, model=self)
 
     def reduction(self, c: "Coefficients", shear_ratio=None):
@@ -326,7 +334,7 @@ class Closure:
         (R = |∂_y u_x|/θ^½; ``dux`` is needed by ``ekt`` only).
         """
         e = c.e
-        if c.chi_factor == c.chi_u_factor:
+        if np.ndim(c.chi_factor) == 0 and c.chi_factor == c.chi_u_factor:
             k = cooling * c.chi_factor
             out = k * (1.0 - e * e) * c.nu2g * theta * (np.sqrt(theta) / SQRT_2PI - 0.375 * duy)
         else:
@@ -420,6 +428,21 @@ def get_closure(closure="paper", closure_params=None) -> Closure:
             raise InputError(f"measured-cooling friction mu = {mu:g} has no measured cooling ratio ({exc}); "
                              "allowed: a friction the calibration measured (0 or 0.2)") from None
         return Closure("measured-cooling", mu=mu, cooling_ratio=ratio)
+    if closure == "dem-calibrated":
+        if "mu" not in params:
+            raise InputError("closure 'dem-calibrated' needs closure_params={'mu': MU}, MU the friction of the "
+                             "contact law whose homogeneous shear was measured (0 or the paper's 0.2)")
+        from shearstudy import calibration
+        from shearstudy.errors import ShearstudyError
+
+        try:
+            mu = float(params["mu"])
+            fits = calibration.closure_fits(mu)
+        except (TypeError, ValueError):
+            raise InputError(f"dem-calibrated friction mu = {params['mu']!r} is not a number; allowed: 0 or 0.2") from None
+        except ShearstudyError as exc:
+            raise InputError(f"dem-calibrated friction mu = {params['mu']!r}: {exc}") from None
+        return Closure("dem-calibrated", mu=mu, fits=tuple(sorted(fits.items())))
     return _SIMPLE[closure]
 
 

@@ -304,3 +304,33 @@ def test_paper_reference_values(e):
     np.testing.assert_allclose(c.kappa, kappa, rtol=1e-13)
     np.testing.assert_allclose(c.lam, lam, rtol=1e-6)
     assert c.chi_factor == 1.0
+
+
+# -- dem-calibrated: enskog times the ratios measured in homogeneous shear (docs/closures.md §7) -----------------
+@pytest.mark.parametrize("mu", [0.0, 0.2])
+def test_dem_calibrated_is_enskog_times_the_shipped_fits_with_a_consistent_pressure_derivative(mu):
+    """The closure reads its fits from the package calibration (written by analysis/closure/calibrate.py): η, p and
+    the loss are enskog's times r(ν), dp/dν is the derivative of the scaled p (checked by central differences), the
+    dilute limit is enskog's (r(0) = 1 by the fit's form), and κ, λ, ξ are enskog's."""
+    from shearstudy import calibration
+    from shearstudy.theory import kinetic as kt
+
+    fits = calibration.closure_fits(mu)
+    e = 0.85
+    nu = np.linspace(0.02, 0.78, 30)
+    cal = kt.coefficients(nu, e, "dem-calibrated", {"mu": mu})
+    ens = kt.coefficients(nu, e, "enskog")
+    assert np.allclose(cal.eta, ens.eta * fits["eta"](nu), rtol=1e-12)
+    assert np.allclose(cal.p, ens.p * fits["p"](nu), rtol=1e-12)
+    assert np.allclose(cal.chi_factor, 2.0 * fits["loss"](nu), rtol=1e-12)
+    for k in ("kappa", "lam", "xi", "g"):
+        assert np.allclose(getattr(cal, k), getattr(ens, k), rtol=1e-12)
+    h = 1e-6
+    inside = nu < min(f.nu_max for f in fits.values()) - 2 * h
+    num = (kt.coefficients(nu + h, e, "dem-calibrated", {"mu": mu}).p
+           - kt.coefficients(nu - h, e, "dem-calibrated", {"mu": mu}).p) / (2 * h)
+    assert np.allclose(cal.dp[inside], num[inside], rtol=1e-6)
+    tiny = kt.coefficients(1e-6, e, "dem-calibrated", {"mu": mu})
+    assert float(tiny.eta) == pytest.approx(float(kt.coefficients(1e-6, e, "enskog").eta), rel=1e-5)
+    chi = cal.model.chi(cal, 0.3, 0.0)
+    assert np.allclose(chi, fits["loss"](nu) * ens.model.chi(ens, 0.3, 0.0), rtol=1e-12)

@@ -1,0 +1,97 @@
+"""Real LAMMPS runs of Lees–Edwards boxes (``box.kind = "lees-edwards"``) through the package's worker: the
+energy balance about the imposed shear, uniformity, and the dilute limit against Chapman–Enskog."""
+
+import math
+
+import numpy as np
+import pytest
+
+from shearstudy import scene as scene_mod, stats
+from shearstudy.dem.run import run_scene
+from shearstudy.lees_edwards import shear_rate_lammps
+from shearstudy.runfolder import HOMOGENEOUS_SERIES, RunFolder
+from shearstudy.study import homogeneous
+from shearstudy.theory import kinetic
+
+
+def _scene(name, n, height, nu, rate, t_end, theta0, window, sample_every, block, contact=None, dt=8e-4):
+    raw = {"name": name, "particles": {"n": n},
+           "box": {"kind": "lees-edwards", "height": height, "nubar": nu, "shear_rate": rate},
+           "contact": {"tangential": False, **(contact or {})},
+           "time": {"dt": dt, "t_end": t_end, "steady_block": block},
+           "initial": {"theta": theta0},
+           "measure": {"window": window, "sample_every": sample_every, "dissipation": True}}
+    return scene_mod.from_dict(raw)
+
+
+@pytest.fixture(scope="module")
+def small_box(tmp_path_factory):
+    """150 frictionless disks at ν = 0.3 sheared at ∂_y u_x = 0.17 for 80 time units (100 000 steps): the
+    worker's chunks, fix deform, the contact losses across the sheared boundary."""
+    s = _scene("le-small", 150, 16.0, 0.3, 0.17, 80.0, 0.25, window=4.0, sample_every=125, block=8.0)
+    folder = tmp_path_factory.mktemp("le") / "run"
+    summary = run_scene(s, folder, progress=False)
+    assert summary["status"] == "finished", summary
+    return s, RunFolder(folder)
+
+
+def test_the_tilt_grows_at_the_imposed_rate_through_the_chunks(small_box):
+    """fix deform sees one run across the worker's chunks: the final tilt is γ̇ L_y t modulo the flips by L_x
+    (a chunked 'pre no' run without start/stop would put it back at every chunk)."""
+    s, folder = small_box
+    log = folder.file("log.lammps").read_text().splitlines()
+    rows = [ln.split() for ln in log if ln.split() and ln.split()[0] == str(s.n_steps)]
+    xy = float(rows[-1][2])
+    expected = shear_rate_lammps(s) * s.box.height * s.n_steps * s.dt_lammps
+    L = s.length
+    assert abs(((xy - expected) + L / 2) % L - L / 2) < 1e-6, (xy, expected)
+
+
+def test_shear_work_equals_the_measured_loss_plus_the_energy_stored(small_box):
+    """dE/dt = −γ̇ A P_xy − Γ A − dE_el/dt exactly (docs/physics.md §10): the shear power less the contact losses
+    (two independent measurements: the stress from LAMMPS's virial and velocities, the losses from every contact's
+    dashpot) equals the slope of the energy about the shear, and after the start they balance."""
+    s, folder = small_box
+    h = folder.timeseries(HOMOGENEOUS_SERIES)
+    d = folder.dissipation_series()
+    late = h["t"] >= 20.0
+    net = (h["P_shear"] - d["D_pp"])[late]
+    m, err = stats.batch_means(net, 10)
+    slope, slope_err = stats.trend(h["t"][late], (h["E_pec"] + d["E_el"])[late], 10)
+    assert abs(m - slope) <= 3 * math.hypot(err, slope_err), (m, err, slope, slope_err)
+    work, work_err = stats.batch_means(h["P_shear"][late], 10)
+    loss, loss_err = stats.batch_means(d["D_pp"][late], 10)
+    assert abs(work - loss) <= 3 * math.hypot(work_err, loss_err) + 0.02 * loss, (work, work_err, loss, loss_err)
+    theta, theta_err = stats.batch_means(h["theta"][late], 10)
+    assert 0.05 < theta < 2.0 and theta_err < 0.1 * theta  # no runaway heating or freezing
+
+
+def test_the_sheared_box_stays_uniform(small_box):
+    """ν(y), u_x(y) − γ̇y and θ(y) are flat within their window errors (reduced χ² against flat)."""
+    s, folder = small_box
+    prof = folder.profiles()
+    u = homogeneous._uniformity(prof, prof.t_start >= 20.0, s.box.shear_rate)
+    for name in ("nu", "ux_minus_shear", "theta"):
+        assert u[name]["chi2_dof"] < 3.0, (name, u[name]["chi2_dof"], u[name]["max_pull"])
+
+
+@pytest.mark.full
+def test_dilute_nearly_elastic_shear_has_the_chapman_enskog_pressure_and_viscosity(tmp_path):
+    """ν = 0.05, ē = 0.97: Z = 2p/(νθ) = 1 + (1+e)νg (Table I) and η = −2P_xy/(θ^½γ̇) equal to the 2D Enskog η,
+    whose dilute elastic limit is Chapman–Enskog's √(2π)/8, within errors.  The reduced shear rate γ̇/θ^½ is ~0.05,
+    so Burnett corrections are below the errors."""
+    e = 0.97
+    c = kinetic.coefficients(0.05, e, closure="enskog")
+    R_u = math.sqrt(4 * (1 - e * e) * float(c.nu2g) / (kinetic.SQRT_2PI * float(c.eta)))
+    rate = float(f"{R_u * 0.5:.4g}")  # θ ≈ 0.25 if Enskog is right; the box starts there
+    s = _scene("le-dilute", 200, 63.0, 0.05, rate, 2000.0, 0.25, window=10.0, sample_every=250, block=100.0,
+               contact={"target_e": e})
+    run_scene(s, tmp_path / "run", progress=False)
+    r = homogeneous.analyse(RunFolder(tmp_path / "run"))
+    assert r["steady"], r
+    m = r["measured"]
+    Z_theory = 1 + (1 + e) * 0.05 * float(c.g)
+    assert abs(m["Z"][0] - Z_theory) <= 3 * m["Z"][1] + 0.01 * Z_theory, (m["Z"], Z_theory)
+    ratio = r["ratios"]["enskog"]["eta"]
+    assert abs(ratio[0] - 1) <= 3 * ratio[1] + 0.03, ratio
+    assert abs(m["work_over_loss"][0] - 1) <= 3 * m["work_over_loss"][1] + 0.02, m["work_over_loss"]
