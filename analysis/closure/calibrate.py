@@ -3,7 +3,8 @@
     python analysis/closure/calibrate.py        # reads analysis/closure/homogeneous.json (sweep.py report)
 
 For each contact law and each of p, η, Γ: the ratio r = measured / `enskog` closure at the measured ν and θ of every
-point that is steady and uniform (shearstudy.study.homogeneous), fitted by weighted least squares as
+point of either box size that is steady, balances energy and is nearly uniform (:func:`usable`), fitted by weighted
+least squares as
 
     r(ν) = 1 + Σ_{k=1}^{K} a_k ν^k,   K = 3 (fewer with fewer points),
 
@@ -29,6 +30,21 @@ K_MAX = 3
 LAWS = {"nonrotational": "mu=0", "rotational": "mu=0.2"}
 
 
+#: the largest departures from flat (relative, shearstudy.study.homogeneous) of a point the fit uses: the box
+#: averages of the stresses are the constitutive functions at the box's ν, θ, γ̇ up to second order in these
+#: (the shear stress is uniform in y, so the box η is the harmonic mean of the local ones), a few 1e-3 here
+MAX_DEPARTURE = {"nu": 0.05, "ux_minus_shear": 0.05, "theta": 0.10}
+
+
+def usable(p: dict) -> bool:
+    """Steady, with the energy balance closed within 3 errors, and nearly uniform (:data:`MAX_DEPARTURE`)."""
+    if not p.get("steady") or "ratios" not in p:
+        return False
+    w, we = p["measured"]["work_over_loss"]
+    u = p["uniformity"]
+    return abs(w - 1) <= 3 * we and all(u[k]["max_relative"] <= v for k, v in MAX_DEPARTURE.items())
+
+
 def fit(nu, r, err, K):
     """Weighted least squares of r − 1 = Σ a_k ν^k; (coeffs, cov, chi2/dof)."""
     A = np.stack([nu ** (k + 1) for k in range(K)], axis=1) / err[:, None]
@@ -46,7 +62,7 @@ def main() -> None:
     src = json.loads((HERE / "homogeneous.json").read_text())
     laws = {}
     for law, key in LAWS.items():
-        pts = [p for p in src["points"].get(law, []) if p.get("steady") and "ratios" in p and p["uniformity"]["uniform"]]
+        pts = [p for key, rows in src["points"].items() if key.split("-N")[0] == law for p in rows if usable(p)]
         if len(pts) < 2:
             print(f"{law}: {len(pts)} steady uniform points, not fitted", file=sys.stderr)
             continue

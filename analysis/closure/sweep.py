@@ -30,37 +30,54 @@ THETA_TARGET = 0.25
 DEFAULT_OUT = Path("/tmp/closure-sweep")
 
 
-def points(scene_path: Path) -> dict[str, list]:
-    """The zipped sweep axes (box.nubar, box.height, box.shear_rate) for a base scene (module docstring)."""
+def points(scene_path: Path, n: int | None = None) -> dict[str, list]:
+    """The zipped sweep axes (box.nubar, box.height, box.shear_rate) for a base scene with n disks (default: the
+    scene's) (module docstring)."""
     from shearstudy import scene as scene_mod
     from shearstudy.contact import theory_restitution
     from shearstudy.theory import kinetic
 
     s = scene_mod.load(scene_path)
+    n = n or s.particles.n
     e = theory_restitution(s.contact_law)["e"]
     heights, rates = [], []
     for nu in NUS:
-        heights.append(float(round(math.sqrt(s.particles.n * math.pi / (4 * nu)))))
+        heights.append(float(round(math.sqrt(n * math.pi / (4 * nu)))))
         c = kinetic.coefficients(nu, e, closure="enskog")
         R_u = math.sqrt(4 * (1 - e * e) * float(c.nu2g) / (kinetic.SQRT_2PI * float(c.eta)))
         rates.append(float(f"{R_u * math.sqrt(THETA_TARGET):.4g}"))
     return {"box.nubar": list(NUS), "box.height": heights, "box.shear_rate": rates}
 
 
-def command(law: str, out: Path) -> list[str]:
-    zipped = points(SCENES[law])
-    args = [sys.executable, "-m", "shearstudy", "sweep", str(SCENES[law]), "--jobs", "1", "--out", str(out / law)]
+def folder(law: str, n: int | None) -> str:
+    return law if n is None else f"{law}-N{n}"
+
+
+def command(law: str, out: Path, n: int | None = None) -> list[str]:
+    """The sweep of one contact law; ``n``: a box of n disks instead of the scene's (the size check)."""
+    zipped = points(SCENES[law], n)
+    args = [sys.executable, "-m", "shearstudy", "sweep", str(SCENES[law].relative_to(HERE.parents[1])), "--jobs", "1",
+            "--out", str(out / folder(law, n))]
+    if n is not None:
+        args += ["--vary", f"particles.n={n}", "--vary", f"time.t_end={SMALL_T_END:g}"]
     for k, v in zipped.items():
         args += ["--zip", f"{k}=" + ",".join(f"{x:g}" for x in v)]
     return args
 
 
-def run(out: Path) -> None:
-    for law in SCENES:
-        cmd = command(law, out)
+#: the box sizes: the scene's N = 300 and the smaller N = 100 (where the larger box does not stay uniform), run
+#: twice as long (the dilute boxes relax over hundreds of time units: at N = 300, t_end = 1000, ν = 0.1 with
+#: friction was not steady by the end)
+SIZES = (None, 100)
+SMALL_T_END = 2000.0
+
+
+def run(out: Path, sizes=SIZES) -> None:
+    for law, n in [(law, n) for n in sizes for law in SCENES]:
+        cmd = command(law, out, n)
         print(" ".join(cmd), flush=True)
         t0 = time.time()
-        subprocess.run(cmd, check=False)
+        subprocess.run(cmd, check=False, cwd=HERE.parents[1])
         print(f"{law}: {time.time() - t0:.0f} s", flush=True)
 
 
@@ -70,22 +87,25 @@ def report(out: Path) -> None:
     from shearstudy.study import homogeneous
 
     rows = {}
-    for law in SCENES:
-        rows[law] = []
-        for sp in sorted((out / law).glob("*/statepoint.json")):
-            folder = RunFolder(sp.parent)
-            summary = folder.summary() or {}
+    for law, n in [(law, n) for law in SCENES for n in SIZES]:
+        key = folder(law, n)
+        rows[key] = []
+        for sp in sorted((out / key).glob("*/statepoint.json")):
+            run = RunFolder(sp.parent)
+            summary = run.summary() or {}
             try:
-                r = homogeneous.analyse(folder)
+                r = homogeneous.analyse(run)
             except Exception as exc:  # a point that did not finish is reported, not hidden
                 r = {"nu": json.loads(sp.read_text()).get("overrides", {}).get("box.nubar"), "error": str(exc)}
             r["wall_s"], r["steps"], r["steps_per_s"] = summary.get("wall_s"), summary.get("steps"), summary.get("steps_per_s")
             r["status"] = summary.get("status")
-            rows[law].append(r)
-        rows[law].sort(key=lambda r: r.get("nu") or 0)
+            r["law"] = law
+            rows[key].append(r)
+        rows[key].sort(key=lambda r: r.get("nu") or 0)
     result = {"what": "steady homogeneous simple shear (Lees-Edwards) per area fraction, both contact laws; "
                       "shearstudy.study.homogeneous.analyse of each run folder",
-              "commands": {law: " ".join(command(law, out)).replace(sys.executable, "python") for law in SCENES},
+              "commands": {folder(law, n): " ".join(command(law, out, n)).replace(sys.executable, "python")
+                           for law in SCENES for n in SIZES},
               "report_command": "python analysis/closure/sweep.py report", "version": __version__,
               "theta_target": THETA_TARGET, "points": rows}
     (HERE / "homogeneous.json").write_text(json.dumps(_safe(result), indent=1) + "\n")
@@ -117,7 +137,8 @@ def _markdown(result: dict) -> None:
              f"Written by `{result['report_command']}` (shearstudy {result['version']}) from the runs of",
              ""]
     lines += [f"    {c}" for c in result["commands"].values()]
-    lines += ["", "Steady by the package's criterion (shear power in place of the wall power, "
+    lines += ["", "Largest departure: max over slabs of |ν(y) − ν̄|/ν̄, |u_x − γ̇y|/(γ̇L_y/2), |θ(y) − θ̄|/θ̄. "
+              "Steady by the package's criterion (shear power in place of the wall power, "
               "`shearstudy.study.homogeneous`); means from t_steady to the end, errors from 10 batch means. "
               "Units: θ in U²/8, γ̇ in U/(2σ), stress ρ_pU²/4, loss ρ_pU³/(8σ). Z = 2p/(νθ); η = −2P_xy/(θ^½γ̇); "
               "ratios to the closures at the measured ν, θ (e of Eq. 12 with friction). Uniform: reduced χ² of "
@@ -125,21 +146,24 @@ def _markdown(result: dict) -> None:
     for law, rows in result["points"].items():
         lines += [f"## {law}", "",
                   "| ν | N | L_x × L_y | γ̇ | t_steady | θ | Z | η | work/loss | g(σ⁺) | g_eff | p/p_paper | "
-                  "η/η_paper | η/η_enskog | Γ/Γ_paper | Γ/Γ_enskog | uniform (χ² ν, u, θ) |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "η/η_paper | η/η_enskog | Γ/Γ_paper | Γ/Γ_enskog | ω/(−γ̇/2) | θ_rot/θ | "
+                  "uniform (χ² ν, u, θ; largest departure) |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
             if "measured" not in r:
                 lines.append(f"| {r.get('nu')} | {r.get('N', '')} | | {r.get('shear_rate', '')} | "
                              f"{'not steady' if r.get('steady') is False else r.get('error', r.get('status'))} "
-                             "| | | | | | | | | | | | |")
+                             "| | | | | | | | | | | | | | |")
                 continue
             m, q, u = r["measured"], r["ratios"], r["uniformity"]
             chi = ", ".join(f"{u[k]['chi2_dof']:.2g}" for k in ("nu", "ux_minus_shear", "theta"))
+            chi += "; " + ", ".join(f"{100 * u[k]['max_relative']:.1f} %" for k in ("nu", "ux_minus_shear", "theta"))
             lines.append(
                 f"| {r['nu']:g} | {r['N']} | {r['L_x']:.1f} × {r['L_y']:g} | {r['shear_rate']:.4g} | {r['t_steady']:g} | "
                 f"{_pm(m['theta'])} | {_pm(m['Z'])} | {_pm(m['eta'])} | {_pm(m['work_over_loss'])} | "
                 f"{_pm(m['g_contact'])} | {_pm(m['g_eff'])} | {_pm(q['paper']['p'])} | {_pm(q['paper']['eta'])} | "
                 f"{_pm(q['enskog']['eta'])} | {_pm(q['paper']['loss'])} | {_pm(q['enskog']['loss'])} | "
+                f"{_pm(m.get('spin_over_vorticity'))} | {_pm(m.get('theta_rot_over_theta'))} | "
                 f"{'yes' if u['uniform'] else 'no'} ({chi}) |")
         lines += [""]
     lines += ["## Cost", "", "| law | ν | N | steps | wall s | steps/s |", "|---|---|---|---|---|---|"]
@@ -160,7 +184,7 @@ def _figure(result: dict) -> None:
     from shearstudy.theory import kinetic
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
-    marks = {"nonrotational": "o", "rotational": "s"}
+    marks = {"nonrotational": "o", "rotational": "s", "nonrotational-N100": "^", "rotational-N100": "v"}
     for law, rows in result["points"].items():
         ok = [r for r in rows if "measured" in r]
         if not ok:
@@ -176,13 +200,17 @@ def _figure(result: dict) -> None:
         e = ok[0]["e"]
         grid = np.linspace(0.02, 0.8, 200)
         c = kinetic.coefficients(grid, e, closure="paper")
+        if law.endswith("-N100"):
+            continue
         axes[0].plot(grid, 1 + (1 + e) * grid * c.g, lw=1, label=f"1 + (1+e)νg, e = {e:.3f} ({law})")
+        ens = kinetic.coefficients(grid, e, closure="enskog")
+        axes[1].plot(grid, ens.eta / c.eta, lw=1, ls=":", label=f"enskog, e = {e:.3f}")
     axes[0].set(xlabel="ν", ylabel="Z = p/(ρθ) = 2p/(νθ)", yscale="log", title="pressure")
     axes[1].set(xlabel="ν", ylabel="η / η_paper (measured ν, θ)", title="viscosity")
     axes[2].set(xlabel="ν", ylabel="Γ / Γ_paper (Eq. 23, measured ν, θ)", title="loss rate")
     for ax in axes[1:]:
         ax.axhline(1, color="k", lw=0.5)
-    axes[2].axhline(2, color="grey", lw=0.5, ls="--")
+    axes[2].axhline(2, color="grey", lw=0.5, ls="--", label="enskog (2 × Eq. 23)")
     for ax in axes:
         ax.legend(fontsize=7)
     fig.suptitle("Steady homogeneous shear (Lees–Edwards), N = 300; open: not uniform in y")
@@ -192,11 +220,13 @@ def _figure(result: dict) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("what", choices=("run", "report", "points"))
+    ap.add_argument("what", choices=("run", "run-small", "report", "points"))
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
     a = ap.parse_args()
     if a.what == "run":
-        run(a.out)
+        run(a.out, (None,))
+    elif a.what == "run-small":
+        run(a.out, (100,))
     elif a.what == "report":
         report(a.out)
     else:

@@ -21,8 +21,8 @@ U/(2σ)).  From the run folder of a ``box.kind = "lees-edwards"`` scene (``homog
   docs/physics.md §8 does in the channel); and g_eff = P^c_yy/[½(1+ē)ν²θ], the contact value the collisional
   stress implies (with the normal restitution ē of the contact law).
 * **uniformity**: ν(y), u_x(y) − γ̇ y and θ(y) over the steady windows against flat (ν̄, 0, their ν-weighted
-  mean), reduced χ² with errors from the scatter of batches of consecutive windows; uniform when each is
-  ≤ :data:`UNIFORM_CHI2`.
+  mean), reduced χ² with errors from the scatter of batches of consecutive windows (each at least
+  :data:`UNIFORM_BATCH_TIME` long, the variance pooled over the slabs); uniform when each is ≤ :data:`UNIFORM_CHI2`.  Also the largest departure from flat relative to ν̄, θ̄ and γ̇L_y/2 (``max_relative``).
 """
 
 from __future__ import annotations
@@ -43,9 +43,14 @@ from shearstudy.theory import kinetic
 N_BATCHES = 10
 #: the box's mean temperature per window, an order parameter of the steadiness criterion (judged)
 THETA_NAME = "theta_mean"
+#: the shortest batch of windows for the uniformity errors (2σ/U): several relaxation times of the slowest
+#: transverse mode of a box of L_y ~ 15σ at ν = 0.5 (~5 time units)
+UNIFORM_BATCH_TIME = 20.0
 #: the largest reduced χ² of a profile against flat that still counts as uniform (the criterion's chi2_max)
 UNIFORM_CHI2 = steady_mod.DEFAULTS["chi2_max"]
-CLOSURES = ("paper", "enskog", "garzo-dufty")
+CLOSURES = ("paper", "enskog", "garzo-dufty", "ekt", "measured-cooling")
+#: closures that take the contact law's friction as their parameter (the calibration they read is per law)
+PER_LAW = ("measured-cooling", "dem-calibrated")
 
 
 def _batched(fn, series: dict, n_batches: int = N_BATCHES) -> tuple[float, float]:
@@ -64,7 +69,9 @@ def steadiness_of(folder, scene):
     profiles are tested against flat instead (:func:`_uniformity`), which a homogeneous state must be and which
     also fails where consecutive blocks differ.  (In the box the windows of a block are correlated by the slow
     transverse modes, so (c)'s errors were too small: it failed blocks of a state whose energy, temperature and
-    density peak were steady.)
+    density peak were steady.)  The first block is never part of the steady state (``t_min``): it holds the start,
+    where a dense box releases the elastic energy its growth left in the contacts (θ three times its steady
+    value for ~20 time units at ν ≥ 0.55), which the block tests did not always see inside one block.
 
     The x-momentum content ½[M_below − M_above] about the box's centre is reported, not judged: in a periodic
     sheared box it is the amplitude of the slowest transverse mode of u_x − γ̇y, which fluctuates with a
@@ -86,6 +93,7 @@ def steadiness_of(folder, scene):
     n = min(int(np.searchsorted(h["t"], prof.t_end[-1] + 1e-9)), h["t"].size)
     tracker = steady_mod.SteadinessTracker(
         windows_per_block=max(2, round(scene.time.steady_block / scene.measure.window)),
+        t_min=scene.time.steady_block,  # the first block holds the start (module docstring)
         reported=steady_mod.POSITION_NAMES + (steady_mod.MOMENTUM_NAME,))
     return tracker.update(h["t"][:n], E[:n], h["P_shear"][:n], prof.t_end, order, None, prof.t_start)
 
@@ -109,9 +117,15 @@ def _uniformity(prof, keep, rate: float) -> dict:
     fields = {"nu": nu, "ux_minus_shear": prof.ux[keep] - rate * y[None, :], "theta": prof.theta[keep]}
     for name, a in fields.items():
         m = np.nanmean(a, axis=0)
-        # errors from batches of consecutive windows (windows are correlated over the slow modes of the box)
-        batches = [np.nanmean(b, axis=0) for b in np.array_split(a, min(N_BATCHES, len(a)))]
-        err = stats.nansem(np.array(batches))
+        # errors from batches of consecutive windows at least UNIFORM_BATCH_TIME long (windows are correlated over
+        # the slow modes of the box), the batch variance pooled over the slabs: under the hypothesis tested, a
+        # homogeneous state, every slab fluctuates alike, and the pooled estimate has (batches − 1) × slabs
+        # degrees of freedom instead of the heavy-tailed few of one slab's
+        duration = float(prof.t_end[keep][-1] - prof.t_start[keep][0])
+        nb = int(max(2, min(N_BATCHES, len(a), duration // UNIFORM_BATCH_TIME)))
+        batches = np.array([np.nanmean(b, axis=0) for b in np.array_split(a, nb)])
+        var = np.nanmean(np.nanvar(batches, axis=0, ddof=1))
+        err = np.where(np.isfinite(m), math.sqrt(var / nb), np.nan)
         if name == "nu":
             ref = float(np.nanmean(m))
         elif name == "theta":
@@ -121,8 +135,11 @@ def _uniformity(prof, keep, rate: float) -> dict:
             ref = 0.0
         ok = np.isfinite(err) & (err > 0)
         pulls = (m[ok] - ref) / err[ok]
+        scale = abs(ref) if name != "ux_minus_shear" else rate * (y[-1] - y[0] + (y[1] - y[0])) / 2
         out[name] = {"chi2_dof": float(np.mean(pulls ** 2)) if ok.any() else float("nan"),
                      "max_pull": float(np.max(np.abs(pulls))) if ok.any() else float("nan"),
+                     # the largest departure from flat relative to the mean (ν, θ) or to γ̇L_y/2 (u_x)
+                     "max_relative": float(np.nanmax(np.abs(m - ref)) / scale),
                      "profile": m.tolist(), "error": err.tolist(), "reference": ref}
     out["y"] = y.tolist()
     out["uniform"] = bool(all(out[k]["chi2_dof"] <= UNIFORM_CHI2 for k in fields))
@@ -189,8 +206,10 @@ def analyse(folder, closures=CLOSURES) -> dict:
     # the closures at the measured ν and θ
     ratios = {}
     for name in closures:
-        def against(m, name=name):
-            c = kinetic.coefficients(nu, e, closure=name)
+        model = kinetic.get_closure(name, {"mu": theory["mu"]} if name in PER_LAW else None)
+
+        def against(m, model=model):
+            c = kinetic.coefficients(nu, e, closure=model)
             th = m["theta"]
             p_c = float(c.p) * th
             eta_c = float(c.eta)
@@ -200,7 +219,7 @@ def analyse(folder, closures=CLOSURES) -> dict:
             "p": _batched(lambda m: 0.5 * (m["Pk_xx"] + m["Pc_xx"] + m["Pk_yy"] + m["Pc_yy"]) / against(m)[0], s),
             "eta": _batched(lambda m: -2.0 * (m["Pk_xy"] + m["Pc_xy"]) / (math.sqrt(m["theta"]) * rate) / against(m)[1], s),
             "loss": _batched(lambda m: m["loss"] / against(m)[2], s),
-            "g": tuple(float(x) / float(kinetic.coefficients(nu, e, closure=name).g)
+            "g": tuple(float(x) / float(kinetic.coefficients(nu, e, closure=model).g)
                        for x in out["measured"]["g_contact"]),
         }
     out["ratios"] = ratios

@@ -14,6 +14,9 @@ from shearstudy.study import homogeneous
 from shearstudy.theory import kinetic
 
 
+START = 16.0  # 2σ/U: after the start (the growth's elastic energy is released within ~10 time units)
+
+
 def _scene(name, n, height, nu, rate, t_end, theta0, window, sample_every, block, contact=None, dt=8e-4):
     raw = {"name": name, "particles": {"n": n},
            "box": {"kind": "lees-edwards", "height": height, "nubar": nu, "shear_rate": rate},
@@ -26,9 +29,10 @@ def _scene(name, n, height, nu, rate, t_end, theta0, window, sample_every, block
 
 @pytest.fixture(scope="module")
 def small_box(tmp_path_factory):
-    """150 frictionless disks at ν = 0.3 sheared at ∂_y u_x = 0.17 for 80 time units (100 000 steps): the
-    worker's chunks, fix deform, the contact losses across the sheared boundary."""
-    s = _scene("le-small", 150, 16.0, 0.3, 0.17, 80.0, 0.25, window=4.0, sample_every=125, block=8.0)
+    """150 frictionless disks at ν = 0.5 (placed small and grown) sheared at ∂_y u_x = 0.245 for 80 time units
+    (100 000 steps): the worker's chunks, fix deform, the contact losses across the sheared boundary.  (At ν = 0.3
+    a box this small is still clustering after 80 time units: its θ(y) departs from flat by 30 %.)"""
+    s = _scene("le-small", 150, 16.0, 0.5, 0.245, 80.0, 0.25, window=4.0, sample_every=125, block=8.0)
     folder = tmp_path_factory.mktemp("le") / "run"
     summary = run_scene(s, folder, progress=False)
     assert summary["status"] == "finished", summary
@@ -54,7 +58,7 @@ def test_shear_work_equals_the_measured_loss_plus_the_energy_stored(small_box):
     s, folder = small_box
     h = folder.timeseries(HOMOGENEOUS_SERIES)
     d = folder.dissipation_series()
-    late = h["t"] >= 20.0
+    late = h["t"] >= START
     net = (h["P_shear"] - d["D_pp"])[late]
     m, err = stats.batch_means(net, 10)
     slope, slope_err = stats.trend(h["t"][late], (h["E_pec"] + d["E_el"])[late], 10)
@@ -70,9 +74,10 @@ def test_the_sheared_box_stays_uniform(small_box):
     """ν(y), u_x(y) − γ̇y and θ(y) are flat within their window errors (reduced χ² against flat)."""
     s, folder = small_box
     prof = folder.profiles()
-    u = homogeneous._uniformity(prof, prof.t_start >= 20.0, s.box.shear_rate)
+    u = homogeneous._uniformity(prof, prof.t_start >= START, s.box.shear_rate)
     for name in ("nu", "ux_minus_shear", "theta"):
-        assert u[name]["chi2_dof"] < 3.0, (name, u[name]["chi2_dof"], u[name]["max_pull"])
+        assert u[name]["chi2_dof"] <= homogeneous.UNIFORM_CHI2, (name, u[name]["chi2_dof"], u[name]["max_pull"])
+        assert u[name]["max_relative"] < 0.1, (name, u[name]["max_relative"])
 
 
 @pytest.mark.full

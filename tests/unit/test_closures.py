@@ -112,7 +112,7 @@ def paper_units(ref, nu):
 @pytest.mark.parametrize("closure", kt.CLOSURES)
 def test_every_closure_has_the_2d_chapman_enskog_dilute_elastic_limits(closure):
     """η* = κ* = √(2π)/8 as ν → 0 at e = 1 (the hard-disk values in the paper's scalings), λ = 0, no loss."""
-    params = {"mu": 0.0} if closure == "measured-cooling" else None
+    params = {"mu": 0.0} if closure in ("measured-cooling", "dem-calibrated") else None
     c = kt.coefficients([1e-10, 1e-9], 1.0, closure, params)
     assert c.closure == closure
     np.testing.assert_allclose(c.eta, math.sqrt(2 * math.pi) / 8, rtol=1e-8)
@@ -126,13 +126,14 @@ def test_every_closure_has_the_2d_chapman_enskog_dilute_elastic_limits(closure):
 
 
 def test_elastic_dense_coefficients_of_all_closures_are_2d_enskog():
-    """At e = 1 every closure has Gass's 2D Enskog η/η₀ = 1/g + 2ν + (1 + 8/π)ν²g, and all but the paper's
-    κ/κ₀ = 1/g + 3ν + (9/4 + 4/π)ν²g; the paper's κ has 8/π for 4/π (E5: its collisional part is doubled)."""
+    """At e = 1 every closure derived from the Enskog equation has Gass's 2D Enskog η/η₀ = 1/g + 2ν + (1 + 8/π)ν²g,
+    and all but the paper's κ/κ₀ = 1/g + 3ν + (9/4 + 4/π)ν²g; the paper's κ has 8/π for 4/π (E5: its collisional
+    part is doubled).  (``dem-calibrated`` carries measured dense ratios; its own test is below.)"""
     g = g_eq24(NU, 1.0)
     eta_ref = math.sqrt(2 * math.pi) / 8 * (1 / g + 2 * NU + (1 + 8 / math.pi) * NU**2 * g)
     kappa_ref = math.sqrt(2 * math.pi) / 8 * (1 / g + 3 * NU + (9 / 4 + 4 / math.pi) * NU**2 * g)
     kappa_paper = math.sqrt(2 * math.pi) / 8 * (1 / g + 3 * NU + (9 / 4 + 8 / math.pi) * NU**2 * g)
-    for closure in kt.CLOSURES:
+    for closure in (c for c in kt.CLOSURES if c != "dem-calibrated"):
         c = kt.coefficients(NU, 1.0, closure, {"mu": 0.2} if closure == "measured-cooling" else None)
         np.testing.assert_allclose(c.eta, eta_ref, rtol=1e-12)
         paper_like = closure in ("paper", "measured-cooling")
