@@ -17,6 +17,7 @@ Units: the paper's (times 2σ/U).
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass
@@ -119,34 +120,44 @@ def closure_path() -> Path:
 
 @dataclass(frozen=True)
 class RatioFit:
-    """r(ν) = 1 + Σ_{k=1}^{K} a_k ν^k, a measured ratio to the ``enskog`` closure with its dilute limit fixed to 1
-    (Chapman–Enskog), fitted on ν ≤ ``nu_max`` and held at r(ν_max) beyond it; ``cov`` the covariance of the a_k."""
+    """A measured ratio to the ``enskog`` closure as a smooth function r(ν): the shape-preserving piecewise cubic
+    (PCHIP, Fritsch & Carlson, SIAM J. Numer. Anal. 17, 238 (1980); continuous slope, no overshoot between knots)
+    through the knots ``nu``, ``r``, the first knot (0, 1), the dilute limit fixed to Enskog's (Chapman–Enskog);
+    held at its last value beyond the densest knot.  ``err`` the knots' standard errors (0 at ν = 0), interpolated
+    linearly for the uncertainty band."""
 
-    coeffs: tuple[float, ...]
-    cov: tuple[tuple[float, ...], ...]
-    nu_max: float
+    nu: tuple[float, ...]
+    r: tuple[float, ...]
+    err: tuple[float, ...]
+
+    @property
+    def nu_max(self) -> float:
+        return float(self.nu[-1])
+
+    @functools.cached_property
+    def _spline(self):
+        from scipy.interpolate import PchipInterpolator
+
+        return PchipInterpolator(self.nu, self.r, extrapolate=False)
 
     def __call__(self, nu):
         import numpy as np
 
-        x = np.minimum(np.asarray(nu, float), self.nu_max)
-        return 1.0 + sum(a * x ** (k + 1) for k, a in enumerate(self.coeffs))
+        x = np.clip(np.asarray(nu, float), 0.0, self.nu_max)
+        return self._spline(x)
 
     def derivative(self, nu):
         import numpy as np
 
         nu = np.asarray(nu, float)
-        x = np.minimum(nu, self.nu_max)
-        d = sum((k + 1) * a * x ** k for k, a in enumerate(self.coeffs))
-        return np.where(nu > self.nu_max, 0.0, d)
+        d = self._spline.derivative()(np.clip(nu, 0.0, self.nu_max))
+        return np.where((nu > self.nu_max) | (nu < 0.0), 0.0, d)
 
     def error(self, nu):
-        """Standard error of r(ν) from the fit's covariance (its uncertainty band)."""
+        """Standard error of r(ν): the knots' errors interpolated linearly (the uncertainty band)."""
         import numpy as np
 
-        x = np.minimum(np.asarray(nu, float), self.nu_max)
-        basis = np.stack([x ** (k + 1) for k in range(len(self.coeffs))], axis=-1)
-        return np.sqrt(np.einsum("...i,ij,...j->...", basis, np.asarray(self.cov), basis))
+        return np.interp(np.asarray(nu, float), self.nu, self.err)
 
 
 def closure_fits(mu: float, file: str | Path | None = None) -> dict[str, RatioFit]:
@@ -161,5 +172,5 @@ def closure_fits(mu: float, file: str | Path | None = None) -> dict[str, RatioFi
     law = (doc.get("laws") or {}).get(key)
     if law is None:
         raise ShearstudyError(f"closure calibration has no contact law {key} (it holds {', '.join(doc.get('laws', {}))})")
-    return {name: RatioFit(tuple(law[name]["coeffs"]), tuple(tuple(r) for r in law[name]["cov"]),
-                           float(law[name]["nu_max"])) for name in CLOSURE_RATIOS}
+    return {name: RatioFit(tuple(law[name]["nu"]), tuple(law[name]["r"]), tuple(law[name]["err"]))
+            for name in CLOSURE_RATIOS}

@@ -56,20 +56,23 @@ def folder(law: str, n: int | None) -> str:
 def command(law: str, out: Path, n: int | None = None) -> list[str]:
     """The sweep of one contact law; ``n``: a box of n disks instead of the scene's (the size check)."""
     zipped = points(SCENES[law], n)
+    if n is not None:  # the small boxes at SMALL_NUS only
+        keep = [i for i, nu in enumerate(zipped["box.nubar"]) if nu in SMALL_NUS[law]]
+        zipped = {k: [v[i] for i in keep] for k, v in zipped.items()}
     args = [sys.executable, "-m", "shearstudy", "sweep", str(SCENES[law].relative_to(HERE.parents[1])), "--jobs", "1",
             "--out", str(out / folder(law, n))]
     if n is not None:
-        args += ["--vary", f"particles.n={n}", "--vary", f"time.t_end={SMALL_T_END:g}"]
+        args += ["--vary", f"particles.n={n}"]
     for k, v in zipped.items():
         args += ["--zip", f"{k}=" + ",".join(f"{x:g}" for x in v)]
     return args
 
 
-#: the box sizes: the scene's N = 300 and the smaller N = 100 (where the larger box does not stay uniform), run
-#: twice as long (the dilute boxes relax over hundreds of time units: at N = 300, t_end = 1000, ν = 0.1 with
-#: friction was not steady by the end)
+#: the box sizes: the scene's N = 300 and the smaller N = 100, where the larger box does not stay uniform
+#: (its u_x − γ̇y departs from flat by 1.5–3.5 % beyond its errors at ν ≥ 0.4, and at 0.8 it layers); the small
+#: boxes only at those ν (SMALL_NUS: the machine is shared, so not the whole range)
 SIZES = (None, 100)
-SMALL_T_END = 2000.0
+SMALL_NUS = {"nonrotational": (0.4, 0.5, 0.6, 0.7, 0.75, 0.8), "rotational": (0.4, 0.6, 0.8)}
 
 
 def run(out: Path, sizes=SIZES) -> None:
