@@ -23,6 +23,8 @@ NU_PLACE = 0.35
 GROWTH_STEP = 0.005
 #: steps run after each growth stage (about a contact duration at the paper's δt, ~50 steps per contact)
 GROWTH_RUN = 50
+#: steps run at full size after the growth, before the velocities are drawn (~20 contact durations)
+RELAX_RUN = 1000
 #: the smallest box side, in disk diameters (the neighbour cutoff and LAMMPS's tilted-box limits need room)
 MIN_SIDE = 5.0
 #: measurements of the channel that have no meaning in the homogeneous box (no walls, no band frame)

@@ -188,6 +188,7 @@ def _figure(result: dict) -> None:
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     marks = {"nonrotational": "o", "rotational": "s", "nonrotational-N100": "^", "rotational-N100": "v"}
+    colours = {"nonrotational": "C0", "rotational": "C3", "nonrotational-N100": "C9", "rotational-N100": "C1"}
     for law, rows in result["points"].items():
         ok = [r for r in rows if "measured" in r]
         if not ok:
@@ -199,6 +200,7 @@ def _figure(result: dict) -> None:
             for sel, fill in ((uni, None), (~uni, "none")):
                 if sel.any():
                     ax.errorbar(nu[sel], vals[sel, 0], vals[sel, 1], fmt=marks[law], mfc=fill, capsize=2,
+                                color=colours[law],
                                 label=f"{law}" + ("" if fill is None else " (not uniform)"))
         e = ok[0]["e"]
         grid = np.linspace(0.02, 0.8, 200)
@@ -216,7 +218,8 @@ def _figure(result: dict) -> None:
     axes[2].axhline(2, color="grey", lw=0.5, ls="--", label="enskog (2 × Eq. 23)")
     for ax in axes:
         ax.legend(fontsize=7)
-    fig.suptitle("Steady homogeneous shear (Lees–Edwards), N = 300; open: not uniform in y")
+    fig.suptitle("Steady homogeneous shear (Lees–Edwards), N = 300 and 100 disks; open: not uniform in y "
+                 "(reduced χ² of ν, u_x − γ̇y or θ against flat > 2)")
     fig.tight_layout()
     fig.savefig(HERE / "homogeneous.png", dpi=110)
 

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from shearstudy import __version__
 from shearstudy.dem import deck as deck_mod
-from shearstudy.lees_edwards import GROWTH_RUN, growth_diameters, placement_diameter, shear_rate_lammps
+from shearstudy.lees_edwards import GROWTH_RUN, RELAX_RUN, growth_diameters, placement_diameter, shear_rate_lammps
 
 MOBILE = deck_mod.MOBILE
 #: fix ID of the box deformation
@@ -112,7 +112,8 @@ def _growth(s) -> list[str]:
         rows += [f"set             type {MOBILE} diameter {_f(d)}",
                  f"set             type {MOBILE} mass {_f(s.particles.mass)}",
                  f"run             {GROWTH_RUN} post no"]
-    return rows + ["unfix           2d", "reset_timestep  0   # the run's own steps start after the growth", ""]
+    return rows + [f"run             {RELAX_RUN} post no   # at full size: the last stages' overlaps relax",
+                   "unfix           2d", "reset_timestep  0   # the run's own steps start after the growth", ""]
 
 
 def _velocities(s) -> list[str]:

@@ -20,8 +20,8 @@ U/(2σ)).  From the run folder of a ``box.kind = "lees-edwards"`` scene (``homog
 * **g(σ⁺)** from g(r): the log-linear extrapolation to r = σ of the first three bins at r ≥ σ (as
   docs/physics.md §8 does in the channel); and g_eff = P^c_yy/[½(1+ē)ν²θ], the contact value the collisional
   stress implies (with the normal restitution ē of the contact law).
-* **uniformity**: ν(y), u_x(y) − γ̇ y and θ(y) over the steady windows against flat (ν̄, 0, their ν-weighted
-  mean), reduced χ² with errors from the scatter of batches of consecutive windows (each at least
+* **uniformity**: ν(y), u_x(y) − γ̇ y (less each window's drift, its ν-weighted mean) and θ(y) over the steady
+  windows against flat (ν̄, 0, their ν-weighted mean), reduced χ² with errors from the scatter of batches of consecutive windows (each at least
   :data:`UNIFORM_BATCH_TIME` long, the variance pooled over the slabs); uniform when each is ≤ :data:`UNIFORM_CHI2`.  Also the largest departure from flat relative to ν̄, θ̄ and γ̇L_y/2 (``max_relative``).
 """
 
@@ -114,7 +114,10 @@ def _uniformity(prof, keep, rate: float) -> dict:
     y = prof.y
     out = {}
     nu = prof.nu[keep]
-    fields = {"nu": nu, "ux_minus_shear": prof.ux[keep] - rate * y[None, :], "theta": prof.theta[keep]}
+    dev = prof.ux[keep] - rate * y[None, :]
+    w = np.nan_to_num(nu)
+    dev = dev - (np.nansum(w * dev, axis=1) / np.sum(w, axis=1))[:, None]  # each window's own drift
+    fields = {"nu": nu, "ux_minus_shear": dev, "theta": prof.theta[keep]}
     for name, a in fields.items():
         m = np.nanmean(a, axis=0)
         # errors from batches of consecutive windows at least UNIFORM_BATCH_TIME long (windows are correlated over

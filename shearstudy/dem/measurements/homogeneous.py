@@ -1,7 +1,10 @@
 """What a Lees–Edwards box measures (``box.kind = "lees-edwards"``; docs/physics.md §10), per sample.
 
-Velocities are taken about the imposed shear, c = v − γ̇ y e_x (y of the disk in the box, −L_y/2 ≤ y < L_y/2), in a
-box of area A = L_x L_y.  Written to ``homogeneous.csv`` (:data:`COLUMNS`), in the paper's units (stress ρ_pU²/4,
+Velocities are taken about the imposed shear and the box's drift, c = v − γ̇ y e_x − ⟨v − γ̇ y e_x⟩ (y of the disk
+in the box, −L_y/2 ≤ y < L_y/2), in a box of area A = L_x L_y.  The drift is there because the box's x-momentum is
+not conserved: a disk crossing the y boundary gains or loses γ̇L_y, so the total momentum random-walks, and a
+uniform velocity is a zero mode of the sheared box (measured: 1–7 % of U/2 in the sweep's boxes, which biased θ
+by up to 2 % when it was left in).  Written to ``homogeneous.csv`` (:data:`COLUMNS`), in the paper's units (stress ρ_pU²/4,
 energy mU²/2, power (mU²/2)/(2σ/U), temperature U²/8, spin (2σ/U)⁻¹):
 
 * ``Pk_xx, Pk_yy, Pk_xy``: kinetic stress Σ m c_a c_b / A at the sample;
@@ -14,6 +17,7 @@ energy mU²/2, power (mU²/2)/(2σ/U), temperature U²/8, spin (2σ/U)⁻¹):
   the imposed shear changes only by it and by the contacts: dE_pec/dt = −γ̇ A P_xy − (loss) − d(elastic)/dt
   (velocity is continuous across the boundary in c, which is why the shift of ``remap v`` does no work there);
 * ``theta``: θ = 8T/U² with T = Σ m c²/(2 N m), the 2D kinetic energy per disk m T;
+* ``drift``: ⟨v_x − γ̇y⟩ of the box (U/2);
 * ``omega``: mean spin ⟨ω⟩ (rigid rotation with the flow would be −∂_y u_x/2), ``theta_rot``: 8 T_r/U² with
   T_r = I ⟨(ω − ⟨ω⟩)²⟩/m, so that equipartition between one rotational and one translational degree of freedom
   is θ_rot = θ.
@@ -36,7 +40,7 @@ from shearstudy.lees_edwards import shear_rate_lammps
 from shearstudy.runfolder import HOMOGENEOUS_SERIES, PAIR_DISTRIBUTION
 
 COLUMNS = ["step", "t", "Pk_xx", "Pk_yy", "Pk_xy", "Pc_xx", "Pc_yy", "Pc_xy", "E_pec", "P_shear", "theta",
-           "omega", "theta_rot"]
+           "omega", "theta_rot", "drift"]
 LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY = 0, 2
 
 
@@ -77,6 +81,8 @@ class HomogeneousShear(Measurement):
         mass = s.particles.mass
         c = frame.v[m, :2].copy()
         c[:, 0] -= self.rate * frame.x[m, 1]
+        drift = c.mean(axis=0)  # the box's uniform drift (module docstring)
+        c -= drift
         pk = mass * np.array([np.sum(c[:, 0] ** 2), np.sum(c[:, 1] ** 2), np.sum(c[:, 0] * c[:, 1])]) / self.area
         pc = np.array(global_fix_vector(self.ctx.lmp, VIRIAL_FIX, 3))
         p_xy = pk[2] + pc[2]
@@ -92,7 +98,8 @@ class HomogeneousShear(Measurement):
                "Pk_xx": pk[0] / u.stress, "Pk_yy": pk[1] / u.stress, "Pk_xy": pk[2] / u.stress,
                "Pc_xx": pc[0] / u.stress, "Pc_yy": pc[1] / u.stress, "Pc_xy": pc[2] / u.stress,
                "E_pec": e_pec / u.energy, "P_shear": -self.rate * self.area * p_xy / u.power,
-               "theta": float(np.sum(c ** 2)) / (2 * n) / u.temperature, "omega": om, "theta_rot": th_r}
+               "theta": float(np.sum(c ** 2)) / (2 * n) / u.temperature, "omega": om, "theta_rot": th_r,
+               "drift": float(drift[0]) / u.velocity}
         self.series.write(row)
         lmp = self.ctx.lmp  # (numpy.extract_fix does not return a global array: element by element)
         self.g_frames.append(np.array([lmp.extract_fix(RDF_FIX, LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, k, 1)
