@@ -100,6 +100,10 @@ def report(out: Path) -> None:
                 r = homogeneous.analyse(run)
             except Exception as exc:  # a point that did not finish is reported, not hidden
                 r = {"nu": json.loads(sp.read_text()).get("overrides", {}).get("box.nubar"), "error": str(exc)}
+            for u in (r.get("uniformity") or {}).values():  # compact: the per-slab profiles stay in the run folders
+                if isinstance(u, dict):
+                    u.pop("profile", None), u.pop("error", None)
+            (r.get("uniformity") or {}).pop("y", None)
             r["wall_s"], r["steps"], r["steps_per_s"] = summary.get("wall_s"), summary.get("steps"), summary.get("steps_per_s")
             r["status"] = summary.get("status")
             r["law"] = law
