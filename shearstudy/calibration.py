@@ -17,6 +17,7 @@ Units: the paper's (times 2σ/U).
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass
@@ -104,3 +105,72 @@ def update(file: str | Path, section: str, values: dict, made_by: dict) -> Path:
     doc[section] = {**values, "made_by": made_by}
     p.write_text(json.dumps(doc, indent=1) + "\n")
     return p
+
+
+# -- the closure measured in homogeneous shear (``shearstudy/data/closure-dem.json``) ------------------------------
+CLOSURE_FORMAT = "shearstudy-closure-dem"
+#: the ratios the file holds, measured over the ``enskog`` closure's at the measured ν and θ
+CLOSURE_RATIOS = ("p", "eta", "loss")
+
+
+def closure_path() -> Path:
+    """The shipped fits of the ``dem-calibrated`` closure (written by ``analysis/closure/calibrate.py``)."""
+    return Path(str(resources.files("shearstudy").joinpath("data/closure-dem.json")))
+
+
+@dataclass(frozen=True)
+class RatioFit:
+    """A measured ratio to the ``enskog`` closure as a smooth function r(ν): the shape-preserving piecewise cubic
+    (PCHIP, Fritsch & Carlson, SIAM J. Numer. Anal. 17, 238 (1980); continuous slope, no overshoot between knots)
+    through the knots ``nu``, ``r``, the first knot (0, 1), the dilute limit fixed to Enskog's (Chapman–Enskog);
+    held at its last value beyond the densest knot.  ``err`` the knots' standard errors (0 at ν = 0), interpolated
+    linearly for the uncertainty band."""
+
+    nu: tuple[float, ...]
+    r: tuple[float, ...]
+    err: tuple[float, ...]
+
+    @property
+    def nu_max(self) -> float:
+        return float(self.nu[-1])
+
+    @functools.cached_property
+    def _spline(self):
+        from scipy.interpolate import PchipInterpolator
+
+        return PchipInterpolator(self.nu, self.r, extrapolate=False)
+
+    def __call__(self, nu):
+        import numpy as np
+
+        x = np.clip(np.asarray(nu, float), 0.0, self.nu_max)
+        return self._spline(x)
+
+    def derivative(self, nu):
+        import numpy as np
+
+        nu = np.asarray(nu, float)
+        d = self._spline.derivative()(np.clip(nu, 0.0, self.nu_max))
+        return np.where((nu > self.nu_max) | (nu < 0.0), 0.0, d)
+
+    def error(self, nu):
+        """Standard error of r(ν): the knots' errors interpolated linearly (the uncertainty band)."""
+        import numpy as np
+
+        return np.interp(np.asarray(nu, float), self.nu, self.err)
+
+
+def closure_fits(mu: float, file: str | Path | None = None) -> dict[str, RatioFit]:
+    """The ``dem-calibrated`` ratio fits (:data:`CLOSURE_RATIOS`) of the contact law with friction ``mu``."""
+    p = Path(file) if file is not None else closure_path()
+    if not p.exists():
+        raise ShearstudyError(f"closure calibration file not found: {p} (analysis/closure/calibrate.py writes it)")
+    doc = json.loads(p.read_text())
+    if doc.get("format") != CLOSURE_FORMAT:
+        raise ShearstudyError(f"{p} is not a shearstudy closure calibration (format {doc.get('format')!r})")
+    key = "mu=0" if mu == 0 else f"mu={mu:g}"
+    law = (doc.get("laws") or {}).get(key)
+    if law is None:
+        raise ShearstudyError(f"closure calibration has no contact law {key} (it holds {', '.join(doc.get('laws', {}))})")
+    return {name: RatioFit(tuple(law[name]["nu"]), tuple(law[name]["r"]), tuple(law[name]["err"]))
+            for name in CLOSURE_RATIOS}

@@ -112,7 +112,7 @@ def paper_units(ref, nu):
 @pytest.mark.parametrize("closure", kt.CLOSURES)
 def test_every_closure_has_the_2d_chapman_enskog_dilute_elastic_limits(closure):
     """η* = κ* = √(2π)/8 as ν → 0 at e = 1 (the hard-disk values in the paper's scalings), λ = 0, no loss."""
-    params = {"mu": 0.0} if closure == "measured-cooling" else None
+    params = {"mu": 0.0} if closure in ("measured-cooling", "dem-calibrated") else None
     c = kt.coefficients([1e-10, 1e-9], 1.0, closure, params)
     assert c.closure == closure
     np.testing.assert_allclose(c.eta, math.sqrt(2 * math.pi) / 8, rtol=1e-8)
@@ -126,13 +126,14 @@ def test_every_closure_has_the_2d_chapman_enskog_dilute_elastic_limits(closure):
 
 
 def test_elastic_dense_coefficients_of_all_closures_are_2d_enskog():
-    """At e = 1 every closure has Gass's 2D Enskog η/η₀ = 1/g + 2ν + (1 + 8/π)ν²g, and all but the paper's
-    κ/κ₀ = 1/g + 3ν + (9/4 + 4/π)ν²g; the paper's κ has 8/π for 4/π (E5: its collisional part is doubled)."""
+    """At e = 1 every closure derived from the Enskog equation has Gass's 2D Enskog η/η₀ = 1/g + 2ν + (1 + 8/π)ν²g,
+    and all but the paper's κ/κ₀ = 1/g + 3ν + (9/4 + 4/π)ν²g; the paper's κ has 8/π for 4/π (E5: its collisional
+    part is doubled).  (``dem-calibrated`` carries measured dense ratios; its own test is below.)"""
     g = g_eq24(NU, 1.0)
     eta_ref = math.sqrt(2 * math.pi) / 8 * (1 / g + 2 * NU + (1 + 8 / math.pi) * NU**2 * g)
     kappa_ref = math.sqrt(2 * math.pi) / 8 * (1 / g + 3 * NU + (9 / 4 + 4 / math.pi) * NU**2 * g)
     kappa_paper = math.sqrt(2 * math.pi) / 8 * (1 / g + 3 * NU + (9 / 4 + 8 / math.pi) * NU**2 * g)
-    for closure in kt.CLOSURES:
+    for closure in (c for c in kt.CLOSURES if c != "dem-calibrated"):
         c = kt.coefficients(NU, 1.0, closure, {"mu": 0.2} if closure == "measured-cooling" else None)
         np.testing.assert_allclose(c.eta, eta_ref, rtol=1e-12)
         paper_like = closure in ("paper", "measured-cooling")
@@ -304,3 +305,33 @@ def test_paper_reference_values(e):
     np.testing.assert_allclose(c.kappa, kappa, rtol=1e-13)
     np.testing.assert_allclose(c.lam, lam, rtol=1e-6)
     assert c.chi_factor == 1.0
+
+
+# -- dem-calibrated: enskog times the ratios measured in homogeneous shear (docs/closures.md §7) -----------------
+@pytest.mark.parametrize("mu", [0.0, 0.2])
+def test_dem_calibrated_is_enskog_times_the_shipped_fits_with_a_consistent_pressure_derivative(mu):
+    """The closure reads its fits from the package calibration (written by analysis/closure/calibrate.py): η, p and
+    the loss are enskog's times r(ν), dp/dν is the derivative of the scaled p (checked by central differences), the
+    dilute limit is enskog's (r(0) = 1 by the fit's form), and κ, λ, ξ are enskog's."""
+    from shearstudy import calibration
+    from shearstudy.theory import kinetic as kt
+
+    fits = calibration.closure_fits(mu)
+    e = 0.85
+    nu = np.linspace(0.02, 0.78, 30)
+    cal = kt.coefficients(nu, e, "dem-calibrated", {"mu": mu})
+    ens = kt.coefficients(nu, e, "enskog")
+    assert np.allclose(cal.eta, ens.eta * fits["eta"](nu), rtol=1e-12)
+    assert np.allclose(cal.p, ens.p * fits["p"](nu), rtol=1e-12)
+    assert np.allclose(cal.chi_factor, 2.0 * fits["loss"](nu), rtol=1e-12)
+    for k in ("kappa", "lam", "xi", "g"):
+        assert np.allclose(getattr(cal, k), getattr(ens, k), rtol=1e-12)
+    h = 1e-6
+    inside = nu < min(f.nu_max for f in fits.values()) - 2 * h
+    num = (kt.coefficients(nu + h, e, "dem-calibrated", {"mu": mu}).p
+           - kt.coefficients(nu - h, e, "dem-calibrated", {"mu": mu}).p) / (2 * h)
+    assert np.allclose(cal.dp[inside], num[inside], rtol=1e-6)
+    tiny = kt.coefficients(1e-6, e, "dem-calibrated", {"mu": mu})
+    assert float(tiny.eta) == pytest.approx(float(kt.coefficients(1e-6, e, "enskog").eta), rel=1e-5)
+    chi = cal.model.chi(cal, 0.3, 0.0)
+    assert np.allclose(chi, fits["loss"](nu) * ens.model.chi(ens, 0.3, 0.0), rtol=1e-12)
