@@ -184,9 +184,11 @@ def setup(scene, dump_path: str = "dump.lammpstrj", restart_path: str | None = N
 def resume_setup(scene, restart_file: str, dump_path: str = "dump.lammpstrj", restart_path: str | None = None,
                  new_run: bool = False) -> str:
     """Continue from a restart file: box (with its tilt), atoms, velocities, the pair style and its contact
-    history come from it (read in a fresh process); the fixes are issued again.  ``new_run``: a branch, counting
+    history come from it (read in a fresh process); the pair settings (a restart drops limit_damping,
+    :func:`shearstudy.dem.deck.restored_pair_lines`) and the fixes are issued again.  ``new_run``: a branch, counting
     its own steps from 0."""
     rows = (["atom_modify     map array", f"read_restart    {restart_file}", f"comm_modify     vel yes cutoff {_f(GHOST_CUT)}"]
             + (["reset_timestep  0   # a branch counts its own steps"] if new_run else [])
+            + deck_mod.restored_pair_lines(deck_mod.lammps_contact(scene))
             + _neighbours(scene) + _fixes(scene, dump_path) + deck_mod._checkpoints(scene, restart_path))
     return "\n".join(rows)

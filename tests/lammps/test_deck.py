@@ -131,7 +131,20 @@ def test_restarts_issue_the_pair_settings_again(wall_friction):
     s = scene_mod.shipped("quick").with_values({"walls.friction": wall_friction})
     first = [ln for ln in shear_deck(s).setup.splitlines() if ln.startswith(("pair_style", "pair_coeff"))]
     assert first == pair_lines(lammps_contact(s)) and first
-    for text in (resume_setup(s, "R"), branch_setup(s, "R")):
+    for text in (resume_setup(s, "R"), branch_setup(s, "R")):  # the channel's
+        rows = text.splitlines()
+        after = rows[rows.index("read_restart    R") + 1:]
+        assert [ln for ln in after if ln.startswith(("pair_style", "pair_coeff"))] == first
+
+
+def test_lees_edwards_restarts_issue_the_pair_settings_again():
+    """The homogeneous box's resume and branch decks too (shearstudy.dem.decks dispatches by box.kind)."""
+    from shearstudy.dem import decks
+
+    s = scene_mod.from_dict({"particles": {"n": 100}, "time": {"t_end": 10.0},
+                             "box": {"kind": "lees-edwards", "height": 10.0, "nubar": 0.6, "shear_rate": 0.3}})
+    first = pair_lines(lammps_contact(s))
+    for text in (decks.resume_setup(s, "R"), decks.branch_setup(s, "R")):
         rows = text.splitlines()
         after = rows[rows.index("read_restart    R") + 1:]
         assert [ln for ln in after if ln.startswith(("pair_style", "pair_coeff"))] == first
