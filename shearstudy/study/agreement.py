@@ -27,6 +27,7 @@ from shearstudy.errors import NoSteadyProfile, ShearstudyError
 from shearstudy.profiles import Profiles
 from shearstudy.study import compare
 from shearstudy.theory import kinetic, steady
+from shearstudy.theory.closure_names import friction_params
 
 FIELDS = ("nu", "theta", "ux")
 
@@ -60,7 +61,7 @@ def agreement_rows(case: str, e: float, frames: dict, early: dict, measured: dic
     h = float(xavg.h[0])
     rows = []
     for closure in closures:
-        params = {"mu": mu} if closure == "measured-cooling" else None
+        params = friction_params(mu).get(closure)
         t0 = time.perf_counter()
         try:
             st = steady.solve_steady(e, measured["tau"], measured["p"], nubar, height, closure=closure,

@@ -45,6 +45,7 @@ from shearstudy.profiles import Profiles
 from shearstudy.dem.run import branch_run, resume_run, run_scene
 from shearstudy.study import agreement, compare, measurements as dem
 from shearstudy.theory import kinetic
+from shearstudy.theory.closure_names import friction_params
 
 #: the two cases of the paper and their shipped scenes (``shearstudy/data``)
 CASE_SCENES = {"rotational": "paper-rotational", "nonrotational": "paper-nonrotational"}
@@ -424,7 +425,7 @@ def _local_analysis(case: str, runs: list, steady, e: float, out: Path, walls: d
         "tau_wall", "tau_wall_err", "p_wall", "p_wall_err", "tau_top",
         "tau_top_err", "tau_bot", "tau_bot_err", "p_top", "p_top_err", "p_bot", "p_bot_err", "seeds", "t0", "t1")})
     mu = 0.0 if case == "nonrotational" else paper.CONTACT["mu"]
-    ct = local.constitutive_test(steady_runs, closures=kinetic.CLOSURES, closure_params={"measured-cooling": {"mu": mu}})
+    ct = local.constitutive_test(steady_runs, closures=kinetic.CLOSURES, closure_params=friction_params(mu))
     out_local["constitutive"] = _region_stats(ct, ("all", "dense", "dilute", "wall"))
     out_local["constitutive_table"] = ct.table()
     out_local["contact_henderson"] = _henderson_stats(ct)
@@ -539,7 +540,7 @@ def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
         return None
     mb = local.momentum_balance(band_runs)
     ct = local.constitutive_test(band_runs, closures=kinetic.CLOSURES,
-                                 closure_params={"measured-cooling": {"mu": mu}})
+                                 closure_params=friction_params(mu))
     res = {"seeds": [s for r in band_runs for s in r.seeds], "sources": sources,
            "momentum_balance": _clean({k: getattr(mb, k) for k in ("pxy_rms_over_err", "pyy_rms_over_err", "tau_wall",
                                                                     "tau_wall_err", "p_wall", "p_wall_err", "t0", "t1")}),

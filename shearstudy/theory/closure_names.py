@@ -8,5 +8,10 @@ CLOSURES = ("paper", "enskog", "garzo-dufty", "ekt", "measured-cooling", "dem-ca
 PARAMS = {"paper": (), "enskog": (), "garzo-dufty": (), "ekt": ("c",), "measured-cooling": ("mu",),
           "dem-calibrated": ("mu",)}
 
+def friction_params(mu: float) -> dict:
+    """``closure_params`` for every closure that takes the contact law's friction μ (a study passes its case's)."""
+    return {name: {"mu": mu} for name, keys in PARAMS.items() if "mu" in keys}
+
+
 #: default correlation-length coefficient c of the ``ekt`` closure (docs/closures.md §4)
 EKT_C = 1.0
