@@ -47,7 +47,7 @@ temperature U²/8, stresses ρ_pU²/4.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("FIPY_SOLVERS", "scipy")
@@ -61,6 +61,7 @@ from shearstudy.theory import kinetic
 from shearstudy.checks import number  # noqa: E402
 from shearstudy.errors import InputError  # noqa: E402
 from shearstudy.profiles import MAX_SLABS  # noqa: E402
+from shearstudy.theory.hydro import fluxes  # noqa: E402
 from shearstudy.theory.hydro.walls import energy_wall, extrapolate_face, shear_wall  # noqa: E402
 
 FIELDS = ("nu", "ux", "uy", "theta")
@@ -295,18 +296,12 @@ class HydroSystem:
         # pressure flux Π̄ in the u_y equation (Eq. 26, P_yy = Π − viscous)
         V[0, iY, iP] = inner
 
-        # face transport coefficients through the kinetic fluxes with unit gradients; the closure's
-        # coefficients are evaluated once per face (Eq. 24 included), cf
+        # face transport coefficients of Eqs. (21)-(22), shared with the 2D hydro (fluxes.py); the closure's
+        # coefficients are evaluated once per face (Eq. 24 included), cf.  Reduced model: normal = shear,
+        # (η/2)θ^½ (Eq. 41 corrected, docs/physics.md §2), no λ (E12)
         cf = self.closure.coefficients(nf, e)
-        Dx = -kinetic.P_xy(nf, tf, 1.0, e, coeffs=cf)  # (η/2)θ^½, Eq. (21)
-        if mdl.bulk_viscosity:
-            Dy = kinetic.P_yy(nf, tf, 0.0, e, coeffs=cf) - kinetic.P_yy(nf, tf, 1.0, e, coeffs=cf)  # (ξ + η/2)θ^½
-        else:
-            Dy = Dx  # Eq. (41) corrected: (η/2)θ^½ (docs/physics.md §2)
-        K = -kinetic.q_y(nf, tf, 1.0, 0.0, e, with_lambda=False, coeffs=cf)  # κθ^½, Eq. (22)
-        # λθ^{3/2}: q_y(∂θ = 0, ∂ν = 1) = −λθ^{3/2} (Eq. 22); the reduced model drops it (E12)
-        Lam = (-kinetic.q_y(nf, tf, 0.0, 1.0, e, with_lambda=True, coeffs=cf) if mdl.with_lambda
-               else np.zeros_like(nf))
+        tr = fluxes.transport(nf, tf, e, cf, mdl)
+        Dx, Dy, K, Lam = tr.shear, tr.normal, tr.conduction, tr.dufour
         D[iX, iX] = Dx * inner  # wall faces: Robin sources instead
         D[iY, iY] = Dy * inner  # wall faces: u_y = 0, source below
         D[iT, iT] = 2.0 * K * inner
@@ -321,16 +316,17 @@ class HydroSystem:
 
         # Johnson–Jackson walls (29)–(32): Robin sources in the boundary cells (walls.py)
         th_wall, wall = [], {}
+        wall_model = replace(mdl, bulk_viscosity=False)  # the passes need shear, conduction, λ; normal once after
         for f, P, n_out in ((0, 0, -1.0), (-1, -1, 1.0)):
             U_w = n_out * self.wall_speed
             cw = self.closure.coefficients(nf[f], e)  # at the wall face (ν fixed, θ iterated below)
             # the wall θ is implicit in the conditions through θ^½ (κ, λ at the face): iterate the scalar
             # condition to convergence, so that the wall values are a function of the cell values alone
             for _ in range(WALL_PASSES):
-                Dx[f] = -kinetic.P_xy(nf[f], tf[f], 1.0, e, coeffs=cw)
-                K[f] = -kinetic.q_y(nf[f], tf[f], 1.0, 0.0, e, with_lambda=False, coeffs=cw)
+                tw = fluxes.transport(nf[f], tf[f], e, cw, wall_model)
+                Dx[f], K[f] = tw.shear, tw.conduction
                 if mdl.with_lambda:
-                    Lam[f] = -kinetic.q_y(nf[f], tf[f], 0.0, 1.0, e, with_lambda=True, coeffs=cw)
+                    Lam[f] = tw.dufour
                 w = 0 if n_out < 0 else 1
                 sw = shear_wall(nf[f], tf[f], ux[P], U_w, Dx[f], h, e, self.phi, self.wall_forcing["ux"][w])
                 L_w = Lam[f] * n_out * dnu[f]  # λθ^{3/2} ∂_nν along the outward normal
@@ -341,11 +337,7 @@ class HydroSystem:
                 tf[f] = t_new
                 if done:
                     break
-            if mdl.bulk_viscosity:
-                Dy[f] = (kinetic.P_yy(nf[f], tf[f], 0.0, e, coeffs=cw)
-                         - kinetic.P_yy(nf[f], tf[f], 1.0, e, coeffs=cw))
-            else:
-                Dy[f] = Dx[f]
+            Dy[f] = fluxes.transport(nf[f], tf[f], e, cw, mdl).normal if mdl.bulk_viscosity else Dx[f]
             S[iX, iX, P] -= sw.c_eff / h
             b[iX, P] += (sw.c_eff * U_w + sw.f_exp) / h
             dux[f] = n_out * (sw.u_face - ux[P]) / (0.5 * h)
@@ -363,7 +355,7 @@ class HydroSystem:
 
         # viscous heating −P_xy ∂_y u_x − (P_yy − pθ) ∂_y u_y face by face: each face's dual cell is
         # h/2 on either side (wall faces: the half cell), Eq. (27)
-        Wf = Dx * dux**2 + Dy * duy**2
+        Wf = fluxes.heating(tr, duy, dux, 0.0, 0.0)  # n = y, t = x, ∂_x = 0
         b[iT] += 2.0 * 0.5 * (Wf[:-1] + Wf[1:])
         # λ part of −∂_y q_y at interior faces (Eq. 22); the wall faces are in the Robin source
         b[iT] -= 2.0 * np.diff(-Lam * dnu * inner) / h

@@ -6,7 +6,8 @@ the gradient between the boundary cell centre (distance h/2) and the face is
 eliminated with the condition itself, which gives the face value and a flux
 that is linear in the boundary-cell value (implicit part) plus a constant
 (explicit part).  The coefficients depend on ν, θ at the wall and are
-recomputed at every sweep (design.md: Robin conditions inside the sweep loop).
+recomputed at every sweep (design.md: Robin conditions inside the sweep loop).  Every function takes
+one wall face (scalars, the 1D hydro) or arrays of them (one per x-column, :mod:`shearstudy.theory.hydro2d`).
 
 Both π/4 prefactors of Eqs. (29) and (32) are kept (they live in
 :func:`shearstudy.theory.kinetic.jj_shear` / :func:`~shearstudy.theory.kinetic.jj_energy`);
@@ -55,7 +56,7 @@ def shear_wall(nu_w, theta_w, u_P, U_w, D_w, h, e, phi, extra=0.0) -> ShearWall:
     manufactured solution's mismatch in the tests): then D(u_f − u_P)·2/h =
     c (U_w − u_f) + extra, and the flux gains extra·k/(k + c) (``f_exp``).
     """
-    c = float(kinetic.jj_shear(nu_w, theta_w, 1.0, e, phi))
+    c = _num(kinetic.jj_shear(nu_w, theta_w, 1.0, e, phi))
     k = 2.0 * D_w / h
     u_f = (k * u_P + c * U_w + extra) / (k + c)
     c_eff = c * k / (k + c)
@@ -95,8 +96,8 @@ def energy_wall(nu_w, theta_w, theta_P, slip, K_w, L_w, h, e, phi, Phi, extra=0.
     ``extra`` is an additional heat flux into the gas (0 for Eq. 31; a manufactured
     solution's mismatch in the tests), added to A.
     """
-    A = float(kinetic.jj_energy(nu_w, theta_w, slip, e, phi, 0.0)) + extra
-    B = float(-kinetic.jj_energy(nu_w, theta_w, 0.0, e, phi, Phi) / theta_w)
+    A = _num(kinetic.jj_energy(nu_w, theta_w, slip, e, phi, 0.0)) + extra
+    B = _num(-kinetic.jj_energy(nu_w, theta_w, 0.0, e, phi, Phi) / theta_w)
     K = 2.0 * K_w / h
     theta_f = (A - L_w + K * theta_P) / (K + B)
     q_imp = B * K / (K + B)
@@ -106,4 +107,10 @@ def energy_wall(nu_w, theta_w, theta_P, slip, K_w, L_w, h, e, phi, Phi, extra=0.
 
 def extrapolate_face(inner, boundary, lo, hi):
     """Second-order value at a wall face from the two cells next to it: (3ψ_P − ψ_{P−1})/2, kept in [lo, hi]."""
-    return float(np.clip(1.5 * boundary - 0.5 * inner, lo, hi))
+    return _num(np.clip(1.5 * boundary - 0.5 * inner, lo, hi))
+
+
+def _num(x):
+    """A float for a scalar, a float array otherwise: the conditions hold one wall face (1D) or a row of them
+    (the 2D hydro, one per column)."""
+    return float(x) if np.ndim(x) == 0 else np.asarray(x, float)
