@@ -1,4 +1,4 @@
-"""Linear stability of the 1D steady channel to perturbations ∝ exp(i k x + s t) (issue 25, item 1).
+"""Linear stability of the 1D steady channel to perturbations ∝ exp(i k x + s t).
 
 For the paper's two cases (Δ = 180σ, ν̄ = 0.121, φ = 0.2, Φ = 0.24, the e each scene's theory uses:
 closed-form ē, Eq. (12) with friction; `shearstudy.contact.theory_restitution`) and the closures
@@ -86,7 +86,7 @@ def band_transient(sc, e: float, closure: str, h: float) -> dict:
 
 
 def table(res: dict) -> str:
-    lines = ["# Linear stability of the 1D steady channel (issue 25, item 1)", "",
+    lines = ["# Linear stability of the 1D steady channel", "",
              f"Command: `{res['command']}` (shearstudy {res['version']}).  Units: {', '.join(f'{k} {v}' for k, v in UNITS.items())}.",
              "Growth rate and phase speed are those of the leading mode (largest Re s) at each k; its phase speed is "
              "given as |c| (the wall modes come in mirror pairs ±c, docs/physics.md §10).  'Most unstable λ' is the "
