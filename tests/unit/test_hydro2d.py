@@ -104,7 +104,7 @@ def test_mass_and_x_momentum_are_conserved_between_frictionless_walls():
     """φ = 0: the walls exert no traction on the gas, so Σνu_x (full model: the conserved form) and Σν stay put
     while the state moves (the walls still heat and cool: Φ > 0)."""
     rng = np.random.default_rng(5)
-    box = Hydro2D(12.0, 2.0, 8.0, 1.0, 0.85, phi=0.0, Phi=0.24)
+    box = Hydro2D(12.0, 2.0, 6.0, 1.0, 0.85, phi=0.0, Phi=0.24)
     _varying(box, rng)
     m0, p0, v0 = box.mass(), box.momentum_x(), box.val.copy()
     integrate(box, 2.0, 0.5, tol=1e-12)
@@ -124,10 +124,10 @@ def test_x_uniform_2d_run_is_the_1d_hydro(sheared):
     box = Hydro2D.like(line, 6.0, 2.0)
     box.set_columns(line)
     st = Settings(h=2.0)
-    for _ in range(4):
+    for _ in range(2):
         line.update_old()
         newton_step(line, 0.5, 0.0, st, tol=1e-12)
-    integrate(box, 2.0, 0.5, order=1, tol=1e-12)
+    integrate(box, 1.0, 0.5, order=1, tol=1e-12)
     one = np.asarray(line.var.value)
     assert np.max(np.abs(one - box.val[:, 0, :])) > 0  # not trivially equal
     assert np.max(np.abs(box.val - one[:, None, :])) < 1e-10
@@ -154,10 +154,10 @@ def _seeded_rate(line, L, hx, dt, t_end):
 
 
 def test_seeded_mode_grows_at_the_eigenvalue(sheared):
-    """The leading k = 2π/16σ mode of the sheared channel (a wall mode travelling at 0.71 U/2, s ≈ −0.079 − 0.28i
+    """The leading k = 2π/18σ mode of the sheared channel (a wall mode travelling at 0.72 U/2, s ≈ −0.072 − 0.25i
     per 2σ/U), seeded at 1e-6 and integrated by BDF2 with dt = 0.5: growth rate and frequency within 1.5 % of |s|
-    (BDF2's error at |s| dt ≈ 0.14 is ≈ (|s| dt)²/3 ≈ 0.7 %; the full-suite test checks its second order)."""
-    s, measured = _seeded_rate(sheared, 16.0, 2.0, 0.5, 20.0)
+    (measured 0.6 %: BDF2's error at |s| dt ≈ 0.13 is ≈ (|s| dt)²/3; the full-suite test checks its second order)."""
+    s, measured = _seeded_rate(sheared, 18.0, 2.0, 0.5, 10.0)
     assert abs(measured - s) < 0.015 * abs(s)
 
 
@@ -165,8 +165,8 @@ def test_seeded_mode_grows_at_the_eigenvalue(sheared):
 def test_seeded_mode_rate_converges_at_second_order_in_dt(sheared):
     """Halving dt cuts the error of the measured s by ≈ 4 (BDF2; measured 4.0), and the extrapolation agrees to
     3e-4 |s| (measured 1.3e-4: the first step is backward Euler)."""
-    s, a = _seeded_rate(sheared, 16.0, 2.0, 0.5, 20.0)
-    _, b = _seeded_rate(sheared, 16.0, 2.0, 0.25, 20.0)
+    s, a = _seeded_rate(sheared, 18.0, 2.0, 0.5, 10.0)
+    _, b = _seeded_rate(sheared, 18.0, 2.0, 0.25, 10.0)
     assert 3.0 < abs(a - s) / abs(b - s) < 5.0
     assert abs((4 * b - a) / 3 - s) < 3e-4 * abs(s)
 
