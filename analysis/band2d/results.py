@@ -1,0 +1,142 @@
+"""Gather linear.json and the hydro2d-*.json runs into results.json and results.md (the layout the DEM comparison fills in).
+
+    python analysis/band2d/results.py
+
+Layout: ``L`` → {box length (σ): {case: {closure: {"linear": {...}, "hydro2d": {...}}}}}, units in the file.
+``linear``: ``growth_at_box_mode`` (leading mode at k = 2π/L), ``phase_speed`` (its |c|), ``grows``,
+``most_unstable_wavelength`` (of the modes the box allows, k = 2πm/L: the one with the largest growth, σ) and its
+growth.  ``hydro2d`` (the ``band`` start displaced by 3σ, and the ``steady`` start with noise, when run):
+``wavelength``, ``amplitude``, ``drift`` at the end of the run (NaN where the finder sees no band), the amplitude's
+1/e decay time (``decay_time``), the drift of the first mode's phase along x while the amplitude is at least
+0.1σ, and ``x_structure`` (max |ν − ⟨ν⟩_x|) at the end of each run.  ``frozen`` (frozen.json): the frozen-time
+eigenvalues about the banded 1D state, leading and sinuous, at k = 2π/L.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+import shearstudy
+
+HERE = Path(__file__).parent
+UNITS = {"L": "sigma", "wavelength": "sigma", "amplitude": "sigma", "growth": "1/(2 sigma/U)",
+         "phase_speed": "U/2, channel frame, |c| of a mirror pair", "drift": "U/2, channel frame, along x",
+         "decay_time": "2 sigma/U (amplitude below 1/e of its start)", "x_structure": "area fraction", "t": "2 sigma/U"}
+
+
+RESOLVED = 0.1  # σ: an amplitude below this is not a band shape the DEM's finder could tell from noise
+
+
+def _decay_time(run: dict) -> float:
+    """The first kept time at which the band's amplitude is below 1/e of its start (2σ/U); NaN if never."""
+    rows = run["series"]
+    a0 = rows[0]["amplitude"]
+    for r in rows[1:]:
+        if not r["has_band"] or r["amplitude"] < a0 / np.e:
+            return float(r["t"])
+    return float("nan")
+
+
+def _drift(run: dict, L: float) -> float:
+    """−d(arg c₁)/dt / k₁ of the first mode over the kept states whose amplitude is at least RESOLVED (U/2)."""
+    rows = [r for r in run["series"] if r["has_band"] and r["amplitude"] >= RESOLVED and r["mode_phase"]]
+    if len(rows) < 2:
+        return float("nan")
+    ph = np.unwrap([r["mode_phase"][0] for r in rows])
+    return float(-np.polyfit([r["t"] for r in rows], ph, 1)[0] / (2 * np.pi / L))
+
+
+def gather(here: Path = HERE) -> dict:
+    lin = json.loads((here / "linear.json").read_text())
+    out = {"command": "python analysis/band2d/results.py", "version": shearstudy.__version__, "units": UNITS,
+           "sources": {"linear": lin["command"]}, "L": {}}
+    frozen = json.loads((here / "frozen.json").read_text()) if (here / "frozen.json").exists() else None
+    if frozen:
+        out["sources"]["frozen"] = frozen["command"]
+    runs = {}
+    for p in sorted(here.glob("hydro2d-*.json")):
+        r = json.loads(p.read_text())
+        runs[(r["case"], r["closure"], r["start"], float(r["L"]))] = (p.name, r)
+    for key, c in lin["cases"].items():
+        case, closure = key.split("/")
+        for L, b in c["boxes"].items():
+            entry = {"linear": {"growth_at_box_mode": b["growth"], "phase_speed": b["phase_speed"], "grows": b["grows"],
+                                "most_unstable_wavelength": b["most_unstable_allowed"]["wavelength"],
+                                "most_unstable_growth": b["most_unstable_allowed"]["growth"]}}
+            h2 = {}
+            band = runs.get((case, closure, "band", float(L)))
+            if band:
+                name, r = band
+                f = r["final"]
+                first = r["series"][0]
+                h2.update({"wavelength": f["wavelength"], "amplitude": f["amplitude"], "drift": _drift(r, float(L)),
+                           "has_band": f["has_band"], "amplitude_start": first["amplitude"],
+                           "amplitude_max": max(x["amplitude"] for x in r["series"] if x["has_band"]),
+                           "t_end": r["series"][-1]["t"], "decay_time": _decay_time(r), "x_structure": f["x_structure"],
+                           "start": f"1D band at t = {r['t_band']:g} displaced {r['displace']:g} sigma sin(2 pi x/L)",
+                           "source": name})
+            steady = runs.get((case, closure, "steady", float(L)))
+            if steady:
+                name, r = steady
+                h2["steady_start"] = {"has_band": r["final"]["has_band"], "x_structure_start": r["series"][0]["x_structure"],
+                                      "x_structure_end": r["final"]["x_structure"], "t_end": r["series"][-1]["t"], "source": name}
+            if h2:
+                entry["hydro2d"] = h2
+            if frozen and closure == frozen["closure"] and case in frozen["cases"]:
+                entry["frozen"] = frozen["cases"][case]["boxes"][L]
+            out["L"].setdefault(L, {}).setdefault(case, {})[closure] = entry
+    return out
+
+
+def table(res: dict) -> str:
+    lines = ["# Band undulation from continuum theory: linear stability and 2D hydro against L", "",
+             f"Command: `{res['command']}` (shearstudy {res['version']}); sources: `{res['sources']['linear']}` and "
+             "`analysis/band2d/hydro2d.py` runs (commands in each hydro2d-*.json).", "",
+             "Units: " + "; ".join(f"{k}: {v}" for k, v in res["units"].items()) + ".", "",
+             "| L | case | closure | linear: growth at 2π/L | \\|c\\| | most unstable allowed λ (growth) | "
+             "frozen band: sinuous growth | 2D band: amplitude start, max → end | 1/e time | λ | drift | "
+             "2D steady start: x-structure start → end |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for L, cases in res["L"].items():
+        for case, cl in cases.items():
+            for closure, e in cl.items():
+                li = e["linear"]
+                h = e.get("hydro2d", {})
+                band = (f"{h['amplitude_start']:.2f}, {h['amplitude_max']:.2f} → {h['amplitude']:.1e} (t = {h['t_end']:g}) | "
+                        f"{h['decay_time']:.0f} | {h['wavelength']:g} | {h['drift']:+.3f}") if "amplitude" in h else "— | — | — | —"
+                fz = e.get("frozen", {}).get("sinuous")
+                fzs = f"{fz['growth']:.2e}" if fz else "—"
+                st = h.get("steady_start")
+                sts = f"{st['x_structure_start']:.3f} → {st['x_structure_end']:.1e} (t = {st['t_end']:g})" if st else "—"
+                lines.append(f"| {L} | {case} | {closure} | {li['growth_at_box_mode']:.3e} | {li['phase_speed']:.3f} | "
+                             f"{li['most_unstable_wavelength']:g} ({li['most_unstable_growth']:.2e}) | {fzs} | {band} | {sts} |")
+    lines += ["", "## Summary (generated from the numbers above)", ""]
+    grow = [(L, c, cl) for L, cs in res["L"].items() for c, cls in cs.items() for cl, e in cls.items() if e["linear"]["grows"]]
+    lines.append("- Linear stability of the 1D steady state: " + (
+        "no box mode k = 2π/L grows for any case, closure or L." if not grow else f"box modes grow in {grow}."))
+    for L, cs in res["L"].items():
+        for case, cls in cs.items():
+            for closure, e in cls.items():
+                h = e.get("hydro2d", {})
+                if "amplitude" in h:
+                    fz = e.get("frozen", {}).get("sinuous")
+                    fzs = (f"; the frozen-time displacement mode decays at {fz['growth']:.2e} per 2σ/U "
+                           f"(1/e time {-1 / fz['growth']:.0f}, overlap {fz['overlap']:.2f})") if fz else ""
+                    lines.append(f"- L = {L}σ, {case}, {closure}: the displaced band's amplitude goes "
+                                 f"{h['amplitude_start']:.2f}σ → max {h['amplitude_max']:.2f}σ → {h['amplitude']:.1e}σ by "
+                                 f"t = {h['t_end']:g} (below 1/e of its start from t = {h['decay_time']:.0f}"
+                                 f"{', after a transient rise' if h['amplitude_max'] > 1.05 * h['amplitude_start'] else ''}){fzs}.")
+    return "\n".join(lines) + "\n"
+
+
+def main():
+    res = gather()
+    (HERE / "results.json").write_text(json.dumps(res, indent=1, default=float))
+    (HERE / "results.md").write_text(table(res))
+
+
+if __name__ == "__main__":
+    main()
