@@ -88,7 +88,27 @@ def gather(here: Path = HERE) -> dict:
             if frozen and closure == frozen["closure"] and case in frozen["cases"]:
                 entry["frozen"] = frozen["cases"][case]["boxes"][L]
             out["L"].setdefault(L, {}).setdefault(case, {})[closure] = entry
+    chk = here / "dtcheck" / "hydro2d-nonrotational-garzo-dufty-band-displaced3-180.json"
+    if chk.exists() and ("nonrotational", "garzo-dufty", "band", 180.0) in runs:
+        ref = json.loads(chk.read_text())
+        run = runs[("nonrotational", "garzo-dufty", "band", 180.0)][1]
+        out["dt_check"] = {"run": "nonrotational/garzo-dufty/band/L = 180", "dt_max": _dt_max(run), "dt_max_ref": _dt_max(ref),
+                           "amplitude_max": [max(r["amplitude"] for r in x["series"]) for x in (run, ref)],
+                           "below": {f"{lvl:g}": [_first_below(x, lvl) for x in (run, ref)] for lvl in (2.0, 1.0, 0.3)},
+                           "decay_time": _decay_time(run), "decay_time_ref": _decay_time(ref), "source": "dtcheck/" + chk.name}
     return out
+
+
+def _first_below(run: dict, level: float) -> float:
+    """The first kept time after the amplitude's maximum at which it is below ``level`` σ (2σ/U)."""
+    rows = run["series"]
+    i = int(np.argmax([r["amplitude"] for r in rows]))
+    return next((float(r["t"]) for r in rows[i:] if r["amplitude"] < level), float("nan"))
+
+
+def _dt_max(run: dict) -> float:
+    words = run["command"].split()
+    return float(words[words.index("--dt-max") + 1]) if "--dt-max" in words else 100.0
 
 
 def table(res: dict) -> str:
@@ -97,7 +117,7 @@ def table(res: dict) -> str:
              "`analysis/band2d/hydro2d.py` runs (commands in each hydro2d-*.json).", "",
              "Units: " + "; ".join(f"{k}: {v}" for k, v in res["units"].items()) + ".", "",
              "| L | case | closure | linear: growth at 2π/L | \\|c\\| | most unstable allowed λ (growth) | "
-             "frozen band: sinuous growth | 2D band: amplitude start, max → end | 1/e time | λ | drift | "
+             "frozen band: displacement-mode growth | 2D band: amplitude start, max → end | 1/e time | λ | drift | "
              "2D steady start: x-structure start → end |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for L, cases in res["L"].items():
@@ -113,6 +133,12 @@ def table(res: dict) -> str:
                 sts = f"{st['x_structure_start']:.3f} → {st['x_structure_end']:.1e} (t = {st['t_end']:g})" if st else "—"
                 lines.append(f"| {L} | {case} | {closure} | {li['growth_at_box_mode']:.3e} | {li['phase_speed']:.3f} | "
                              f"{li['most_unstable_wavelength']:g} ({li['most_unstable_growth']:.2e}) | {fzs} | {band} | {sts} |")
+    chk = res.get("dt_check")
+    if chk:
+        lines += ["", f"Time-step check ({chk['run']}): dt_max {chk['dt_max']:g} against {chk['dt_max_ref']:g}: amplitude maxima "
+                  f"{chk['amplitude_max'][0]:.2f}σ and {chk['amplitude_max'][1]:.2f}σ; 1/e times {chk['decay_time']:.0f} and "
+                  f"{chk['decay_time_ref']:.0f}; below " + ", ".join(f"{k}σ at t = {v[0]:.0f} and {v[1]:.0f}" for k, v in chk["below"].items())
+                  + "."]
     lines += ["", "## Summary (generated from the numbers above)", ""]
     grow = [(L, c, cl) for L, cs in res["L"].items() for c, cls in cs.items() for cl, e in cls.items() if e["linear"]["grows"]]
     lines.append("- Linear stability of the 1D steady state: " + (
