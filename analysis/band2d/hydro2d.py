@@ -10,7 +10,7 @@ Two starts, both with 2 % multiplicative noise on ν (Π rescaled so that p(ν)�
 Each run goes to ``--t-end`` by BDF2 with steps growing ×1.3 from 1 up to ``--dt-max``.  Measured on the kept
 states with the DEM's centreline finder (``shearstudy.theory.hydro2d.measure``, via ``shearstudy.bandline``):
 whether a band is found, its mean height, amplitude (½ peak-to-peak of y_c, σ), wavelength (L over the dominant
-mode, σ) and the drift of the dominant mode along x (U/2, over the second half), plus the size of the x-structure,
+mode, σ) and the drift of the first mode along x (U/2, over the states whose amplitude is ≥ 0.1σ), plus the size of the x-structure,
 max |ν − ⟨ν⟩_x|, against time.
 
     python analysis/band2d/hydro2d.py --case nonrotational --closure garzo-dufty --start steady --L 180
@@ -70,17 +70,17 @@ def measures(box: Hydro2D, t: float) -> dict:
             "nu_max": float(nu.max())}
 
 
+RESOLVED = 0.1  # σ: a centreline amplitude below this is not a band shape the finder tells from noise
+
+
 def drift(rows, L) -> float:
-    """−d(arg c_m)/dt / k_m of the dominant mode over the second half of the banded states (U/2); NaN without."""
-    ok = [r for r in rows if r["has_band"] and r["dominant_mode"] > 0]
-    if len(ok) < 3:
+    """−d(arg c₁)/dt / k₁ of the first mode over the kept states whose amplitude is at least RESOLVED (U/2); NaN
+    with fewer than two of them."""
+    ok = [r for r in rows if r["has_band"] and r["amplitude"] >= RESOLVED and r["mode_phase"]]
+    if len(ok) < 2:
         return float("nan")
-    m = ok[-1]["dominant_mode"]
-    half = [r for r in ok if r["t"] >= 0.5 * ok[-1]["t"] and r["dominant_mode"] == m]
-    if len(half) < 2:
-        return float("nan")
-    ph = np.unwrap([r["mode_phase"][m - 1] for r in half])
-    return float(-np.polyfit([r["t"] for r in half], ph, 1)[0] / (2 * np.pi * m / L))
+    ph = np.unwrap([r["mode_phase"][0] for r in ok])
+    return float(-np.polyfit([r["t"] for r in ok], ph, 1)[0] / (2 * np.pi / L))
 
 
 def main(argv=None):

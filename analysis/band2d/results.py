@@ -15,11 +15,15 @@ eigenvalues about the banded 1D state, leading and sinuous, at k = 2π/L.
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 
 import shearstudy
+
+sys.path.insert(0, str(Path(__file__).parent))
+from hydro2d import RESOLVED  # noqa: E402
 
 HERE = Path(__file__).parent
 UNITS = {"L": "sigma", "wavelength": "sigma", "amplitude": "sigma", "growth": "1/(2 sigma/U)",
@@ -27,7 +31,6 @@ UNITS = {"L": "sigma", "wavelength": "sigma", "amplitude": "sigma", "growth": "1
          "decay_time": "2 sigma/U (amplitude below 1/e of its start)", "x_structure": "area fraction", "t": "2 sigma/U"}
 
 
-RESOLVED = 0.1  # σ: an amplitude below this is not a band shape the DEM's finder could tell from noise
 
 
 def _decay_time(run: dict) -> float:
@@ -38,15 +41,6 @@ def _decay_time(run: dict) -> float:
         if not r["has_band"] or r["amplitude"] < a0 / np.e:
             return float(r["t"])
     return float("nan")
-
-
-def _drift(run: dict, L: float) -> float:
-    """−d(arg c₁)/dt / k₁ of the first mode over the kept states whose amplitude is at least RESOLVED (U/2)."""
-    rows = [r for r in run["series"] if r["has_band"] and r["amplitude"] >= RESOLVED and r["mode_phase"]]
-    if len(rows) < 2:
-        return float("nan")
-    ph = np.unwrap([r["mode_phase"][0] for r in rows])
-    return float(-np.polyfit([r["t"] for r in rows], ph, 1)[0] / (2 * np.pi / L))
 
 
 def gather(here: Path = HERE) -> dict:
@@ -72,7 +66,7 @@ def gather(here: Path = HERE) -> dict:
                 name, r = band
                 f = r["final"]
                 first = r["series"][0]
-                h2.update({"wavelength": f["wavelength"], "amplitude": f["amplitude"], "drift": _drift(r, float(L)),
+                h2.update({"wavelength": f["wavelength"], "amplitude": f["amplitude"], "drift": r["final"]["drift"],
                            "has_band": f["has_band"], "amplitude_start": first["amplitude"],
                            "amplitude_max": max(x["amplitude"] for x in r["series"] if x["has_band"]),
                            "t_end": r["series"][-1]["t"], "decay_time": _decay_time(r), "x_structure": f["x_structure"],
