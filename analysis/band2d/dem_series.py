@@ -2,7 +2,8 @@
 
     python analysis/band2d/dem_series.py --run L=RUN_DIR [--run L=RUN_DIR ...] [--out analysis/band2d/dem_series.json]
 
-Each RUN_DIR is a run of a paper case at box length L (σ) with the band measurement (``measure.band``); the
+Each RUN_DIR is a run of a paper case at box length L (σ) with the band measurement (``measure.band``); a run
+that is not steady is summarised over its last two blocks and marked ``"steady": false``; the
 L = 180σ entry of each case comes from the committed study (``analysis/study/results.json``, four cold-start
 seeds per case), measured by the same function.  Every run is judged steady by the study's criterion
 (``shearstudy.study.steadystate.case_steadiness``) and its band is summarised over the steady windows by the
@@ -42,13 +43,11 @@ UNITS = {"L": "sigma", "wavelength": "sigma", "amplitude": "sigma", "drift": "si
 def of_run(path: Path) -> dict:
     runs = meas.load_runs([path])
     steady = steadystate.case_steadiness(runs)
-    s = steady.seeds[0]
-    if not s.steady:
-        return {"run": path.name, "steady": False, "t_end": s.t_end}
+    s = steady.seeds[0]  # not steady: its last two blocks, marked so
     xavg = meas.steady_ensemble(runs, steady)
     band = steadystate.steady_band_ensemble(runs, steady)
     b = steadystate.band_statistics(runs, steady, xavg, band).as_dict()
-    return {"run": path.name, "steady": True, "t_steady": s.t_steady, "t_end": s.t_end,
+    return {"run": path.name, "steady": bool(s.steady), "t_steady": s.t_steady, "t_from": s.t_from, "t_end": s.t_end,
             "N": runs[0].scene.particles.n, **{k: b[k] for k in KEYS}}
 
 
@@ -79,13 +78,10 @@ def main(argv=None) -> int:
     for case, rows in out.items():
         print(f"{case}:")
         for L, r in rows.items():
-            if not r.get("steady"):
-                print(f"  L = {L}: not steady")
-                continue
             f = lambda k: r.get(k) if r.get(k) is not None else math.nan  # noqa: E731
             print(f"  L = {float(L):5.0f}: wavelength {f('wavelength'):6.1f}  amplitude {f('amplitude'):.2f} ± "
                   f"{f('amplitude_err'):.2f}  drift {f('drift'):+.2e} ± {f('drift_err'):.1e}  centre std "
-                  f"{f('centre_std'):.2f}  ({r['run']})")
+                  f"{f('centre_std'):.2f}  ({r['run']}{'' if r.get('steady') else ', NOT steady: its last two blocks'})")
     return 0
 
 
