@@ -2,7 +2,9 @@
 
     python analysis/band2d/results.py
 
-Layout: ``L`` → {box length (σ): {case: {closure: {"linear": {...}, "hydro2d": {...}}}}}, units in the file.
+Layout: ``L`` → {box length (σ): {case: {closure: {"linear": {...}, "hydro2d": {...}}, "dem": {...}}}}, units in the
+file; ``dem`` (from ``dem_series.json``, when present): the DEM run at that L, ``wavelength``, ``amplitude``, ``drift``
+(across the channel) and its wander, by the study's own band statistics.
 ``linear``: ``growth_at_box_mode`` (leading mode at k = 2π/L), ``phase_speed`` (its |c|), ``grows``,
 ``most_unstable_wavelength`` (of the modes the box allows, k = 2πm/L: the one with the largest growth, σ) and its
 growth.  ``hydro2d`` (the ``band`` start displaced by 3σ, and the ``steady`` start with noise, when run):
@@ -82,6 +84,17 @@ def gather(here: Path = HERE) -> dict:
             if frozen and closure == frozen["closure"] and case in frozen["cases"]:
                 entry["frozen"] = frozen["cases"][case]["boxes"][L]
             out["L"].setdefault(L, {}).setdefault(case, {})[closure] = entry
+    dem = here / "dem_series.json"  # the DEM's box-length series (dem_series.py): beside the closures, per case
+    if dem.exists():
+        d = json.loads(dem.read_text())
+        out["sources"]["dem"] = d["made_by"]["command"]
+        out["units"].update({f"dem {k}": v for k, v in d["units"].items()})
+        for case, rows in d["dem"].items():
+            for L, r in rows.items():
+                key = f"{float(L):g}"
+                out["L"].setdefault(key, {}).setdefault(case, {})["dem"] = {
+                    k: r.get(k) for k in ("wavelength", "amplitude", "amplitude_err", "drift", "drift_err", "centre_std",
+                                          "steady", "t_steady", "t_end", "run")}
     chk = here / "dtcheck" / "hydro2d-nonrotational-garzo-dufty-band-displaced3-180.json"
     if chk.exists() and ("nonrotational", "garzo-dufty", "band", 180.0) in runs:
         ref = json.loads(chk.read_text())
@@ -117,6 +130,8 @@ def table(res: dict) -> str:
     for L, cases in res["L"].items():
         for case, cl in cases.items():
             for closure, e in cl.items():
+                if closure == "dem":
+                    continue
                 li = e["linear"]
                 h = e.get("hydro2d", {})
                 band = (f"{h['amplitude_start']:.2f}, {h['amplitude_max']:.2f} → {h['amplitude']:.1e} (t = {h['t_end']:g}) | "
@@ -133,13 +148,26 @@ def table(res: dict) -> str:
                   f"{chk['amplitude_max'][0]:.2f}σ and {chk['amplitude_max'][1]:.2f}σ; 1/e times {chk['decay_time']:.0f} and "
                   f"{chk['decay_time_ref']:.0f}; below " + ", ".join(f"{k}σ at t = {v[0]:.0f} and {v[1]:.0f}" for k, v in chk["below"].items())
                   + "."]
+    dem_rows = [(L, c, cls["dem"]) for L, cs in res["L"].items() for c, cls in cs.items() if "dem" in cls]
+    if dem_rows:
+        lines += ["", "## The DEM at the same L (dem_series.py: one run per L and case, L = 180 the committed four seeds)", "",
+                  "| L | case | wavelength | amplitude | drift across the channel | centre std | steady | run |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for L, c, d in sorted(dem_rows, key=lambda x: (x[1], float(x[0]))):
+            err = d.get("amplitude_err")
+            amp = f"{d['amplitude']:.2f}" + (f" ± {err:.2f}" if err is not None and np.isfinite(err) else "")
+            lines.append(f"| {L} | {c} | {d['wavelength']:.0f} | {amp} | {d['drift']:+.1e} ± {d['drift_err']:.0e} | "
+                         f"{d['centre_std']:.2f} | {'yes' if d['steady'] else 'no (last two blocks)'} | {d['run']} |")
     lines += ["", "## Summary (generated from the numbers above)", ""]
-    grow = [(L, c, cl) for L, cs in res["L"].items() for c, cls in cs.items() for cl, e in cls.items() if e["linear"]["grows"]]
+    grow = [(L, c, cl) for L, cs in res["L"].items() for c, cls in cs.items() for cl, e in cls.items()
+            if cl != "dem" and e["linear"]["grows"]]
     lines.append("- Linear stability of the 1D steady state: " + (
         "no box mode k = 2π/L grows for any case, closure or L." if not grow else f"box modes grow in {grow}."))
     for L, cs in res["L"].items():
         for case, cls in cs.items():
             for closure, e in cls.items():
+                if closure == "dem":
+                    continue
                 h = e.get("hydro2d", {})
                 if "amplitude" in h:
                     fz = e.get("frozen", {}).get("sinuous")
@@ -149,6 +177,12 @@ def table(res: dict) -> str:
                                  f"{h['amplitude_start']:.2f}σ → max {h['amplitude_max']:.2f}σ → {h['amplitude']:.1e}σ by "
                                  f"t = {h['t_end']:g} (below 1/e of its start from t = {h['decay_time']:.0f}"
                                  f"{', after a transient rise' if h['amplitude_max'] > 1.05 * h['amplitude_start'] else ''}){fzs}.")
+    for L, c, d in sorted(dem_rows, key=lambda x: (x[1], float(x[0]))):
+        hyd = [e.get("hydro2d", {}) for cl, e in res["L"][L][c].items() if cl != "dem"]
+        ends = [h["amplitude"] for h in hyd if "amplitude" in h]
+        lines.append(f"- L = {L}σ, {c}: the DEM's band undulates at λ = {d['wavelength']:.0f}σ with amplitude "
+                     f"{d['amplitude']:.2f}σ; " + (f"the 2D continuum's displaced band ends at {max(ends):.1e}σ, "
+                                                  "so it does not reproduce it." if ends else "no 2D continuum run at this L."))
     return "\n".join(lines) + "\n"
 
 
