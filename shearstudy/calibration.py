@@ -34,6 +34,26 @@ def path() -> Path:
     return Path(str(resources.files("shearstudy").joinpath("data/calibration.json")))
 
 
+def _document(p: Path, fmt: str, kind: str, missing: str, writer: str = "") -> dict:
+    """The JSON document of a measurement file, refused unless it exists (``missing``, the message's start, and
+    the ``writer`` that makes the file) and carries ``fmt`` as its ``format`` (else "not a shearstudy ``kind``").
+
+    Parsed once per file version (path, modification time, size): a closure built many times, as a solver builds
+    its coefficients, reads its file once.  The document is shared between callers: read it, do not change it."""
+    if not p.exists():
+        raise ShearstudyError(f"{missing}: {p}" + (f" ({writer} writes it)" if writer else ""))
+    st = p.stat()
+    doc = _parsed(str(p.resolve()), st.st_mtime_ns, st.st_size)
+    if doc.get("format") != fmt:
+        raise ShearstudyError(f"{p} is not a shearstudy {kind} (format {doc.get('format')!r})")
+    return doc
+
+
+@functools.lru_cache(maxsize=16)
+def _parsed(resolved: str, mtime_ns: int, size: int) -> dict:
+    return json.loads(Path(resolved).read_text())
+
+
 @dataclass(frozen=True)
 class Measured:
     """One measured number with its standard error and provenance."""
@@ -55,12 +75,7 @@ class Calibration:
     @classmethod
     def load(cls, file: str | Path | None = None) -> "Calibration":
         p = Path(file) if file is not None else path()
-        if not p.exists():
-            raise ShearstudyError(f"calibration file not found: {p}")
-        doc = json.loads(p.read_text())
-        if doc.get("format") != FORMAT:
-            raise ShearstudyError(f"{p} is not a shearstudy calibration file (format {doc.get('format')!r})")
-        return cls(doc)
+        return cls(_document(p, FORMAT, "calibration file", "calibration file not found"))
 
     def _get(self, section: str, key: str) -> Measured:
         sec = self.raw.get(section) or {}
@@ -163,14 +178,17 @@ class RatioFit:
 def closure_fits(mu: float, file: str | Path | None = None) -> dict[str, RatioFit]:
     """The ``dem-calibrated`` ratio fits (:data:`CLOSURE_RATIOS`) of the contact law with friction ``mu``."""
     p = Path(file) if file is not None else closure_path()
-    if not p.exists():
-        raise ShearstudyError(f"closure calibration file not found: {p} (analysis/closure/calibrate.py writes it)")
-    doc = json.loads(p.read_text())
-    if doc.get("format") != CLOSURE_FORMAT:
-        raise ShearstudyError(f"{p} is not a shearstudy closure calibration (format {doc.get('format')!r})")
+    doc = _document(p, CLOSURE_FORMAT, "closure calibration", "closure calibration file not found",
+                    writer="analysis/closure/calibrate.py")
     key = "mu=0" if mu == 0 else f"mu={mu:g}"
     law = (doc.get("laws") or {}).get(key)
     if law is None:
         raise ShearstudyError(f"closure calibration has no contact law {key} (it holds {', '.join(doc.get('laws', {}))})")
-    return {name: RatioFit(tuple(law[name]["nu"]), tuple(law[name]["r"]), tuple(law[name]["err"]))
+    return {name: _ratio_fit(tuple(law[name]["nu"]), tuple(law[name]["r"]), tuple(law[name]["err"]))
             for name in CLOSURE_RATIOS}
+
+
+@functools.lru_cache(maxsize=64)
+def _ratio_fit(nu: tuple, r: tuple, err: tuple) -> RatioFit:
+    """One RatioFit per set of knots, so its spline is built once however often the closure is made."""
+    return RatioFit(nu, r, err)
