@@ -381,6 +381,18 @@ class Coefficients:
                 "lambda": self.lam, "closure": self.closure, "chi_factor": self.chi_factor}
 
 
+def _friction(closure: str, params: dict, of_what: str, allowed: str) -> float:
+    """The friction μ a measured closure is read at (``closure_params["mu"]``), as a number, or a one-line
+    InputError: ``of_what`` says whose friction it is, ``allowed`` what the measurements hold."""
+    if "mu" not in params:
+        raise InputError(f"closure '{closure}' needs closure_params={{'mu': MU}}, MU the friction {of_what} "
+                         "(0 or the paper's 0.2)")
+    try:
+        return float(params["mu"])
+    except (TypeError, ValueError):
+        raise InputError(f"{closure} friction mu = {params['mu']!r} is not a number; allowed: {allowed}") from None
+
+
 def get_closure(closure="paper", closure_params=None) -> Closure:
     """The :class:`Closure` named ``closure`` (one of :data:`CLOSURES`), or ``closure`` itself if it is one.
 
@@ -411,17 +423,11 @@ def get_closure(closure="paper", closure_params=None) -> Closure:
             raise InputError(f"ekt correlation coefficient c = {params.get('c')!r} must be a positive number")
         return Closure("ekt", c=c)
     if closure == "measured-cooling":
-        if "mu" not in params:
-            raise InputError("closure 'measured-cooling' needs closure_params={'mu': MU}, MU the friction "
-                             "of the measured homogeneous cooling (0 or the paper's 0.2)")
         from shearstudy import calibration
         from shearstudy.errors import ShearstudyError
 
-        try:
-            mu = float(params["mu"])
-        except (TypeError, ValueError):
-            raise InputError(f"measured-cooling friction mu = {params['mu']!r} is not a number; allowed: "
-                             "a friction the calibration measured (0 or 0.2)") from None
+        mu = _friction(closure, params, "of the measured homogeneous cooling",
+                       "a friction the calibration measured (0 or 0.2)")
         try:
             ratio = float(calibration.load().cooling_ratio(mu).value)
         except ShearstudyError as exc:
@@ -429,17 +435,12 @@ def get_closure(closure="paper", closure_params=None) -> Closure:
                              "allowed: a friction the calibration measured (0 or 0.2)") from None
         return Closure("measured-cooling", mu=mu, cooling_ratio=ratio)
     if closure == "dem-calibrated":
-        if "mu" not in params:
-            raise InputError("closure 'dem-calibrated' needs closure_params={'mu': MU}, MU the friction of the "
-                             "contact law whose homogeneous shear was measured (0 or the paper's 0.2)")
         from shearstudy import calibration
         from shearstudy.errors import ShearstudyError
 
+        mu = _friction(closure, params, "of the contact law whose homogeneous shear was measured", "0 or 0.2")
         try:
-            mu = float(params["mu"])
             fits = calibration.closure_fits(mu)
-        except (TypeError, ValueError):
-            raise InputError(f"dem-calibrated friction mu = {params['mu']!r} is not a number; allowed: 0 or 0.2") from None
         except ShearstudyError as exc:
             raise InputError(f"dem-calibrated friction mu = {params['mu']!r}: {exc}") from None
         return Closure("dem-calibrated", mu=mu, fits=tuple(sorted(fits.items())))
