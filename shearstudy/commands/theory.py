@@ -36,12 +36,14 @@ def add_closure_options(parser) -> None:
 def closure_from_args(args):
     """The :class:`~shearstudy.theory.kinetic.Closure` the options of :func:`add_closure_options` ask for."""
     from shearstudy.errors import InputError
+    from shearstudy.theory.closure_names import PARAMS
     from shearstudy.theory.kinetic import get_closure
 
     params = {}
     if args.mu is not None:
-        if args.closure not in ("measured-cooling", "dem-calibrated"):
-            raise InputError("--mu applies to --closure measured-cooling and dem-calibrated only")
+        takes_mu = [name for name, keys in PARAMS.items() if "mu" in keys]
+        if args.closure not in takes_mu:
+            raise InputError(f"--mu applies to --closure {' and '.join(takes_mu)} only")
         params["mu"] = args.mu
     if args.ekt_c is not None:
         if args.closure != "ekt":

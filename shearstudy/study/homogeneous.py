@@ -39,6 +39,7 @@ from shearstudy.dem.order import order_parameters
 from shearstudy.errors import InputError
 from shearstudy.runfolder import HOMOGENEOUS_SERIES, PAIR_DISTRIBUTION
 from shearstudy.theory import kinetic
+from shearstudy.theory.closure_names import friction_params
 
 N_BATCHES = 10
 #: the box's mean temperature per window, an order parameter of the steadiness criterion (judged)
@@ -49,8 +50,6 @@ UNIFORM_BATCH_TIME = 20.0
 #: the largest reduced χ² of a profile against flat that still counts as uniform (the criterion's chi2_max)
 UNIFORM_CHI2 = steady_mod.DEFAULTS["chi2_max"]
 CLOSURES = ("paper", "enskog", "garzo-dufty", "ekt", "measured-cooling")
-#: closures that take the contact law's friction as their parameter (the calibration they read is per law)
-PER_LAW = ("measured-cooling", "dem-calibrated")
 
 
 def _batched(fn, series: dict, n_batches: int = N_BATCHES) -> tuple[float, float]:
@@ -209,10 +208,10 @@ def analyse(folder, closures=CLOSURES) -> dict:
     # the closures at the measured ν and θ
     ratios = {}
     for name in closures:
-        model = kinetic.get_closure(name, {"mu": theory["mu"]} if name in PER_LAW else None)
+        model = kinetic.get_closure(name, friction_params(theory["mu"]).get(name))
+        c = kinetic.coefficients(nu, e, closure=model)  # at the box's ν: the same for every batch
 
-        def against(m, model=model):
-            c = kinetic.coefficients(nu, e, closure=model)
+        def against(m, c=c):
             th = m["theta"]
             p_c = float(c.p) * th
             eta_c = float(c.eta)
@@ -222,8 +221,7 @@ def analyse(folder, closures=CLOSURES) -> dict:
             "p": _batched(lambda m: 0.5 * (m["Pk_xx"] + m["Pc_xx"] + m["Pk_yy"] + m["Pc_yy"]) / against(m)[0], s),
             "eta": _batched(lambda m: -2.0 * (m["Pk_xy"] + m["Pc_xy"]) / (math.sqrt(m["theta"]) * rate) / against(m)[1], s),
             "loss": _batched(lambda m: m["loss"] / against(m)[2], s),
-            "g": tuple(float(x) / float(kinetic.coefficients(nu, e, closure=model).g)
-                       for x in out["measured"]["g_contact"]),
+            "g": tuple(float(x) / float(c.g) for x in out["measured"]["g_contact"]),
         }
     out["ratios"] = ratios
     prof = folder.profiles()
