@@ -61,7 +61,7 @@ from shearstudy.theory import kinetic
 from shearstudy.checks import number  # noqa: E402
 from shearstudy.errors import InputError  # noqa: E402
 from shearstudy.profiles import MAX_SLABS  # noqa: E402
-from shearstudy.theory.hydro import fluxes  # noqa: E402
+import shearstudy.theory.hydro.fluxes as fluxes  # noqa: E402  (the module itself, not the package face)
 from shearstudy.theory.hydro.walls import energy_wall, extrapolate_face, shear_wall  # noqa: E402
 
 FIELDS = ("nu", "ux", "uy", "theta")

@@ -41,7 +41,7 @@ import numpy as np  # noqa: E402
 from shearstudy.checks import number  # noqa: E402
 from shearstudy.errors import InputError  # noqa: E402
 from shearstudy.theory import kinetic  # noqa: E402
-from shearstudy.theory.hydro import fluxes  # noqa: E402
+import shearstudy.theory.hydro.fluxes as fluxes  # noqa: E402  (the module itself, not the package face)
 from shearstudy.theory.hydro.equations import IDX, NV, WALL_PASSES, HydroSystem  # noqa: E402
 from shearstudy.theory.hydro.walls import energy_wall, extrapolate_face, shear_wall  # noqa: E402
 
