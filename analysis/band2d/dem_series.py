@@ -40,8 +40,8 @@ UNITS = {"L": "sigma", "wavelength": "sigma", "amplitude": "sigma", "drift": "si
          "width_band": "sigma"}
 
 
-def of_run(path: Path) -> dict:
-    runs = meas.load_runs([path])
+def of_run(path: Path, runs: list) -> dict:
+    """The band statistics of one run folder (``runs``: it, loaded)."""
     steady = steadystate.case_steadiness(runs)
     s = steady.seeds[0]  # not steady: its last two blocks, marked so
     xavg = meas.steady_ensemble(runs, steady)
@@ -65,8 +65,9 @@ def main(argv=None) -> int:
     for spec in a.run:
         L, path = spec.split("=", 1)
         path = Path(path)
-        case = "rotational" if meas.load_runs([path])[0].scene.contact.tangential else "nonrotational"
-        out.setdefault(case, {})[str(float(L))] = of_run(path)
+        runs = meas.load_runs([path])
+        case = "rotational" if runs[0].scene.contact.tangential else "nonrotational"
+        out.setdefault(case, {})[str(float(L))] = of_run(path, runs)
     for case in list(out):
         out[case].setdefault("180.0", committed(case))
         out[case] = dict(sorted(out[case].items(), key=lambda kv: float(kv[0])))
