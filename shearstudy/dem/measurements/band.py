@@ -101,8 +101,7 @@ class BandFrame(Measurement):
             return None
         from shearstudy.dem.steadiness import band_order
 
-        centre = np.concatenate([np.asarray(self.store.rows.get("mean_window", []), float)])
-        amplitude = np.concatenate([np.asarray(self.store.rows.get("amplitude_window", []), float)])
+        centre, amplitude = (np.asarray(self.store.rows.get(k, []), float) for k in ("mean_window", "amplitude_window"))
         if centre.size != prof.n_windows:
             return None
         return band_order(prof, centre, amplitude if amplitude.size == centre.size else None)
