@@ -222,3 +222,21 @@ def trend(t, x, n_batches: int = DEFAULT_BATCHES) -> tuple[float, float]:
     res = xb - (a + b * (tb - tb.mean()))
     s2 = float(np.sum(res * res)) / (nb - 2)
     return slope, float(math.sqrt(s2 / sxx))
+
+
+def relaxation_time(x, dt: float = 1.0) -> float:
+    """The slow relaxation time of a series sampled every ``dt`` (result in units of ``dt``): the first lag at
+    which the normalised autocorrelation ρ falls below ρ(1)/e.
+
+    Measuring from lag one rather than lag zero removes a white part of the series (noise uncorrelated from
+    sample to sample, e.g. the fit noise of a band's centreline sample), which only lowers ρ(1) below 1.
+    For x = s + n with s an AR(1) series of correlation time τ = −dt/ln φ and n white, ρ(k) = ρ(1) φ^(k−1), so
+    the result is τ to within one sample and the estimator's scatter (≈ τ √(2τ/T) for a series of length T).
+    NaN when ρ never falls that far.  A series not much longer than τ gives a τ biased low (the 1/N estimator).
+    """
+    a = _series(x, min_n=3)
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise InputError(f"dt must be a positive number (got {dt!r})")
+    rho = autocorrelation(a)
+    below = np.flatnonzero(rho[1:] < rho[1] / math.e)
+    return float(below[0] * dt) if below.size else math.nan

@@ -16,6 +16,11 @@ study's own ``band_statistics`` (the numbers of ``cases[case]["band"]``):
   the channel; the band measurement keeps each sample's amplitude and wavelength, not its phase, so a travel
   of the undulation along x is not measured); ``centre_std`` (σ) and ``diffusion`` (σ²/(2σ/U)) its wander.
 
+* ``amplitude_relaxation`` (2σ/U): the relaxation time of the per-sample amplitude
+  (:func:`shearstudy.stats.relaxation_time`, from lag one, so the fit's sample-to-sample noise drops out).  The
+  committed study keeps no per-sample amplitudes, so for its L the time comes from ``--relaxation-run L=RUN_DIR``
+  (a steady run of the same scene, named in ``amplitude_relaxation_run``).
+
 Writes the JSON (every number, the runs, the command and the package version) and prints a table.
 """
 
@@ -34,10 +39,10 @@ from shearstudy.study import steadystate
 ROOT = Path(__file__).resolve().parents[2]
 STUDY = ROOT / "analysis" / "study" / "results.json"
 KEYS = ("wavelength", "amplitude", "amplitude_err", "drift", "drift_err", "centre_std", "diffusion", "diffusion_err",
-        "peak_nu_band", "width_band", "n_seeds")
+        "peak_nu_band", "width_band", "n_seeds", "amplitude_relaxation", "amplitude_relaxation_err")
 UNITS = {"L": "sigma", "wavelength": "sigma", "amplitude": "sigma", "drift": "sigma per 2sigma/U",
          "centre_std": "sigma", "diffusion": "sigma^2 per 2sigma/U", "t_steady": "2sigma/U", "peak_nu_band": "1",
-         "width_band": "sigma"}
+         "width_band": "sigma", "amplitude_relaxation": "2sigma/U"}
 
 
 def of_run(path: Path, runs: list) -> dict:
@@ -53,12 +58,14 @@ def of_run(path: Path, runs: list) -> dict:
 
 def committed(case: str) -> dict:
     b = json.loads(STUDY.read_text())["cases"][case]["band"]
-    return {"run": "analysis/study (committed, 4 cold-start seeds)", "steady": True, **{k: b[k] for k in KEYS}}
+    return {"run": "analysis/study (committed, 4 cold-start seeds)", "steady": True, **{k: b.get(k) for k in KEYS}}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python analysis/band2d/dem_series.py")
     ap.add_argument("--run", action="append", default=[], help="L=RUN_DIR (L in σ); the case is read from the run")
+    ap.add_argument("--relaxation-run", action="append", default=[],
+                    help="L=RUN_DIR: the amplitude relaxation time at an L whose band comes from the committed study")
     ap.add_argument("--out", type=Path, default=ROOT / "analysis" / "band2d" / "dem_series.json")
     a = ap.parse_args(argv)
     out: dict = {}
@@ -70,6 +77,17 @@ def main(argv=None) -> int:
         out.setdefault(case, {})[str(float(L))] = of_run(path, runs)
     for case in list(out):
         out[case].setdefault("180.0", committed(case))
+    for spec in a.relaxation_run:
+        L, path = spec.split("=", 1)
+        path = Path(path)
+        runs = meas.load_runs([path])
+        case = "rotational" if runs[0].scene.contact.tangential else "nonrotational"
+        row = out.setdefault(case, {}).setdefault(str(float(L)), committed(case))
+        r = of_run(path, runs)
+        row.update(amplitude_relaxation=r["amplitude_relaxation"], amplitude_relaxation_err=r["amplitude_relaxation_err"],
+                   amplitude_relaxation_run=f"{path.name} ({'steady' if r['steady'] else 'not steady'}, "
+                                            f"t = {r['t_from']:g}-{r['t_end']:g})")
+    for case in list(out):
         out[case] = dict(sorted(out[case].items(), key=lambda kv: float(kv[0])))
     res = {"units": UNITS, "dem": out,
            "made_by": {"command": " ".join(["python", "analysis/band2d/dem_series.py",
@@ -82,7 +100,7 @@ def main(argv=None) -> int:
             f = lambda k: r.get(k) if r.get(k) is not None else math.nan  # noqa: E731
             print(f"  L = {float(L):5.0f}: wavelength {f('wavelength'):6.1f}  amplitude {f('amplitude'):.2f} ± "
                   f"{f('amplitude_err'):.2f}  drift {f('drift'):+.2e} ± {f('drift_err'):.1e}  centre std "
-                  f"{f('centre_std'):.2f}  ({r['run']}{'' if r.get('steady') else ', NOT steady: its last two blocks'})")
+                  f"{f('centre_std'):.2f}  relaxation {f('amplitude_relaxation'):.0f}  ({r['run']}{'' if r.get('steady') else ', NOT steady: its last two blocks'})")
     return 0
 
 

@@ -147,6 +147,10 @@ class BandStats:
     diffusion_err: float
     band_fraction: float  # fraction of steady samples in which a band was detected
     n_seeds: int
+    #: the undulation amplitude's relaxation time (2σ/U, mean over seeds, :func:`shearstudy.stats.relaxation_time`
+    #: of each seed's per-sample amplitude): how long an undulation lasts before the band forgets it
+    amplitude_relaxation: float = math.nan
+    amplitude_relaxation_err: float = math.nan
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -166,7 +170,7 @@ def _peak(prof: Profiles | None) -> tuple[float, float]:
 
 def band_statistics(runs: list[meas.Run], steady: CaseSteady, xavg: Profiles, band: Profiles | None) -> BandStats:
     windows = {s.seed: (s.t_from, s.t_end) for s in steady.seeds}
-    amp, lam, mean, series, found, drifts, diffs = [], [], [], [], [], [], []
+    amp, lam, mean, series, found, drifts, diffs, relax = [], [], [], [], [], [], [], []
     for r in runs:
         line = _line(r)
         if line is None:
@@ -180,7 +184,10 @@ def band_statistics(runs: list[meas.Run], steady: CaseSteady, xavg: Profiles, ba
             continue
         tt = t[keep][has]
         yc = np.asarray(line["mean"], float).ravel()[keep][has]
-        amp.append(np.nanmean(np.asarray(line["amplitude"], float).ravel()[keep][has]))
+        a_t = np.asarray(line["amplitude"], float).ravel()[keep][has]
+        amp.append(np.nanmean(a_t))
+        if a_t.size > 20 and np.all(np.isfinite(a_t)):
+            relax.append(stats.relaxation_time(a_t, dt=float(np.median(np.diff(tt)))))
         lam.append(np.nanmedian(np.asarray(line["wavelength"], float).ravel()[keep][has]))
         mean.append(np.mean(yc))
         series.append(yc)
@@ -214,13 +221,15 @@ def band_statistics(runs: list[meas.Run], steady: CaseSteady, xavg: Profiles, ba
     pb, pb_e = _peak(band)
     dr, dr_e = combine(drifts)
     df, df_e = combine(diffs)
+    rl, rl_e = mean_err(relax)
     return BandStats(amplitude=a, amplitude_err=a_e, wavelength=w, wavelength_err=w_e, centre_mean=c,
                      centre_std=float(np.nanstd(allc)), centre_err=c_e, peak_nu_xavg=px, peak_nu_xavg_err=px_e,
                      peak_nu_band=pb, peak_nu_band_err=pb_e,
                      width_xavg=band_mod.profile_width(xavg.y, xavg.nu[0]),
                      width_band=band_mod.profile_width(band.y, band.nu[0]) if band is not None else math.nan,
                      drift=dr, drift_err=dr_e, diffusion=df, diffusion_err=df_e,
-                     band_fraction=float(np.mean(found)) if found else math.nan, n_seeds=len(series))
+                     band_fraction=float(np.mean(found)) if found else math.nan, n_seeds=len(series),
+                     amplitude_relaxation=rl, amplitude_relaxation_err=rl_e)
 
 
 def kymograph(run: meas.Run, stride: int = 1) -> dict:

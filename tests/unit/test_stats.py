@@ -173,3 +173,12 @@ def test_nansem_by_hand_and_against_numpy():
     assert got[0] == pytest.approx(1.0) and np.isnan(got[1])
     b = np.random.default_rng(2).normal(size=(7, 4))
     np.testing.assert_allclose(nansem(b), b.std(axis=0, ddof=1) / np.sqrt(7), rtol=1e-12)
+
+
+def test_relaxation_time_of_ar1_plus_white_noise_is_its_correlation_time(rng):
+    """s AR(1) with φ = exp(−dt/τ), τ = 40 samples of dt = 0.5 (τ = 20 time units), plus white noise of the same
+    variance: ρ(1) ≈ φ/2, so the 1/e time from lag zero would be ≈ 1 sample; from lag one it is τ."""
+    phi = math.exp(-1 / 40)
+    x = ar1(phi, 40000, 1, rng)[0] + rng.standard_normal(40000)
+    assert stats.relaxation_time(x, dt=0.5) == pytest.approx(20.0, rel=0.15)
+    assert stats.relaxation_time(rng.standard_normal(5000)) <= 2.0
