@@ -4,8 +4,8 @@
 
 Left: the undulation amplitude (σ) against L — the DEM's (dem_series.py: one run per L and case, L = 180σ the
 committed four seeds; open markers where the run was not yet steady) and the 2D continuum's displaced band at its
-largest and at the end of its run (hydro2d.py, garzo-dufty).  Right: the growth rate of the leading box mode
-k = 2π/L of the linearised 1D steady state (linear.py) for both closures; below zero every mode decays.
+largest and at the end of its run (hydro2d.py, dem-calibrated and garzo-dufty).  Right: the growth rate of the
+leading box mode k = 2π/L of the linearised 1D steady state (linear.py) for each closure; below zero every mode decays.
 """
 
 from __future__ import annotations
@@ -32,15 +32,18 @@ def main() -> int:
         for L, d in dem:
             ax.plot(L, d["amplitude"], mk, color=col, mfc=col if d["steady"] else "none", ms=8)
         ax.plot([L for L, _ in dem], [d["amplitude"] for _, d in dem], "-", color=col, lw=1, label=f"DEM, {case}")
-        h = [(L, res["L"][f"{L:g}"][case].get("garzo-dufty", {}).get("hydro2d", {})) for L in Ls]
-        h = [(L, x) for L, x in h if "amplitude_max" in x]
-        if h:
-            ax.plot([L for L, _ in h], [x["amplitude_max"] for _, x in h], mk + "--", color=col, mfc="none", lw=1,
-                    label=f"2D continuum, {case}: largest")
-            ax.plot([L for L, _ in h], [max(x["amplitude"], 1e-3) for _, x in h], mk + ":", color=col, mfc="none",
-                    lw=1, label=f"2D continuum, {case}: at its end (floor 1e-3)")
-        for closure, ls in (("garzo-dufty", "-"), ("paper", "--")):
-            g = [(L, res["L"][f"{L:g}"][case].get(closure, {}).get("linear", {}).get("growth_at_box_mode")) for L in Ls]
+        for closure, ls in (("dem-calibrated", "--"), ("garzo-dufty", "-.")):
+            h = [(L, res["L"][f"{L:g}"][case].get("closures", {}).get(closure, {}).get("hydro2d", {})) for L in Ls]
+            h = [(L, x) for L, x in h if "amplitude_max" in x]
+            if h:
+                ax.plot([L for L, _ in h], [x["amplitude_max"] for _, x in h], mk + ls, color=col, mfc="none", lw=1,
+                        label=f"2D continuum, {case}, {closure}: largest")
+                ax.plot([L for L, _ in h], [max(x["amplitude"], 1e-3) for _, x in h], mk + ":", color=col, mfc="none",
+                        lw=1, alpha=0.6 if closure != "dem-calibrated" else 1.0,
+                        label=f"2D continuum, {case}, {closure}: at its end (floor 1e-3)")
+        for closure, ls in (("dem-calibrated", "-"), ("garzo-dufty", "--"), ("paper", ":")):
+            g = [(L, res["L"][f"{L:g}"][case].get("closures", {}).get(closure, {}).get("linear", {}).get("growth_at_box_mode"))
+                 for L in Ls]
             g = [(L, v) for L, v in g if v is not None]
             if g:
                 bx.plot([L for L, _ in g], [v for _, v in g], mk + ls, color=col, label=f"{case}, {closure}")

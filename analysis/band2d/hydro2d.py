@@ -35,6 +35,7 @@ import numpy as np  # noqa: E402
 import shearstudy  # noqa: E402
 from shearstudy import contact, paper, scene  # noqa: E402
 from shearstudy.theory import kinetic  # noqa: E402
+from shearstudy.theory.closure_names import friction_params  # noqa: E402
 from shearstudy.theory.hydro import HydroSystem, integrate as integrate_1d  # noqa: E402
 from shearstudy.theory.hydro.solve import Settings  # noqa: E402
 from shearstudy.theory.hydro2d import stability as stb  # noqa: E402
@@ -46,10 +47,20 @@ HERE = Path(__file__).parent
 CASES = {"nonrotational": "paper-nonrotational", "rotational": "paper-rotational"}
 
 
-def base_line(case: str, closure: str, h: float, start: str, t_band: float) -> HydroSystem:
+def paper_line(case: str, closure: str, h: float):
+    """The paper case's scene and its 1D hydro (full model, the paper's wall constants φ, Φ) with ``closure``,
+    read at the case's own friction where the closure takes one (``dem-calibrated``, ``measured-cooling``), on
+    a y grid of spacing ``h`` (σ): ``(scene, line)``."""
     sc = scene.load(CASES[case])
     e = contact.theory_restitution(sc.contact_law)["e"]
-    line = HydroSystem(sc.box.height, h, e, model="full", phi=paper.PHI, Phi=paper.PHI_HARD, closure=closure)
+    params = friction_params(sc.contact_law.mu_effective).get(closure)
+    return sc, HydroSystem(sc.box.height, h, e, model="full", phi=paper.PHI, Phi=paper.PHI_HARD, closure=closure,
+                           closure_params=params)
+
+
+def base_line(case: str, closure: str, h: float, start: str, t_band: float) -> HydroSystem:
+    sc, line = paper_line(case, closure, h)
+    e = line.e
     if start == "steady":
         return stb.steady_base(line, sc.box.nubar)
     y = line.y

@@ -2,7 +2,7 @@
 
 For the paper's two cases (Δ = 180σ, ν̄ = 0.121, φ = 0.2, Φ = 0.24, the e each scene's theory uses:
 closed-form ē, Eq. (12) with friction; `shearstudy.contact.theory_restitution`) and the closures
-`garzo-dufty` and `paper`: the 1D hydro's discrete steady state (full model), the k = 0 spectrum (the mass mode
+`dem-calibrated` (at the case's friction; docs/closures.md §7), `garzo-dufty` and `paper`: the 1D hydro's discrete steady state (full model), the k = 0 spectrum (the mass mode
 and the slowest decaying one), the leading mode's growth rate and phase speed against k, the most unstable k,
 and the box modes k = 2π/L for L ∈ {90, 180, 360}σ.  Method: `shearstudy.theory.hydro2d.stability`.
 
@@ -25,23 +25,22 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 import shearstudy  # noqa: E402
-from shearstudy import contact, paper, scene  # noqa: E402
-from shearstudy.theory.hydro import HydroSystem  # noqa: E402
 from shearstudy.theory.hydro2d import stability as stb  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).parent))
+from hydro2d import CASES, paper_line  # noqa: E402
+
 HERE = Path(__file__).parent
-CASES = {"nonrotational": "paper-nonrotational", "rotational": "paper-rotational"}
-CLOSURES = ("garzo-dufty", "paper")
+CLOSURES = ("dem-calibrated", "garzo-dufty", "paper")
 BOXES = (90.0, 180.0, 360.0)
 UNITS = {"k": "1/sigma", "wavelength": "sigma", "L": "sigma", "growth": "1/(2 sigma/U)", "phase_speed": "U/2 (channel frame)",
          "y": "sigma"}
 
 
 def case(name: str, closure: str, h: float, hx: float, ks) -> dict:
-    sc = scene.load(CASES[name])
-    e = contact.theory_restitution(sc.contact_law)["e"]
     t0 = time.perf_counter()
-    line = HydroSystem(sc.box.height, h, e, model="full", phi=paper.PHI, Phi=paper.PHI_HARD, closure=closure)
+    sc, line = paper_line(name, closure, h)
+    e = line.e
     stb.steady_base(line, sc.box.nubar)
     op = stb.operator(line, hx=hx)
     zero = stb.spectrum(op, 0.0)
@@ -64,18 +63,19 @@ def case(name: str, closure: str, h: float, hx: float, ks) -> dict:
                    "largest_other_growth": max(m.s.real for m in zero[1:])},
             "curve": {"k": disp["k"].tolist(), "growth": disp["growth"].tolist(),
                       "phase_speed": np.abs(disp["phase_speed"]).tolist(), "parity": disp["parity"].tolist()},
-            "band_transient": band_transient(sc, e, closure, h),
+            "band_transient": band_transient(name, closure, h),
             "most_unstable": best, "boxes": boxes, "seconds": time.perf_counter() - t0}
 
 
-def band_transient(sc, e: float, closure: str, h: float) -> dict:
+def band_transient(name: str, closure: str, h: float) -> dict:
     """A central band imposed by hand in the 1D hydro, ν ∝ 0.03 + exp(−y²/(2·10²)) at the channel mean,
     θ = 10⁻³/p(ν), u_x = 0.8 tanh(y/30): ν at the centre and at the wall cell against time, to t = 10⁶."""
     from shearstudy.theory import kinetic
     from shearstudy.theory.hydro import integrate
     from shearstudy.theory.hydro.solve import Settings
 
-    line = HydroSystem(sc.box.height, h, e, model="full", phi=paper.PHI, Phi=paper.PHI_HARD, closure=closure)
+    sc, line = paper_line(name, closure, h)
+    e = line.e
     y = line.y
     nu = 0.03 + np.exp(-y**2 / (2 * 10.0**2))
     nu *= sc.box.nubar / nu.mean()
@@ -144,11 +144,9 @@ def figure(res: dict, path: Path):
 
 def convergence(h: float, hx: float) -> dict:
     """The box-mode growth rates of nonrotational/garzo-dufty on the y grid h and h/2 and with h_x and h_x/2."""
-    sc = scene.load(CASES["nonrotational"])
-    e = contact.theory_restitution(sc.contact_law)["e"]
     out = {}
     for hh, hhx in ((h, hx), (h / 2, hx), (h, hx / 2)):
-        line = HydroSystem(sc.box.height, hh, e, model="full", phi=paper.PHI, Phi=paper.PHI_HARD, closure="garzo-dufty")
+        sc, line = paper_line("nonrotational", "garzo-dufty", hh)
         stb.steady_base(line, sc.box.nubar)
         op = stb.operator(line, hx=hhx)
         out[f"h={hh:g},hx={hhx:g}"] = {f"{L:g}": stb.spectrum(op, 2 * np.pi / L)[0].growth for L in BOXES}
