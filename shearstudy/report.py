@@ -1,7 +1,7 @@
 """Execute the report notebook headless on a study folder and export it as one self-contained, offline HTML page.
 
 ``render(study_dir, out_html)`` reads the shipped notebook ``shearstudy/data/report.ipynb``, puts a first cell
-``STUDY_DIR = "<study_dir>"`` in front of it, executes it with nbclient on a kernel of the *current*
+``STUDY_DIR = "<study_dir>"`` (and ``BAND2D_DIR``, the committed band-undulation results when asked for) in front of it, executes it with nbclient on a kernel of the *current*
 environment (reporting each executed cell on stderr), and writes HTML with nbconvert through
 :data:`TEMPLATE`: the lab template without require.js, MathJax, mermaid or widget scripts (the page makes no
 network request at all; the figures are PNG outputs embedded as data URIs), every code cell folded into a
@@ -116,6 +116,38 @@ def check_study_dir(study_dir) -> Path:
     if any(p.glob("*/statepoint.json")):
         raise ShearstudyError(f"{p} is a sweep folder (from `shearstudy sweep`), not a study folder; {want}")
     raise ShearstudyError(f"{p} holds no results.json; {want}")
+
+
+def check_band2d_dir(band2d_dir) -> Path:
+    """The folder of the band-undulation results (the repository's ``analysis/band2d``) as an absolute path, or
+    a :class:`ShearstudyError` naming what is missing."""
+    p = Path(band2d_dir)
+    want = "--band2d takes the folder of analysis/band2d/results.py's output (analysis/band2d in the repository)"
+    f = p / "results.json"
+    if not f.is_file():
+        raise ShearstudyError(f"{p} holds no results.json; {want}")
+    try:
+        data = json.loads(f.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ShearstudyError(f"{f} is not valid JSON ({exc}); {want}") from None
+    if not isinstance(data, dict) or "L" not in data or "units" not in data:
+        raise ShearstudyError(f"{f} is not the band-undulation results (no 'L'/'units'); {want}")
+    return p.resolve()
+
+
+def band2d(band2d_dir) -> dict:
+    """The committed band-undulation results for the report: ``results`` (results.json), ``side_by_side`` and
+    ``summary`` (those sections of results.md, as written from the same numbers), ``figure`` (band2d.png or None)."""
+    p = check_band2d_dir(band2d_dir)
+    md = (p / "results.md").read_text() if (p / "results.md").is_file() else ""
+
+    def section(title: str) -> str:
+        m = re.search(r"^## " + re.escape(title) + r"[^\n]*\n(.*?)(?=^## |\Z)", md, flags=re.M | re.S)
+        return m.group(1).strip() if m else ""
+
+    fig = p / "band2d.png"
+    return {"results": json.loads((p / "results.json").read_text()), "side_by_side": section("Side by side"),
+            "summary": section("Summary"), "figure": fig if fig.is_file() else None}
 
 
 # -- provenance --------------------------------------------------------------------------------------------
@@ -340,8 +372,11 @@ def _cell_title(nb, index: int) -> str:
 
 
 def render(study_dir, out_html, notebook=NOTEBOOK, timeout: int = 900, keep_notebook: bool = False,
-           progress=None) -> dict:
+           progress=None, band2d_dir=None) -> dict:
     """Execute ``notebook`` on ``study_dir`` and write ``out_html``; returns {html, seconds, kernel, cells}.
+
+    ``band2d_dir``: also show the committed band-undulation results of that folder (:func:`band2d`), labelled
+    as reference results, not this study's.
 
     ``progress(done, total, title)`` is called after each executed code cell (the CLI prints it on stderr).
     A failing cell raises :class:`ShearstudyError` with one line; the full traceback is written beside the
@@ -352,6 +387,7 @@ def render(study_dir, out_html, notebook=NOTEBOOK, timeout: int = 900, keep_note
     from nbclient.exceptions import CellExecutionError
 
     study_dir, out_html, notebook = check_study_dir(study_dir), Path(out_html), Path(notebook)
+    band2d_dir = check_band2d_dir(band2d_dir) if band2d_dir is not None else None
     if not notebook.is_file():
         raise ShearstudyError(f"report notebook not found: {notebook} (--notebook takes an .ipynb file)")
     if out_html.is_dir():
@@ -360,7 +396,8 @@ def render(study_dir, out_html, notebook=NOTEBOOK, timeout: int = 900, keep_note
         nb = nbformat.read(notebook, as_version=4)
     except Exception as exc:  # nbformat raises several kinds for a file that is not a notebook
         raise ShearstudyError(f"{notebook} is not a Jupyter notebook ({type(exc).__name__}: {exc})") from None
-    cell = nbformat.v4.new_code_cell(f"STUDY_DIR = {str(study_dir)!r}  # injected by shearstudy report")
+    cell = nbformat.v4.new_code_cell(f"STUDY_DIR = {str(study_dir)!r}  # injected by shearstudy report\n"
+                                     f"BAND2D_DIR = {None if band2d_dir is None else str(band2d_dir)!r}")
     cell.metadata["tags"] = ["injected-parameters"]
     nb.cells.insert(0, cell)
     code = [i for i, c in enumerate(nb.cells) if c.cell_type == "code"]

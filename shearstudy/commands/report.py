@@ -17,6 +17,10 @@ def register(sub) -> None:
     p.add_argument("--from", dest="study", required=True, metavar="STUDY_DIR",
                    help="study folder written by `shearstudy study --out STUDY_DIR` (not a run folder)")
     p.add_argument("--out", required=True, metavar="REPORT.html", help="HTML file to write")
+    p.add_argument("--band2d", metavar="DIR",
+                   help="also show the committed band-undulation results in DIR (analysis/band2d in the repository: "
+                        "the DEM box-length series, the 2D continuum and its linear stability); the report labels "
+                        "them as reference results, not this study's")
     p.add_argument("--notebook", help="notebook to execute (default: the shipped shearstudy/data/report.ipynb)")
     p.add_argument("--timeout", type=positive_int, default=900, help="seconds allowed per cell (default 900)")
     p.add_argument("--keep-notebook", action="store_true", help="also write the executed notebook beside the HTML")
@@ -39,10 +43,12 @@ def _progress():
 
 
 def main(args) -> int:
-    from shearstudy.report import NOTEBOOK, check_study_dir, render
+    from shearstudy.report import NOTEBOOK, check_band2d_dir, check_study_dir, render
 
     check_study_dir(args.study)  # before the kernel starts: a wrong folder fails at once
+    if args.band2d is not None:
+        check_band2d_dir(args.band2d)
     r = render(args.study, args.out, notebook=args.notebook or NOTEBOOK, timeout=args.timeout,
-               keep_notebook=args.keep_notebook, progress=None if args.quiet else _progress())
+               keep_notebook=args.keep_notebook, progress=None if args.quiet else _progress(), band2d_dir=args.band2d)
     print(f"report written to {r['html']} in {r['seconds']:.0f} s ({r['cells']} cells, kernel {r['kernel']})")
     return 0

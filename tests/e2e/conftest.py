@@ -38,7 +38,8 @@ class Background:
                                                      "--sensitivity", str(ANALYSIS / "sensitivity")])]
         if report:
             self.html.parent.mkdir()
-            self.commands.append(("report", [SHEARSTUDY, "report", "--from", str(self.study), "--out", str(self.html)]))
+            self.commands.append(("report", [SHEARSTUDY, "report", "--from", str(self.study), "--out", str(self.html),
+                                             "--band2d", str(ANALYSIS / "band2d")]))
         self.done = {name: threading.Event() for name, _ in self.commands}
         self.result: dict[str, subprocess.CompletedProcess] = {}
         self.proc: subprocess.Popen | None = None

@@ -149,6 +149,41 @@ def test_report_separates_this_study_from_committed_reference_results(quick_stud
     assert len(table.find_all("tr")) == 1 + baselines + len(sens["settings"])
 
 
+def test_report_shows_the_committed_band_undulation_results_as_reference(quick_report):
+    """`--band2d analysis/band2d`: a section under the committed reference results with the figure and one
+    side-by-side row per box length and case, whose DEM amplitude and verdict are results.json's."""
+    html, _ = quick_report
+    page = _text(html.read_text())
+    heads = [h.get_text(" ", strip=True) for h in page.find_all(["h2", "h3"])]
+    ref = heads.index(next(h for h in heads if h.startswith("Committed reference results")))
+    assert heads.index(next(h for h in heads if h.startswith("The band's undulation against the box length"))) > ref
+    res = json.loads((REPO / "analysis" / "band2d" / "results.json").read_text())
+    want = {(f"{float(L):g}", case): e for L, cases in res["L"].items() for case, e in cases.items()
+            if "dem" in e and "linear" in e}
+    table = next(t for t in page.find_all("table") if t.find("th", string=re.compile("DEM amplitude")))
+    rows = [[td.get_text(strip=True) for td in tr.find_all("td")] for tr in table.find_all("tr")[1:]]
+    assert len(rows) == len(want) >= 6
+    for row in rows:
+        e = want[(row[0], row[1])]
+        assert row[2] == e["closure"]
+        assert row[4].split()[0] == f"{e['dem']['amplitude']:.2f}"
+        assert row[-1] == ("—" if "verdict" not in e else ("yes" if e["verdict"]["reproduces"] else "no"))
+
+
+def test_a_band2d_folder_that_is_not_one_is_refused_in_one_line(tmp_path):
+    from shearstudy.errors import ShearstudyError
+    from shearstudy.report import check_band2d_dir
+
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "results.json").write_text("{not json")
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "results.json").write_text('{"cases": {}}')
+    for d in (tmp_path / "missing", tmp_path / "bad", tmp_path / "other"):
+        with pytest.raises(ShearstudyError, match="--band2d") as exc:
+            check_band2d_dir(d)
+        assert "\n" not in str(exc.value)
+
+
 def test_report_shows_the_provenance_the_study_records(quick_study, quick_report):
     out, res = quick_study
     html, _ = quick_report
