@@ -39,6 +39,9 @@ Four checks, each on the steady windows [t0, t1] of one or several runs (seeds):
    slab over the same windows (:mod:`~shearstudy.study.local.methods`).
 7. :func:`energy_balance_local` — the channel-frame energy flux J_y(y) against J_y integrated from both walls
    through the measured losses, with the storage term, so it holds in any state (docs/physics.md §8).
+8. :func:`locality` — the channel's slabs against the closure measured in homogeneous shear
+   (``dem-calibrated``), with the fit's uncertainty band, region by region (wall layer, the band's edges and
+   core, dilute gas; :mod:`~shearstudy.study.local.locality`).
 5. :func:`contact_pairs` — from the steady snapshots, per band-frame slab, the contact value g(σ⁺) counted in
    pairs and the normal speeds of the pairs about to collide (R₂, R₃; 1 for molecular chaos), the two factors of
    the stress's g_eff = g(σ⁺)R₂ (:mod:`shearstudy.study.local.pairs`).
@@ -72,6 +75,8 @@ from shearstudy.study.local.balance import (EnergyBalance, HeatFluxCheck, Moment
 from shearstudy.study.local.constitutive import (ConstitutiveTest, ElementComparison, closure_curves,
                                                  constitutive_test, contact_against_henderson)
 from shearstudy.study.local import pairs
+from shearstudy.study.local.locality import (FITTED, LOCALITY_LIMIT, LOCALITY_REGIONS, LocalityElement, LocalityStat,
+                                             locality, rescale_region, split_dense, steady_from_profiles)
 from shearstudy.study.local.methods import StressMethods, stress_methods
 from shearstudy.study.local.pairs import ContactPairs, contact_pairs
 from shearstudy.study.local.slabs import (CONSTANT_P, DEFAULT_CLOSURES, DENSE_FACTOR, ELEMENTS, N_BATCHES, N_SIGMA,
@@ -83,8 +88,10 @@ from shearstudy.study.local.walls import Constancy, WallLaws, WallPoint, constan
 __all__ = ["CONSTANT_P", "DEFAULT_CLOSURES", "DENSE_FACTOR", "ELEMENTS", "EnergyBalance", "FRAMES", "N_BATCHES",
            "N_SIGMA", "energy_balance_local",
            "PULL_LIMIT", "REGIONS", "WALL_LAYER", "Constancy", "ConstitutiveTest", "ContactPairs",
-           "ElementComparison", "HeatFluxCheck", "MomentumBalance", "RegionStat", "SteadyRun", "StressMethods", "WallLaws",
+           "ElementComparison", "FITTED", "HeatFluxCheck", "LOCALITY_LIMIT", "LOCALITY_REGIONS", "LocalityElement",
+           "LocalityStat", "MomentumBalance", "RegionStat", "SteadyRun", "StressMethods", "WallLaws",
            "WallPoint", "classify_slabs", "closure_curves", "combine_runs", "constancy", "constitutive_test",
-           "contact_against_henderson", "contact_pairs", "heat_flux_check", "momentum_balance", "pairs",
-           "propagate", "region_stat", "slab_gradient", "steady_run", "stress_methods", "wall_laws",
+           "contact_against_henderson", "contact_pairs", "heat_flux_check", "locality", "momentum_balance", "pairs",
+           "propagate", "region_stat", "rescale_region", "slab_gradient", "split_dense", "steady_from_profiles",
+           "steady_run", "stress_methods", "wall_laws",
            "window_average"]
