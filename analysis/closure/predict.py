@@ -13,6 +13,15 @@ wall stresses, the measured φ, Φ and the theory's e, all read from ``results.j
 
 Writes ``prediction.json`` (the rows, with the command and package version) and ``prediction.md`` (bulk RMS
 over the DEM error of ν, θ, u_x per row).
+
+    python analysis/closure/predict.py --into-study
+
+computes nothing: it takes the ``dem-calibrated`` rows of ``prediction.json`` (in ``--out``) and puts them into
+the committed study's ``analysis/study/results.json`` under ``cases[case]["agreement"]`` (replacing any
+``dem-calibrated`` rows there), with an entry in ``provenance["amendments"]`` naming this command, the package
+version and commit, and the command that made the rows.  Nothing else in the file changes (the study's run
+folders are gone, so the study itself cannot be rerun); ``best_fit_free`` keeps ranking the closures the study
+compared.  ``tests/unit/test_study_amendment.py`` checks the rows against a fresh ``agreement_rows``.
 """
 
 from __future__ import annotations
@@ -62,12 +71,53 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+AMENDED_CLOSURE = "dem-calibrated"
+
+
+def into_study(prediction: Path, results: Path, command: str) -> dict:
+    """Put the ``dem-calibrated`` rows of ``prediction`` (a prediction.json) into the study's ``results`` file
+    (module docstring); returns the provenance entry written."""
+    from shearstudy.dem.run import git_commit, git_dirty
+
+    if not prediction.exists():
+        raise SystemExit(f"--into-study: {prediction} does not exist; run predict.py first")
+    pred = json.loads(prediction.read_text())
+    data = json.loads(results.read_text())
+    added = {}
+    for case, block in data["cases"].items():
+        rows = [{k: v for k, v in r.items() if k != "case"} for r in pred["rows"]
+                if r.get("case") == case and r["closure"] == AMENDED_CLOSURE]
+        if not rows:
+            continue
+        block["agreement"] = [r for r in block.get("agreement") or [] if r["closure"] != AMENDED_CLOSURE] + rows
+        added[case] = len(rows)
+    if not added:
+        raise SystemExit(f"--into-study: {prediction} holds no {AMENDED_CLOSURE} row for a case of {results}")
+    entry = {"what": f"cases.*.agreement: the {AMENDED_CLOSURE} rows added (issue 24); nothing else recomputed, "
+                     "best_fit_free still ranks the closures the study compared",
+             "command": command, "shearstudy_version": shearstudy.__version__, "git_commit": git_commit(),
+             "git_dirty": git_dirty(), "rows_from": str(prediction.relative_to(ROOT)) if prediction.is_relative_to(ROOT)
+             else str(prediction), "rows_made_by": pred.get("made_by"), "rows_added": added}
+    prov = data.setdefault("provenance", {})
+    prov["amendments"] = [a for a in prov.get("amendments", []) if not a.get("what", "").startswith(
+        f"cases.*.agreement: the {AMENDED_CLOSURE} rows")] + [entry]
+    results.write_text(json.dumps(data, indent=1) + "\n")  # the study's own format (pipeline: indent=1)
+    return entry
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python analysis/closure/predict.py")
     ap.add_argument("--closures", default="dem-calibrated,enskog")
     ap.add_argument("--cases", default="nonrotational,rotational")
     ap.add_argument("--out", type=Path, default=ROOT / "analysis" / "closure")
+    ap.add_argument("--into-study", action="store_true",
+                    help="add the dem-calibrated rows of OUT/prediction.json to analysis/study/results.json")
     a = ap.parse_args(argv)
+    if a.into_study:
+        command = " ".join(["python", "analysis/closure/predict.py", *(argv if argv is not None else sys.argv[1:])])
+        entry = into_study(a.out / "prediction.json", STUDY / "results.json", command)
+        print(json.dumps(entry, indent=1))
+        return 0
     closures = tuple(a.closures.split(","))
     rows = []
     for case in a.cases.split(","):
