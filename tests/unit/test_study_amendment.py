@@ -1,0 +1,74 @@
+"""The dem-calibrated agreement rows added to the committed study (``analysis/closure/predict.py --into-study``)
+are what the study's own ``agreement_rows`` computes from the committed data: the measured-stress rows here (one
+steady quadrature per case, about a second), every row (BVP and FiPy hydrodynamics) under ``-m full``."""
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from shearstudy.study import agreement
+
+ROOT = Path(__file__).resolve().parents[2]
+RESULTS = ROOT / "analysis" / "study" / "results.json"
+CASES = ("nonrotational", "rotational")
+
+
+def _predict():
+    spec = importlib.util.spec_from_file_location("closure_predict", ROOT / "analysis" / "closure" / "predict.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _stored(case: str) -> list[dict]:
+    rows = json.loads(RESULTS.read_text())["cases"][case]["agreement"]
+    return [r for r in rows if r["closure"] == "dem-calibrated"]
+
+
+def _same(computed: list[dict], stored: list[dict]) -> None:
+    key = ("wall", "method", "t", "frame")
+    assert [tuple(r[k] for k in key) for r in computed] == [tuple(r[k] for k in key) for r in stored]
+    for c, s in zip(computed, stored):
+        assert ("error" in c) == ("error" in s), (c, s)
+        if "error" in c:
+            assert c["error"] == s["error"]
+            continue
+        for k in agreement.FIELDS:
+            for name in (f"rms_{k}", f"err_{k}"):
+                assert s[name] is not None and math.isfinite(s[name])
+                assert c[name] == pytest.approx(s[name], rel=1e-6, abs=1e-12), (c, name)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_measured_rows_equal_agreement_rows(case):
+    """The measured-wall-stress rows (no wall law: ``walls = {}``) recomputed from the committed study's data."""
+    x = _predict().inputs(case)
+    rows = agreement.agreement_rows(case, x["e"], x["frames"], x["early"], x["measured"], {},
+                                    closures=("dem-calibrated",), mu=x["mu"], log=lambda *_: None)
+    stored = [r for r in _stored(case) if r["method"] == "measured"]
+    assert len(stored) == 2  # both frames
+    _same(rows, stored)
+
+
+def test_amendment_is_recorded():
+    """Both cases carry dem-calibrated rows in both frames, and the provenance names the command that added them."""
+    data = json.loads(RESULTS.read_text())
+    for case in CASES:
+        frames = {r["frame"] for r in _stored(case) if "error" not in r and r["method"] == "bvp"}
+        assert frames == {"xavg", "band"}
+    entry = [a for a in data["provenance"]["amendments"] if "dem-calibrated" in a["what"]]
+    assert len(entry) == 1 and "--into-study" in entry[0]["command"]
+    assert entry[0]["rows_added"] == {c: len(_stored(c)) for c in CASES}
+
+
+@pytest.mark.full
+@pytest.mark.parametrize("case", CASES)
+def test_every_row_equals_agreement_rows(case):
+    """Every dem-calibrated row (BVP with both wall laws, FiPy hydrodynamics to t = 60, 380 and its steady state)."""
+    x = _predict().inputs(case)
+    rows = agreement.agreement_rows(case, x["e"], x["frames"], x["early"], x["measured"], x["walls"],
+                                    closures=("dem-calibrated",), mu=x["mu"], log=lambda *_: None)
+    _same(rows, _stored(case))
