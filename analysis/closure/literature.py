@@ -1,4 +1,4 @@
-"""The one-parameter family the literature uses, from the homogeneous-shear measurement (issue 24, item 6).
+"""The one-parameter family the literature uses, from the homogeneous-shear measurement.
 
     python analysis/closure/literature.py [--out analysis/closure]
 

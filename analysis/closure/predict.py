@@ -93,7 +93,7 @@ def into_study(prediction: Path, results: Path, command: str) -> dict:
         added[case] = len(rows)
     if not added:
         raise SystemExit(f"--into-study: {prediction} holds no {AMENDED_CLOSURE} row for a case of {results}")
-    entry = {"what": f"cases.*.agreement: the {AMENDED_CLOSURE} rows added (issue 24); nothing else recomputed, "
+    entry = {"what": f"cases.*.agreement: the {AMENDED_CLOSURE} rows added (the closure measured in homogeneous shear); nothing else recomputed, "
                      "best_fit_free still ranks the closures the study compared",
              "command": command, "shearstudy_version": shearstudy.__version__, "git_commit": git_commit(),
              "git_dirty": git_dirty(), "rows_from": str(prediction.relative_to(ROOT)) if prediction.is_relative_to(ROOT)

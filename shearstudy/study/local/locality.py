@@ -1,4 +1,4 @@
-"""The locality test (:mod:`shearstudy.study.local`, issue 24 item 5): the channel's local constitutive ratios
+"""The locality test (:mod:`shearstudy.study.local`): the channel's local constitutive ratios
 against the closure measured in homogeneous shear, slab by slab.
 
 The ``dem-calibrated`` closure (docs/closures.md §7) is ``enskog`` times ratios r_p(ν), r_η(ν), r_Γ(ν) measured
