@@ -19,9 +19,9 @@ over the DEM error of ν, θ, u_x per row).
 computes nothing: it takes the ``dem-calibrated`` rows of ``prediction.json`` (in ``--out``) and puts them into
 the committed study's ``analysis/study/results.json`` under ``cases[case]["agreement"]`` (replacing any
 ``dem-calibrated`` rows there), with an entry in ``provenance["amendments"]`` naming this command, the package
-version and commit, and the command that made the rows.  Nothing else in the file changes (the study's run
-folders are gone, so the study itself cannot be rerun); ``best_fit_free`` keeps ranking the closures the study
-compared.  ``tests/unit/test_study_amendment.py`` checks the rows against a fresh ``agreement_rows``.
+version and commit, and the command that made the rows, and ranks the fit-free rows again as the study does
+(``cases[case]["best_fit_free"]`` by ``agreement.best``, now over every closure).  Nothing else in the file
+changes (the study's run folders are gone, so the study itself cannot be rerun).  ``tests/unit/test_study_amendment.py`` checks the rows against a fresh ``agreement_rows``.
 """
 
 from __future__ import annotations
@@ -90,11 +90,13 @@ def into_study(prediction: Path, results: Path, command: str) -> dict:
         if not rows:
             continue
         block["agreement"] = [r for r in block.get("agreement") or [] if r["closure"] != AMENDED_CLOSURE] + rows
+        frames = sorted({r["frame"] for r in block["agreement"]})
+        block["best_fit_free"] = {f: agreement.best(block["agreement"], "bvp", f) for f in frames}  # as pipeline.py
         added[case] = len(rows)
     if not added:
         raise SystemExit(f"--into-study: {prediction} holds no {AMENDED_CLOSURE} row for a case of {results}")
-    entry = {"what": f"cases.*.agreement: the {AMENDED_CLOSURE} rows added (the closure measured in homogeneous shear); nothing else recomputed, "
-                     "best_fit_free still ranks the closures the study compared",
+    entry = {"what": f"cases.*.agreement: the {AMENDED_CLOSURE} rows added (the closure measured in homogeneous shear), and "
+                     "cases.*.best_fit_free ranked again over every closure; nothing else recomputed",
              "command": command, "shearstudy_version": shearstudy.__version__, "git_commit": git_commit(),
              "git_dirty": git_dirty(), "rows_from": str(prediction.relative_to(ROOT)) if prediction.is_relative_to(ROOT)
              else str(prediction), "rows_made_by": pred.get("made_by"), "rows_added": added}

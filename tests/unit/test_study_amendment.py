@@ -64,6 +64,17 @@ def test_amendment_is_recorded():
     assert entry[0]["rows_added"] == {c: len(_stored(c)) for c in CASES}
 
 
+@pytest.mark.parametrize("case", CASES)
+def test_best_fit_free_ranks_every_closure_as_the_study_does(case):
+    """After the amendment the best fit-free row of each frame is agreement.best over all of the case's rows,
+    dem-calibrated included (the study's own ranking, pipeline.py), and it is the lowest-scoring BVP row."""
+    block = json.loads(RESULTS.read_text())["cases"][case]
+    for frame, best in block["best_fit_free"].items():
+        want = agreement.best(block["agreement"], "bvp", frame)
+        assert {k: best[k] for k in ("closure", "wall", "frame")} == {k: want[k] for k in ("closure", "wall", "frame")}
+        assert best["score"] == pytest.approx(want["score"], rel=1e-12)
+
+
 @pytest.mark.full
 @pytest.mark.parametrize("case", CASES)
 def test_every_row_equals_agreement_rows(case):
