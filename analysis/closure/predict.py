@@ -90,7 +90,7 @@ def into_study(prediction: Path, results: Path, command: str) -> dict:
         if not rows:
             continue
         block["agreement"] = [r for r in block.get("agreement") or [] if r["closure"] != AMENDED_CLOSURE] + rows
-        frames = sorted({r["frame"] for r in block["agreement"]})
+        frames = [f for f in ("xavg", "band") if any(r["frame"] == f for r in block["agreement"])]
         block["best_fit_free"] = {f: agreement.best(block["agreement"], "bvp", f) for f in frames}  # as pipeline.py
         added[case] = len(rows)
     if not added:
