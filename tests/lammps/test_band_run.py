@@ -105,3 +105,29 @@ def test_band_frame_dissipation_bins_each_pair_at_its_midpoints_distance_from_th
         expect[np.searchsorted(band["y_edges"], yt, side="right") - 1] += power
     assert np.allclose(band["D"][0], expect, rtol=1e-9, atol=1e-12 * expect.max())
     assert np.sum(band["area"][0]) == pytest.approx(s.length * s.box.height, rel=1e-9)
+
+
+def test_the_band_frame_momentum_balance_closes_across_the_moving_curves(tmp_path):
+    """A band placed by a warm start (N = 400, Δ = 30σ, a dense central layer that moves and spreads): across the
+    curves ỹ = const the flux with what their moves relabel, plus the change of the content between them, equals
+    the walls' stresses slab by slab (docs/physics.md §8); without the storage term it does not."""
+    from shearstudy.profiles import Profiles
+    from shearstudy.study import local
+
+    H = 30.0
+    edges = np.linspace(-H / 2, H / 2, 31)
+    y = 0.5 * (edges[1:] + edges[:-1])
+    nu = 0.03 + 0.7 * np.exp(-y**2 / (2 * 2.0**2))
+    nu *= 0.15 / nu.mean()
+    Profiles(y_edges=edges, t_start=np.array([0.0]), t_end=np.array([1.0]), nu=nu[None], ux=0.9 * np.tanh(y / 6)[None],
+             uy=np.zeros((1, y.size)), theta=(0.05 * np.abs(y) / 15)[None]).save(tmp_path / "band.npz")
+    s = scene_mod.shipped("quick").with_values({
+        "particles.n": 400, "box.height": H, "box.nubar": 0.15, "contact.target_e": 0.6,
+        "initial.profile": str(tmp_path / "band.npz"), "time.t_end": 10.0, "measure.window": 1.0,
+        "measure.band": True, "measure.stress": True})
+    run_scene(s, tmp_path / "run", progress=False)
+    line = np.load(tmp_path / "run" / "band_line.npz", allow_pickle=False)
+    assert np.all(line["has_band"][1:] > 0)  # a band in every sample after the first window
+    mb = local.momentum_balance([local.steady_run(tmp_path / "run", 1.0, frame="band")])
+    assert mb.pxy_rms_over_err < 2.0 and mb.pyy_rms_over_err < 2.0, (mb.pxy_rms_over_err, mb.pyy_rms_over_err)
+    assert mb.pxy_storage_rms > 2 * mb.pxy_residual_rms  # the content between the curves moved: S matters

@@ -72,6 +72,18 @@ FIELDS = {
     "Jy": ("rho_p U^3/8", "total energy flux in the channel frame, Jy_k + Jy_c (= qy + P_xy u_x + P_yy u_y)"),
     "e": ("rho_p U^2/4", "kinetic energy per area, translational + spin, of the slab's disks"),
 }
+#: what the band-frame file holds besides FIELDS: the momentum balance across the moving curves (docs/physics.md §8)
+CURVE_FIELDS = {
+    "Fxy_curve": ("rho_p U^2/4", "x-momentum flux across the curves y~ = const per unit x-length: collisional Pxy_c + "
+                                 "kinetic sum m v_x dy~/dt/(L h) - the momentum the curves' moves relabel below them"),
+    "Fyy_curve": ("rho_p U^2/4", "the same for y-momentum"),
+    "Rxy": ("rho_p U^2/4", "x-momentum relabelled below the curves per unit time and x-length (the frame's moves)"),
+    "Ryy": ("rho_p U^2/4", "the same for y-momentum"),
+    "Mx_split": ("rho_p (U/2) sigma", "x-momentum per unit x-length below the curve minus above it (slab-averaged)"),
+    "My_split": ("rho_p (U/2) sigma", "the same for y-momentum"),
+}
+#: raw per-frame moments of the band frame's curve balance (:func:`curve_moments`), appended to KIN's
+CURVE = ("mvx_ydot", "mvy_ydot", "mvx_below", "mvy_below", "mvx_relabel", "mvy_relabel", "mvx_all", "mvy_all")
 
 
 def collisional_slabs(C: dict, geo: dict, L: float) -> tuple[dict, dict]:
@@ -88,6 +100,47 @@ def collisional_slabs(C: dict, geo: dict, L: float) -> tuple[dict, dict]:
     # Σ_{i∈k} f_i (Y_{k+1} − y_i) = Y_{k+1} Σ f − Σ f y
     slab = {a: -(h * below[a][:-1] + top * C["f" + a] - C[f"f{a}y"]) / (L * h) for a in ("x", "y")}
     return slab, plane
+
+
+def _below(yt: np.ndarray, w: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Σ_i w_i · |[Y_k, Y_{k+1}] ∩ (ỹ_i, ∞)| / h per slab k: the slab average over Y of Σ_{ỹ_i < Y} w_i."""
+    h = np.diff(edges)
+    n = h.size
+    inside = (yt >= edges[0]) & (yt < edges[-1])
+    idx = np.clip(np.searchsorted(edges, yt[inside], side="right") - 1, 0, n - 1)
+    own = np.bincount(idx, weights=w[inside], minlength=n)
+    part = np.bincount(idx, weights=w[inside] * (edges[idx + 1] - yt[inside]), minlength=n) / h
+    return w[yt < edges[0]].sum() + np.concatenate([[0.0], np.cumsum(own)[:-1]]) + part
+
+
+def curve_moments(yt_old, yt_new, slope, vx, vy, mass: float, edges) -> np.ndarray:
+    """Raw moments (len(:data:`CURVE`), slabs) of one frame for the momentum balance across the moving curves
+    ỹ = const of the band frame (docs/physics.md §8), LAMMPS units.
+
+    ``yt_old`` (σ): each disk's ỹ in the frame its interval was binned in; ``yt_new``: in the frame the next interval
+    is binned in (the frame moves only at samples); ``slope``: y_c′ of the old frame at each disk; ``edges``: ỹ slab
+    edges (σ).  Between samples a disk's ỹ changes at ẏ = (v_y − y_c′ v_x)/√(1 + y_c′²) (the curve is continued
+    along its tangent, fixed in space), so the kinetic momentum flux across the curves, slab-averaged, is
+    Σ_{i∈k} m v ẏ_i/h; at a sample the frame jumps and Σ_{ỹ_i < Y} m v changes by the momentum relabelled
+    below Y.  Rows: Σ m v_x ẏ, Σ m v_y ẏ per slab (own slab only); the content below Y slab-averaged, x and y;
+    the relabelled momentum (below in the new frame minus below in the old), x and y; the total Σ m v, x and y
+    (the same in every slab)."""
+    edges = np.asarray(edges, float)
+    n = edges.size - 1
+    yt_old, yt_new = np.asarray(yt_old, float), np.asarray(yt_new, float)
+    ydot = (np.asarray(vy) - slope * np.asarray(vx)) / np.sqrt(1.0 + np.asarray(slope) ** 2)
+    inside = (yt_old >= edges[0]) & (yt_old < edges[-1])
+    idx = np.clip(np.searchsorted(edges, yt_old[inside], side="right") - 1, 0, n - 1)
+    out = np.empty((len(CURVE), n))
+    h = np.diff(edges)
+    for k, v in enumerate((vx, vy)):
+        mv = mass * np.asarray(v, float)
+        out[k] = np.bincount(idx, weights=(mv * ydot)[inside], minlength=n) / h
+        old = _below(yt_old, mv, edges)
+        out[2 + k] = old
+        out[4 + k] = _below(yt_new, mv, edges) - old
+        out[6 + k] = mv.sum()
+    return out
 
 
 class Stress(Measurement):
@@ -111,7 +164,8 @@ class Stress(Measurement):
         self.frames_inside: list[np.ndarray] = []
         if not self.ctx.root:
             return
-        meta = {"units": {k: u for k, (u, _) in FIELDS.items()}, "meaning": {k: w for k, (_, w) in FIELDS.items()},
+        fields = {**FIELDS, **(CURVE_FIELDS if self.frame_name == "band" else {})}
+        meta = {"units": {k: u for k, (u, _) in fields.items()}, "meaning": {k: w for k, (_, w) in fields.items()},
                 "L": s.length, "height": s.box.height, "y": "sigma", "t": "2 sigma/U",
                 "blocks": s.measure.blocks, "frame": self.frame_name}
         if resume_step is None:
@@ -288,11 +342,33 @@ class StressBand(Stress):
         cl = self.smoother.update(frame.t, frame_centreline(frame, self.scene))
         if self.ctx.root and self.active is not None:
             m = frame.mobile
-            x = np.mod(frame.x[m, 0], self.scene.length)
+            x, y = np.mod(frame.x[m, 0], self.scene.length), frame.x[m, 1]
+            yt = self.frame_acc.ytilde(x, y, self.active)
+            slope = self.active.evaluate_with_slope(x)[1]
+            yt_new = self.frame_acc.ytilde(x, y, cl) if cl is not None else y  # no band: the flat frame y~ = y
+            curve = curve_moments(yt, yt_new, slope, frame.v[m, 0], frame.v[m, 1], self.scene.particles.mass,
+                                  self.edges)
             self.frames_coll.append(coll)
-            self.frames_kin.append(self._kinetic(frame, self.frame_acc.ytilde(x, frame.x[m, 1], self.active)))
+            self.frames_kin.append(np.vstack([self._kinetic(frame, yt), curve]))
             self.frames_area.append(self.frame_acc.accessible_area(self.active))
             self.frames_inside.append(self._inside(self.active))
         self._set_frame(cl)
         self.active = cl
         return {}
+
+    def fields(self, kin, coll, n_frames, area=None) -> dict:
+        """:meth:`Stress.fields` of the kinetic moments (the first ``len(KIN)`` rows of ``kin``) plus the momentum
+        balance across the moving curves (:data:`CURVE_FIELDS`) from the :func:`curve_moments` rows after them:
+        F_curve = P^c + Σ m v ẏ/(L h) − (momentum relabelled below per unit time)/L, and the content below minus
+        above per unit x-length, each frame's, averaged over the frames (docs/physics.md §8)."""
+        out = super().fields(kin[:len(KIN)], coll, n_frames, area)
+        s, u = self.scene, self.scene.units
+        L = s.length
+        C = dict(zip(CURVE, np.asarray(kin)[len(KIN):] / n_frames))  # per-frame means
+        dt_sample = s.measure.sample_every * s.dt_lammps  # LAMMPS time between frame moves
+        for a in ("x", "y"):
+            relabel = C[f"mv{a}_relabel"] / (L * dt_sample) / u.stress
+            out[f"R{a}y"] = relabel
+            out[f"F{a}y_curve"] = out[f"P{a}y_c"] + C[f"mv{a}_ydot"] / L / u.stress - relabel
+            out[f"M{a}_split"] = (2 * C[f"mv{a}_below"] - C[f"mv{a}_all"]) / L / (u.stress * u.time)
+        return out

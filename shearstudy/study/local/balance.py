@@ -31,8 +31,9 @@ class MomentumBalance:
     over the slabs, and ``pxy_steady_rms_over_err``, ``pyy_steady_rms_over_err`` the pulls without it (the
     steady balance, S = 0); ``pxy_residual_rms``, ``pyy_residual_rms`` [ρ_pU²/4] the RMS over the slabs of the
     residual F + S − P_wall itself (the errors of F are batch errors of a moving state and generous: at full size
-    the residual is far below them).  In the band frame S is not measured (NaN): the pulls are the steady ones
-    there.
+    the residual is far below them).  In the band frame F is the flux across the moving curves ỹ = const and S
+    their content's change (``steady_run``); in files written before that measurement both are NaN and the pulls
+    are the steady ones.
     ``walls_z``, ``walls_steady_z``: the walls' difference τ_top − τ_bot + dM_x/dt over its error, with and without
     the channel's x-momentum gain (the two walls differ by exactly that gain; NaN in the band frame), and
     ``p_walls_z`` the same for p with dM_y/dt.  ``seeds``, ``t0``, ``t1``, ``label``:
@@ -85,6 +86,10 @@ class MomentumBalance:
     pyy_residual_rms: float = math.nan
 
 
+#: the storage term is used when it is measured on at least this fraction of the slabs that have a stress
+STORAGE_COVERAGE = 0.9
+
+
 def _rms_pull(values, errors, ref, ref_err) -> tuple[np.ndarray, float]:
     z = (np.asarray(values, float) - ref) / np.sqrt(np.asarray(errors, float) ** 2 + ref_err**2)
     ok = np.isfinite(z)
@@ -103,14 +108,17 @@ def momentum_balance(runs, t0: float | None = None, t1: float | None = None, *,
     p, p_err = 0.5 * (r.p_top + r.p_bot), 0.5 * math.hypot(r.p_top_err, r.p_bot_err)
     _, rx_steady = _rms_pull(r.Pxy, r.Pxy_err, tau, tau_err)
     _, ry_steady = _rms_pull(r.Pyy, r.Pyy_err, p, p_err)
-    with_storage = all(np.all(np.isfinite(getattr(r, k))) for k in ("Sxy", "Syy", "Fxy", "Fyy"))
+    # with the storage term wherever it is measured: on (nearly) every slab that has a stress (a slab empty in
+    # some window has no content there and is left out of the pulls, as a slab without stress is)
+    with_storage = all(np.isfinite(getattr(r, f) + getattr(r, s)).sum() >= STORAGE_COVERAGE * np.isfinite(getattr(r, p)).sum() > 0
+                       for f, s, p in (("Fxy", "Sxy", "Pxy"), ("Fyy", "Syy", "Pyy")))
     if with_storage:  # the whole momentum flux (the stress + the mean flow's) and what the state stores
         zx, rx = _rms_pull(r.Fxy + r.Sxy, np.hypot(r.Fxy_err, r.Sxy_err), tau, tau_err)
         zy, ry = _rms_pull(r.Fyy + r.Syy, np.hypot(r.Fyy_err, r.Syy_err), p, p_err)
     else:
         zx, rx = _rms_pull(r.Pxy, r.Pxy_err, tau, tau_err)
         zy, ry = _rms_pull(r.Pyy, r.Pyy_err, p, p_err)
-    rms = (lambda a: float(math.sqrt(np.mean(a**2)))) if with_storage else (lambda a: math.nan)
+    rms = (lambda a: float(math.sqrt(np.nanmean(a**2)))) if with_storage else (lambda a: math.nan)
     gap = math.hypot(r.tau_top_err, r.tau_bot_err)
     walls_steady_z = (r.tau_top - r.tau_bot) / gap
     walls_z = (r.tau_top - r.tau_bot + r.dMx_dt) / math.hypot(gap, r.dMx_dt_err)

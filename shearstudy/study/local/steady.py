@@ -40,11 +40,14 @@ class SteadyRun:
 
     ``Sxy``, ``Syy`` [ρ_pU²/4] the storage terms of the momentum balance (:func:`momentum_storage`): what the x-
     and y-momentum content of the channel on either side of each slab gained over [t0, t1], per unit time,
-    which the slab stress minus the wall stress must cancel (docs/physics.md §8); NaN in the band frame.
+    which the slab stress minus the wall stress must cancel (docs/physics.md §8); in the band frame the same
+    from the content below and above each moving curve ỹ = const, measured frame by frame (NaN in files
+    written before that measurement).
     ``Fxy``, ``Fyy`` [ρ_pU²/4] the whole momentum flux across the slab: the stress plus what the mean flow
     carries, P_xy + ν u_x u_y and P_yy + ν u_y², window by window (the stresses are taken about each window's
     mean flow, so a band that moves carries momentum across the channel outside them; docs/physics.md §8), with
-    the batch error of the sum (the two parts' fluctuations largely cancel); NaN in the band frame.
+    the batch error of the sum (the two parts' fluctuations largely cancel); in the band frame the flux across
+    the moving curves, with what their moves relabel (``Fxy_curve``; NaN in older files).
     ``dMx_dt``, ``dMy_dt`` [ρ_pU²/4] the rate at which the whole channel's x- and y-momentum per unit length changed
     over [t0, t1] (first and last windows; error from the window-to-window scatter), which the walls' stresses
     must differ by: τ_top − τ_bot = −dM_x/dt.
@@ -292,6 +295,8 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
         if frame == "x-averaged":
             flux = st[stress][is_] + np.where(np.isfinite(carried), carried, 0.0)
             out[name], out[name + "_err"] = window_average(flux, n_batches=n_batches)
+        elif name + "_curve" in st:  # across the moving curves, with what their moves relabel (docs/physics.md §8)
+            out[name], out[name + "_err"] = window_average(st[name + "_curve"][is_], n_batches=n_batches)
         else:
             out[name], out[name + "_err"] = nan_slabs, nan_slabs.copy()
     span = float(p.t_end[ip[-1]] - p.t_start[ip[0]])  # the interval the storage terms are taken over
@@ -302,7 +307,9 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
             if content.size >= 3:
                 totals["dM" + a[1] + "_dt"] = float((content[-1] - content[0]) / span)
                 totals["dM" + a[1] + "_dt_err"] = float(np.std(np.diff(content), ddof=1) / span)
-        else:  # the curves ỹ = const move with the band and do not reach the walls (docs/physics.md §8)
+        elif f"M{a[1]}_split" in st:  # the content below minus above each moving curve, measured per frame
+            out[name], out[name + "_err"] = split_storage(st[f"M{a[1]}_split"][is_], span)
+        else:  # files before the curve balance: the curves move with the band and do not reach the walls
             out[name], out[name + "_err"] = nan_slabs, nan_slabs.copy()
     if frame == "x-averaged" and "e" in st:
         energy = st["e"][is_]
@@ -375,7 +382,13 @@ def momentum_storage(nu, u, h, span: float) -> tuple[np.ndarray, np.ndarray]:
     holds for any conserved density: with ``nu`` the energy per area and ``u`` = 1 it is the energy balance's
     storage term.
     """
-    d = momentum_split(nu, u, h)
+    return split_storage(momentum_split(nu, u, h), span)
+
+
+def split_storage(d, span: float) -> tuple[np.ndarray, np.ndarray]:
+    """S = ½ [D(last window) − D(first window)] / ``span`` per slab, D = M_below − M_above the content split of
+    each window (windows × slabs, time order), and its error ½ std(diff D)/span (:func:`momentum_storage`)."""
+    d = np.asarray(d, float)
     n = d.shape[1]
     if d.shape[0] < 2:
         return np.full(n, np.nan), np.full(n, np.nan)
