@@ -23,6 +23,8 @@ from shearstudy.dem.run import run_scene
 from shearstudy.runfolder import DECK, RunFolder
 from shearstudy.study import pipeline
 
+pytestmark = pytest.mark.full  # a steady run and its branch (about 12 s); -m full in CI
+
 PARENT = {"particles.n": 100, "box.height": 10.0, "box.nubar": 0.2, "contact.target_e": 0.8,
           "contact.tangential": False, "initial.theta": 0.3, "time.t_end": 80.0, "time.stop": "steady",
           "time.average": 20.0, "time.steady_block": 10.0, "time.checkpoint": 10.0, "measure.window": 5.0,

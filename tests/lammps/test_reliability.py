@@ -78,6 +78,7 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
         assert np.nanmax(np.abs(a - b)) <= 1e-3 * np.nanmax(np.abs(b))
 
 
+@pytest.mark.full  # a second resume path (about 6 s); the kill-and-resume test stays in the default suite
 def test_a_run_at_its_cap_continues_to_a_raised_cap(tmp_path):
     """``resume_run(DIR, t_end=T)`` (``shearstudy run --resume DIR --t-end T``) continues a run that finished at
     its cap from its newest checkpoint to the new cap: the samples then run on without a gap or a repeat, the

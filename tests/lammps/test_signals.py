@@ -51,7 +51,8 @@ def _check_rows(run_dir, scene):
     assert list(steps) == list(range(S, int(steps[-1]) + 1, S))  # none lost, none twice
 
 
-@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130),
+                                       pytest.param(signal.SIGTERM, 143, marks=pytest.mark.full)])  # the same path, a second signal
 def test_a_signal_to_the_run_stops_every_worker_keeps_samples_and_resumes(tmp_path, sig, code):
     scene_path = _scene_file(tmp_path)
     run_dir = tmp_path / "run"

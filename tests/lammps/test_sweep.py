@@ -166,6 +166,7 @@ def test_seeds_count_up_from_the_scenes_own_seed():
     assert [p.seed for p in points(base, {})] == [7]
 
 
+@pytest.mark.full  # the array line, run task by task (about 4 s); the Slurm test runs it on a scheduler
 def test_the_cluster_array_line_gives_one_point_per_task(tmp_path):
     """analysis/benchmarks/CLUSTER.md's array line (the `exec` of ensemble.sbatch), run for three task IDs at once
     into one folder; tests/e2e/test_slurm.py runs it under a real Slurm."""

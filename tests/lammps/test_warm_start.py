@@ -74,6 +74,7 @@ def test_a_warm_deck_reads_its_disks():
     assert "velocity        mobile create" not in warm
 
 
+@pytest.mark.full  # two runs (about 7 s)
 def test_a_warm_start_begins_in_the_state_it_was_given(tmp_path):
     base = {"particles.n": 200, "box.height": 24.0, "box.nubar": 0.2, "contact.target_e": 0.8,
             "time.t_end": 80.0, "measure.window": 4.0, "time.seed": 3}
