@@ -96,6 +96,13 @@ def compare(paths: list[Path], case: str, t0: float | None = None) -> dict:
         "pxy_rms_over_err", "pyy_rms_over_err", "pxy_steady_rms_over_err", "pyy_steady_rms_over_err",
         "pxy_storage_rms", "pyy_storage_rms", "pxy_residual_rms", "pyy_residual_rms", "walls_z", "walls_steady_z",
         "tau_wall", "tau_wall_err")}
+    try:  # the band frame: across the moving curves, with their content's change where the run measured it
+        mbb = local.momentum_balance([local.steady_run(r, a, b, label=case, frame="band") for r, (a, b) in zip(runs, windows)])
+        conservation["momentum_balance_band"] = {k: getattr(mbb, k) for k in (
+            "pxy_rms_over_err", "pyy_rms_over_err", "pxy_steady_rms_over_err", "pyy_steady_rms_over_err",
+            "pxy_storage_rms", "pyy_storage_rms", "pxy_residual_rms", "pyy_residual_rms", "tau_wall", "tau_wall_err")}
+    except shearstudy.errors.ShearstudyError as exc:
+        conservation["momentum_balance_band"] = {"error": str(exc)}
     for name, fn in (("energy_balance_local", lambda: local.energy_balance_local(steady_runs)),
                      ("stress_methods", lambda: local.stress_methods([r.path for r in runs], windows=windows))):
         try:
@@ -135,6 +142,7 @@ def main(argv=None) -> int:
     ap.add_argument("runs", nargs="+", type=Path, help="warm-started run folders of one case")
     ap.add_argument("--case", choices=("nonrotational", "rotational"), required=True)
     ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent)
+    ap.add_argument("--name", default=None, help="stem of the files written (default: the case)")
     ap.add_argument("--t0", type=float, default=None,
                     help="take the conservation checks from this time on (2σ/U) instead of each run's steady window")
     a = ap.parse_args(argv)
@@ -142,8 +150,9 @@ def main(argv=None) -> int:
     res["made_by"] = {"command": " ".join(["python", "analysis/warm/compare_warm.py", *(argv or sys.argv[1:])]),
                       "version": shearstudy.__version__}
     a.out.mkdir(parents=True, exist_ok=True)
-    (a.out / f"{a.case}.json").write_text(json.dumps(res, indent=1, default=float) + "\n")
-    (a.out / f"{a.case}.md").write_text(markdown(res) + "\n")
+    stem = a.name or a.case
+    (a.out / f"{stem}.json").write_text(json.dumps(res, indent=1, default=float) + "\n")
+    (a.out / f"{stem}.md").write_text(markdown(res) + "\n")
     print(markdown(res))
     return 0
 
