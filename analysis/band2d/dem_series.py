@@ -17,9 +17,13 @@ study's own ``band_statistics`` (the numbers of ``cases[case]["band"]``):
   of the undulation along x is not measured); ``centre_std`` (σ) and ``diffusion`` (σ²/(2σ/U)) its wander.
 
 * ``amplitude_relaxation`` (2σ/U): the relaxation time of the per-sample amplitude
-  (:func:`shearstudy.stats.relaxation_time`, from lag one, so the fit's sample-to-sample noise drops out).  The
-  committed study keeps no per-sample amplitudes, so for its L the time comes from ``--relaxation-run L=RUN_DIR``
-  (a steady run of the same scene, named in ``amplitude_relaxation_run``).
+  (:func:`shearstudy.stats.relaxation_time`, from lag one, so the fit's sample-to-sample noise drops out), over
+  the steady windows by default.  A steady window of a few hundred time units is too short for a relaxation of
+  100–500 units (the estimate is biased low), and the committed study keeps no per-sample amplitudes, so
+  ``--relaxation-run L=RUN_DIR:T0`` takes it from RUN_DIR's amplitude series from t = T0 on instead (a stretch
+  over which the estimate no longer moves with T0: the amplitude is stationary there, whether or not the
+  criterion has called the run steady), named in ``amplitude_relaxation_run``; its error is τ√(2τ/T), the
+  scatter of an exponential autocorrelation's estimate over a series of length T.
 
 Writes the JSON (every number, the runs, the command and the package version) and prints a table.
 """
@@ -32,7 +36,11 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
+
 import shearstudy
+from shearstudy import stats
+from shearstudy.runfolder import BAND_LINE
 from shearstudy.study import measurements as meas
 from shearstudy.study import steadystate
 
@@ -56,6 +64,18 @@ def of_run(path: Path, runs: list) -> dict:
             "N": runs[0].scene.particles.n, **{k: b[k] for k in KEYS}}
 
 
+def relaxation(path: Path, t0: float) -> dict:
+    """The amplitude's relaxation time (2σ/U) of the run at ``path`` from t = ``t0`` on (module docstring)."""
+    line = np.load(path / BAND_LINE, allow_pickle=False)
+    t, amp = np.asarray(line["t"], float).ravel(), np.asarray(line["amplitude"], float).ravel()
+    keep = (t >= t0) & (np.asarray(line["has_band"]).ravel() > 0) & np.isfinite(amp)
+    t, amp = t[keep], amp[keep]
+    tau = stats.relaxation_time(amp, float(np.median(np.diff(t))))
+    span = float(t[-1] - t[0])
+    return {"amplitude_relaxation": tau, "amplitude_relaxation_err": tau * math.sqrt(2 * tau / span),
+            "amplitude_relaxation_run": f"{path.name}, t = {t[0]:g}-{t[-1]:g}"}
+
+
 def committed(case: str) -> dict:
     b = json.loads(STUDY.read_text())["cases"][case]["band"]
     return {"run": "analysis/study (committed, 4 cold-start seeds)", "steady": True, **{k: b.get(k) for k in KEYS}}
@@ -65,7 +85,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python analysis/band2d/dem_series.py")
     ap.add_argument("--run", action="append", default=[], help="L=RUN_DIR (L in σ); the case is read from the run")
     ap.add_argument("--relaxation-run", action="append", default=[],
-                    help="L=RUN_DIR: the amplitude relaxation time at an L whose band comes from the committed study")
+                    help="L=RUN_DIR:T0: the amplitude relaxation time at L from RUN_DIR's amplitude from t = T0 on")
     ap.add_argument("--out", type=Path, default=ROOT / "analysis" / "band2d" / "dem_series.json")
     a = ap.parse_args(argv)
     out: dict = {}
@@ -78,15 +98,13 @@ def main(argv=None) -> int:
     for case in list(out):
         out[case].setdefault("180.0", committed(case))
     for spec in a.relaxation_run:
-        L, path = spec.split("=", 1)
+        L, rest = spec.split("=", 1)
+        path, _, t0 = rest.rpartition(":") if ":" in rest else (rest, "", "0")
         path = Path(path)
         runs = meas.load_runs([path])
         case = "rotational" if runs[0].scene.contact.tangential else "nonrotational"
         row = out.setdefault(case, {}).setdefault(str(float(L)), committed(case))
-        r = of_run(path, runs)
-        row.update(amplitude_relaxation=r["amplitude_relaxation"], amplitude_relaxation_err=r["amplitude_relaxation_err"],
-                   amplitude_relaxation_run=f"{path.name} ({'steady' if r['steady'] else 'not steady'}, "
-                                            f"t = {r['t_from']:g}-{r['t_end']:g})")
+        row.update(relaxation(path, float(t0)))
     for case in list(out):
         out[case] = dict(sorted(out[case].items(), key=lambda kv: float(kv[0])))
     res = {"units": UNITS, "dem": out,

@@ -110,6 +110,7 @@ def gather(here: Path = HERE) -> dict:
                 key = f"{float(L):g}"
                 out["L"].setdefault(key, {}).setdefault(case, {})["dem"] = {
                     k: r.get(k) for k in ("wavelength", "amplitude", "amplitude_err", "drift", "drift_err", "centre_std",
+                                          "amplitude_relaxation", "amplitude_relaxation_err", "amplitude_relaxation_run",
                                           "steady", "t_steady", "t_end", "run")}
     for L, cases in out["L"].items():
         for case, e in cases.items():
