@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 #: the densest area fraction random sequential placement with diameter d0 is asked to reach: above it the disks
 #: are placed with the smaller diameter d0 = d √(NU_PLACE / ν) and grown to d (:func:`growth_diameters`)
 NU_PLACE = 0.35
@@ -79,3 +81,22 @@ def scene_problems(s, raw: dict) -> list[str]:
         out.append(f"initial.profile = {s.initial.profile!r}: must be empty with box.kind = 'lees-edwards' "
                    "(the box starts uniform, at initial.theta about the imposed shear)")
     return out
+
+
+def image_separation(dx, dy, dvx, length: float, height: float, tilt: float, rate: float):
+    """The Lees–Edwards image convention (docs/physics.md §10), the one place it is written: the branch and the
+    relative x velocity of disk i to the nearest image of disk j, from the raw differences of their coordinates
+    ``dx`` = x_i − x_j, ``dy`` = y_i − y_j [σ] and x velocities ``dvx`` = v_xi − v_xj (any unit), in a box
+    ``length`` × ``height`` [σ] whose tilt is ``tilt`` [σ] (the xy of the deformed box, ≡ γ̇L_y t modulo the
+    flips by L_x) and whose shear rate is ``rate`` [the velocity unit of ``dvx`` per σ].
+
+    The image of j n boxes up (n = round(dy/L_y)) sits at (x_j + n·tilt, y_j + n·L_y) and moves at v_xj + n·γ̇L_y
+    (``remap v``), so the branch is (dx − n·tilt, dy − n·L_y) with x then folded into ±L_x/2, and the relative x
+    velocity dvx − n·γ̇L_y; the y velocity needs no shift.  Returns (dx, dy, dvx) of the image pair (arrays)."""
+    dx, dy, dvx = (np.array(a, dtype=float, copy=True) for a in (dx, dy, dvx))
+    n = np.round(dy / height)
+    dx -= n * tilt
+    dy -= n * height
+    dvx -= n * rate * height
+    dx -= length * np.round(dx / length)
+    return dx, dy, dvx

@@ -20,6 +20,8 @@ U/(2σ)).  From the run folder of a ``box.kind = "lees-edwards"`` scene (``homog
 * **g(σ⁺)** from g(r): the log-linear extrapolation to r = σ of the first three bins at r ≥ σ (as
   docs/physics.md §8 does in the channel); and g_eff = P^c_yy/[½(1+ē)ν²θ], the contact value the collisional
   stress implies (with the normal restitution ē of the contact law).
+* **pairs at contact** (with ``measure.snapshots``): g(σ⁺), R₂ and R₃ counted in the steady snapshots on the
+  sheared images (:func:`contact_pairs`), and the identity g_eff = g(σ⁺)R₂ (:func:`pair_summary`).
 * **uniformity**: ν(y), u_x(y) − γ̇ y (less each window's drift, its ν-weighted mean) and θ(y) over the steady
   windows against flat (ν̄, 0, their ν-weighted mean), reduced χ² with errors from the scatter of batches of consecutive windows (each at least
   :data:`UNIFORM_BATCH_TIME` long, the variance pooled over the slabs); uniform when each is ≤ :data:`UNIFORM_CHI2`.  Also the largest departure from flat relative to ν̄, θ̄ and γ̇L_y/2 (``max_relative``).
@@ -192,6 +194,9 @@ def analyse(folder, closures=CLOSURES) -> dict:
         "normal_stress_difference": lambda m: (m["Pk_xx"] + m["Pc_xx"] - m["Pk_yy"] - m["Pc_yy"]) /
                                               (0.5 * (m["Pk_xx"] + m["Pc_xx"] + m["Pk_yy"] + m["Pc_yy"])),
         "g_eff": lambda m: m["Pc_yy"] / (0.5 * (1 + ebar) * nu * nu * m["theta"]),
+        # the same from the collisional pressure ½(P^c_xx + P^c_yy): the normal impulses' trace, which does not
+        # depend on how the contacts are oriented (docs/physics.md §8, "pairs at contact"; P^c_yy alone does)
+        "g_eff_trace": lambda m: 0.5 * (m["Pc_xx"] + m["Pc_yy"]) / (0.5 * (1 + ebar) * nu * nu * m["theta"]),
         "shear_over_thermal": lambda m: rate / math.sqrt(m["theta"]),
     }
     if rot:
@@ -226,4 +231,57 @@ def analyse(folder, closures=CLOSURES) -> dict:
     out["ratios"] = ratios
     prof = folder.profiles()
     out["uniformity"] = _uniformity(prof, prof.t_start >= verdict.t_steady - 1e-9, rate)
+    if folder.snapshots() is not None:
+        out["pairs"] = pair_summary(contact_pairs(folder, verdict.t_steady), out["measured"])
     return out
+
+
+def pair_summary(cp, measured: dict) -> dict | None:
+    """The pair statistics of :func:`contact_pairs` as (value, error) pairs, and the identity of docs/physics.md
+    §8: g_eff = g(σ⁺)R₂ where the collisions are those of hard disks, here as ``identity`` = g_eff/(g(σ⁺)R₂)
+    with g_eff from P^c_yy, and ``identity_trace`` with g_eff from ½(P^c_xx + P^c_yy) (``measured``: the stress's
+    :func:`analyse` means); their errors combine the stress's batch errors and the pairs' in quadrature.
+    ``g_contact_rdf_over_pairs``: LAMMPS's g(σ⁺) of every sample over the pairs' of the snapshots, a check."""
+    if cp is None:
+        return None
+    g, ge, R2, R2e, R3, R3e = (float(getattr(cp, a)[0]) for a in
+                               ("g_contact", "g_contact_err", "R2", "R2_err", "R3", "R3_err"))
+    out = {"n_snapshots": len(cp.times), "t_first": float(cp.times[0]), "t_last": float(cp.times[-1]),
+           "n_pairs": float(cp.n_pairs[0]), "nu": (float(cp.nu[0]), float(cp.nu_err[0])),
+           "g_contact": (g, ge), "R2": (R2, R2e), "R3": (R3, R3e), "g_R2": (g * R2, g * R2 * math.hypot(ge / g, R2e / R2))}
+    for name, key in (("identity", "g_eff"), ("identity_trace", "g_eff_trace")):
+        ge_val, ge_err = measured[key]
+        ratio = ge_val / (g * R2)
+        out[name] = (ratio, abs(ratio) * math.sqrt((ge_err / ge_val) ** 2 + (ge / g) ** 2 + (R2e / R2) ** 2))
+    grdf, grdf_err = measured["g_contact"]
+    out["g_contact_rdf_over_pairs"] = (grdf / g, abs(grdf / g) * math.hypot(grdf_err / grdf, ge / g))
+    return out
+
+
+def contact_pairs(folder, t_steady: float, n_batches: int = N_BATCHES):
+    """The pair statistics at contact (docs/physics.md §8, "pairs at contact") of the snapshots of a Lees–Edwards
+    run folder taken at t ≥ ``t_steady`` [2σ/U]: one :class:`~shearstudy.study.local.pairs.ContactPairs` slab, the
+    whole box, each snapshot counted on the sheared images at its own tilt
+    (:func:`~shearstudy.study.local.pairs.box_snapshot_sums`).  Errors from the scatter of ``n_batches``
+    contiguous batches of snapshots (each batch's counts and sums added), as the stress's errors are from batches
+    of samples, and never less than the counting and pair-to-pair scatter; None without snapshots."""
+    from shearstudy.study.local import pairs as pairs_mod
+
+    snap = folder.snapshots()
+    if snap is None:
+        return None
+    scene = folder.scene()
+    if "tilt" not in snap:
+        raise InputError(f"{folder.path}: snapshots.npz holds no box tilt (made before Lees-Edwards snapshots stored "
+                         "it); its pairs across the y boundary cannot be placed")
+    t = np.asarray(snap["t"], float)
+    keep = np.flatnonzero(t >= t_steady - 1e-9)
+    if keep.size == 0:
+        return None
+    L, H, d = float(scene.length), float(scene.box.height), float(scene.particles.diameter)
+    rate = float(scene.box.shear_rate)  # ∂_y u_x in U/(2σ), the unit of the snapshots' velocities per σ
+    sums = [pairs_mod.box_snapshot_sums(snap["x"][k], snap["y"][k], snap["ux"][k], snap["uy"][k], L, H,
+                                        float(snap["tilt"][k]), rate, diameter=d) for k in keep]
+    nb = max(1, min(n_batches, len(sums)))
+    batches = [pairs_mod.add_sums(list(b)) for b in np.array_split(np.array(sums, dtype=object), nb)]
+    return pairs_mod.combine_sums(batches, seeds=(int(scene.time.seed),), times=tuple(t[keep]), slab=H, diameter=d)

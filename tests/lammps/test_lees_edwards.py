@@ -17,22 +17,26 @@ from shearstudy.theory import kinetic
 START = 16.0  # 2σ/U: after the start (the growth's elastic energy is released within ~10 time units)
 
 
-def _scene(name, n, height, nu, rate, t_end, theta0, window, sample_every, block, contact=None, dt=8e-4):
+def _scene(name, n, height, nu, rate, t_end, theta0, window, sample_every, block, contact=None, dt=8e-4,
+           snapshots=""):
     raw = {"name": name, "particles": {"n": n},
            "box": {"kind": "lees-edwards", "height": height, "nubar": nu, "shear_rate": rate},
            "contact": {"tangential": False, **(contact or {})},
            "time": {"dt": dt, "t_end": t_end, "steady_block": block},
            "initial": {"theta": theta0},
-           "measure": {"window": window, "sample_every": sample_every, "dissipation": True}}
+           "measure": {"window": window, "sample_every": sample_every, "dissipation": True, "snapshots": snapshots}}
     return scene_mod.from_dict(raw)
 
 
 @pytest.fixture(scope="module")
 def small_box(tmp_path_factory):
     """150 frictionless disks at ν = 0.5 (placed small and grown) sheared at ∂_y u_x = 0.245 for 80 time units
-    (100 000 steps): the worker's chunks, fix deform, the contact losses across the sheared boundary.  (At ν = 0.3
-    a box this small is still clustering after 80 time units: its θ(y) departs from flat by 30 %.)"""
-    s = _scene("le-small", 150, 16.0, 0.5, 0.245, 80.0, 0.25, window=4.0, sample_every=125, block=8.0)
+    (100 000 steps): the worker's chunks, fix deform, the contact losses across the sheared boundary, and snapshots
+    every 0.2 time units after the start for the pairs at contact.  (At ν = 0.3 a box this small is still clustering
+    after 80 time units: its θ(y) departs from flat by 30 %.)"""
+    snaps = ", ".join(f"{t:g}" for t in np.arange(START, 80.0 + 1e-9, 0.2))
+    s = _scene("le-small", 150, 16.0, 0.5, 0.245, 80.0, 0.25, window=4.0, sample_every=125, block=8.0,
+               snapshots=snaps)
     folder = tmp_path_factory.mktemp("le") / "run"
     summary = run_scene(s, folder, progress=False)
     assert summary["status"] == "finished", summary
@@ -78,6 +82,35 @@ def test_the_sheared_box_stays_uniform(small_box):
     for name in ("nu", "ux_minus_shear", "theta"):
         assert u[name]["chi2_dof"] <= homogeneous.UNIFORM_CHI2, (name, u[name]["chi2_dof"], u[name]["max_pull"])
         assert u[name]["max_relative"] < 0.1, (name, u[name]["max_relative"])
+
+
+def test_pairs_at_contact_on_the_sheared_images_give_the_collisional_stress(small_box):
+    """docs/physics.md §8's identity in the sheared box: g(σ⁺)R₂ counted in the snapshots (pairs across the y
+    boundary on their sheared images) equals g_eff = P^c_yy/[½(1+ē)ν²θ] from LAMMPS's virial and the samples'
+    θ, two independent measurements, within their errors; the pairs' g(σ⁺) is LAMMPS's compute rdf's (its own
+    images) within errors; and each snapshot's stored tilt is γ̇L_y t modulo the flips by L_x."""
+    s, folder = small_box
+    snap = folder.snapshots()
+    wrap = (snap["tilt"] - s.box.shear_rate * s.box.height * snap["t"]) / s.length
+    assert np.max(np.abs(wrap - np.round(wrap))) < 1e-6
+    cp = homogeneous.contact_pairs(folder, START)
+    assert len(cp.times) >= 100 and cp.n_pairs[0] > 1000
+    h = folder.timeseries(HOMOGENEOUS_SERIES)
+    late = h["t"] >= START
+    ebar = homogeneous.theory_restitution(s.contact_law)["ebar"]
+    g_eff, g_eff_err = homogeneous._batched(
+        lambda m: m["Pc_yy"] / (0.5 * (1 + ebar) * s.box.nubar**2 * m["theta"]),
+        {"Pc_yy": h["Pc_yy"][late], "theta": h["theta"][late]})
+    g, R2 = float(cp.g_contact[0]), float(cp.R2[0])
+    prod_err = g * R2 * math.hypot(cp.g_contact_err[0] / g, cp.R2_err[0] / R2)
+    assert abs(g_eff - g * R2) <= 3 * math.hypot(g_eff_err, prod_err), (g_eff, g_eff_err, g, R2, prod_err)
+    assert prod_err < 0.06 * g_eff  # the test has teeth
+    rdf = folder.file("pairs-rdf.npz")
+    from shearstudy.dem.measurements.windows import load as load_windows
+
+    w = load_windows(rdf)
+    g_rdf = homogeneous.contact_value(w["r_edges"], np.asarray(w["g"])[np.asarray(w["t_start"]) >= START].mean(axis=0))
+    assert abs(g_rdf - g) <= 3 * cp.g_contact_err[0] + 0.01 * g, (g_rdf, g, cp.g_contact_err[0])
 
 
 @pytest.mark.full

@@ -36,7 +36,7 @@ from shearstudy.dem.measurements.protocol import Frame, Measurement
 from shearstudy.dem.measurements.series import global_fix_vector
 from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.dem.sampling import TimeSeries
-from shearstudy.lees_edwards import shear_rate_lammps
+from shearstudy.lees_edwards import image_separation, shear_rate_lammps
 from shearstudy.runfolder import HOMOGENEOUS_SERIES, PAIR_DISTRIBUTION
 
 COLUMNS = ["step", "t", "Pk_xx", "Pk_yy", "Pk_xy", "Pc_xx", "Pc_yy", "Pc_xy", "E_pec", "P_shear", "theta",
@@ -120,18 +120,15 @@ class HomogeneousShear(Measurement):
 
 class HomogeneousDissipation(Dissipation):
     """:class:`Dissipation` with the Lees–Edwards images: a pair across the y boundary is separated by the tilted
-    image vector (xy, L_y) and its relative velocity by the image's shift γ̇ L_y (``remap v``)."""
+    image vector (xy, L_y) and its relative velocity by the image's shift γ̇ L_y (``remap v``;
+    :func:`shearstudy.lees_edwards.image_separation`)."""
 
     def _separation(self, frame: Frame, i, j):
-        s = self.scene
         L, H, xy = box_tilt(self.ctx.lmp)
         d = frame.x[i, :2] - frame.x[j, :2]
         dv = frame.v[i, :2] - frame.v[j, :2]
-        ny = np.round(d[:, 1] / H)
-        d[:, 0] -= ny * xy
-        d[:, 1] -= ny * H
-        dv[:, 0] -= ny * shear_rate_lammps(s) * H
-        d[:, 0] -= L * np.round(d[:, 0] / L)
+        d[:, 0], d[:, 1], dv[:, 0] = image_separation(d[:, 0], d[:, 1], dv[:, 0], L, H, xy,
+                                                      shear_rate_lammps(self.scene))
         ymid = frame.x[j, 1] + 0.5 * d[:, 1]
         ymid = ymid - H * np.round(ymid / H)
         return d, dv, ymid

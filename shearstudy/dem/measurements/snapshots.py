@@ -3,6 +3,10 @@ mobile disks in ``snapshots.npz`` (Fig. 2 and the band analysis of single config
 
 Besides the given times, the worker asks for the frame at which a ``time.stop = "steady"`` run finds its
 steady state, and the last frame of every run; ``label`` says which is which ("t", "steady found", "end").
+
+In a Lees–Edwards box (``box.kind = "lees-edwards"``) each snapshot also holds ``tilt``, the box's xy tilt [σ]
+at that step as LAMMPS has it (γ̇L_y t modulo the flips by L_x): the x offset of the images above and below,
+which the pairs across the y boundary need (:func:`shearstudy.lees_edwards.image_separation`).
 """
 
 from __future__ import annotations
@@ -48,10 +52,15 @@ class Snapshots(Measurement):
         snap = {"t": frame.t, "step": frame.step, "label": label, "x": frame.x[m, 0], "y": frame.x[m, 1],
                 "ux": 2 * frame.v[m, 0] / U, "uy": 2 * frame.v[m, 1] / U,
                 "omega": frame.omega[m, 2] if frame.omega is not None else np.zeros(int(m.sum()))}
+        if self.scene.box.kind == "lees-edwards":
+            from shearstudy.dem.measurements.homogeneous import box_tilt
+
+            snap["tilt"] = box_tilt(self.ctx.lmp)[2]
         for k, val in snap.items():
             self.snaps.setdefault(k, []).append(val)
         meta = {"L": self.scene.length, "height": self.scene.box.height, "n": int(m.sum()),
-                "units": {"x": "sigma", "t": "2 sigma/U", "u": "U/2", "omega": "U0/sigma (LAMMPS)"}}
+                "units": {"x": "sigma", "t": "2 sigma/U", "u": "U/2", "omega": "U0/sigma (LAMMPS)",
+                          "tilt": "sigma"}}
         tmp = self.path.with_name("snapshots.tmp.npz")
         np.savez(tmp, meta=np.array(json.dumps(meta)), **{k: np.array(v) for k, v in self.snaps.items()})
         tmp.replace(self.path)

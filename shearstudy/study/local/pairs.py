@@ -89,6 +89,52 @@ def _local_flow(yt, vx, vy, height: float):
     return cx, cy, np.where(n[k] > 1, T[k], np.nan)
 
 
+def radial_edges(diameter: float = 1.0) -> np.ndarray:
+    """The radial bins [σ]: from contact r = d out to (1 + :data:`R_MAX`)d in steps of :data:`DR`·d."""
+    return diameter * (1.0 + np.arange(0.0, R_MAX + 0.5 * DR, DR))
+
+
+def pair_sums(dx, dy, dvx, dvy, var, slab, n_slabs: int, r_edges):
+    """The per-slab pair sums of :class:`SnapshotSums` (counts, n_app, s2, s3, q2, q3) from a list of pairs, the
+    part the channel and the Lees–Edwards box share: each pair's branch (``dx``, ``dy``) [σ] from j to i, the
+    relative velocity (``dvx``, ``dvy``) of i to j in the frame the caller chose (the channel: about the disks'
+    slab flows; the sheared box: the image's true relative velocity) [any unit], ``var`` the Gaussian variance 2T̄
+    of its normal component [that unit squared], and ``slab`` the index of the slab it is counted in (pairs with an
+    index outside 0 … ``n_slabs`` − 1 or a distance outside ``r_edges`` are left out).  The approaching pairs
+    (g_n = (dv·r)/r < 0) with r < ``r_edges[0]``(1 + :data:`SHELL`) give R₂, R₃ (module docstring)."""
+    dx, dy, dvx, dvy, var = (np.asarray(a, float) for a in (dx, dy, dvx, dvy, var))
+    km = np.asarray(slab, int)
+    counts = np.zeros((n_slabs, r_edges.size - 1))
+    if dx.size == 0:
+        return (counts,) + tuple(np.zeros(n_slabs) for _ in range(5))
+    r = np.hypot(dx, dy)
+    gn = (dvx * dx + dvy * dy) / r  # relative normal speed, < 0 approaching
+    kr = np.searchsorted(r_edges, r, side="right") - 1
+    use = (km >= 0) & (km < n_slabs) & (kr >= 0) & (kr < r_edges.size - 1)
+    np.add.at(counts, (km[use], kr[use]), 1.0)
+    with np.errstate(invalid="ignore"):
+        app = use & (r < r_edges[0] * (1.0 + SHELL)) & (gn < 0) & np.isfinite(var) & (var > 0)
+    n_app = np.bincount(km[app], minlength=n_slabs).astype(float)
+    v2 = gn[app] ** 2 / var[app]
+    v3 = np.abs(gn[app]) ** 3 / (_GAUSS3 * var[app] ** 1.5)
+    s2, s3 = np.bincount(km[app], v2, n_slabs), np.bincount(km[app], v3, n_slabs)
+    q2, q3 = np.bincount(km[app], v2 * v2, n_slabs), np.bincount(km[app], v3 * v3, n_slabs)
+    return counts, n_app, s2, s3, q2, q3
+
+
+def add_sums(sums: list[SnapshotSums]) -> SnapshotSums:
+    """One :class:`SnapshotSums` holding the totals of several on one set of slabs (a batch of snapshots); its
+    area is the sum of theirs (NaN where any left the channel), so g and ν of the total are those of the batch."""
+    if not sums:
+        raise InputError("snapshots: no snapshot to add")
+    edges = sums[0].y_edges
+    for s in sums[1:]:
+        if s.y_edges.shape != edges.shape or not np.allclose(s.y_edges, edges):
+            raise InputError("snapshots must be binned on one set of slabs to be combined")
+    tot = {a: sum(getattr(s, a) for s in sums) for a in ("n_disks", "area", "counts", "n_app", "s2", "s3", "q2", "q3")}
+    return SnapshotSums(edges, sums[0].r_edges, **tot)
+
+
 def snapshot_sums(x, y, vx, vy, L: float, height: float, centreline, y_edges, diameter: float = 1.0) -> SnapshotSums:
     """The pair sums of one snapshot (module docstring): mobile disks at (x, y) [σ, y ∈ [−Δ/2, Δ/2]] with
     velocities (vx, vy) [any unit: R₂, R₃ are ratios], box length ``L`` and channel height ``height`` [σ], the
@@ -117,31 +163,74 @@ def snapshot_sums(x, y, vx, vy, L: float, height: float, centreline, y_edges, di
     ok = (ks >= 0) & (ks < nb)
     n_disks = np.bincount(ks[ok], minlength=nb).astype(float)
 
-    r_edges = d * (1.0 + np.arange(0.0, R_MAX + 0.5 * DR, DR))
+    r_edges = radial_edges(d)
     # x periodic; a y period of ten channel heights keeps y effectively open
     tree = cKDTree(np.c_[x, y + height], boxsize=[L, 10.0 * height + 10.0 * d])
     pairs = tree.query_pairs(float(r_edges[-1]), output_type="ndarray")
-    counts = np.zeros((nb, r_edges.size - 1))
-    n_app, s2, s3, q2, q3 = (np.zeros(nb) for _ in range(5))
-    if pairs.size:
-        i, j = pairs[:, 0], pairs[:, 1]
-        dx = x[i] - x[j]
-        dx -= L * np.round(dx / L)
-        dy = y[i] - y[j]
-        r = np.hypot(dx, dy)
-        gn = ((cx[i] - cx[j]) * dx + (cy[i] - cy[j]) * dy) / r  # relative normal speed, < 0 approaching
-        km = np.searchsorted(edges, 0.5 * (yt[i] + yt[j]), side="right") - 1
-        kr = np.searchsorted(r_edges, r, side="right") - 1
-        use = (km >= 0) & (km < nb) & (kr >= 0) & (kr < r_edges.size - 1)
-        np.add.at(counts, (km[use], kr[use]), 1.0)
-        var = T[i] + T[j]  # 2T̄, the variance of g_n for uncorrelated Gaussian velocities
-        app = use & (r < d * (1.0 + SHELL)) & (gn < 0) & np.isfinite(var) & (var > 0)
-        n_app = np.bincount(km[app], minlength=nb).astype(float)
-        v2 = gn[app] ** 2 / var[app]
-        v3 = np.abs(gn[app]) ** 3 / (_GAUSS3 * var[app] ** 1.5)
-        s2, s3 = np.bincount(km[app], v2, nb), np.bincount(km[app], v3, nb)
-        q2, q3 = np.bincount(km[app], v2 * v2, nb), np.bincount(km[app], v3 * v3, nb)
-    return SnapshotSums(edges, r_edges, n_disks, area, counts, n_app, s2, s3, q2, q3)
+    i, j = (pairs[:, 0], pairs[:, 1]) if pairs.size else (np.zeros(0, int), np.zeros(0, int))
+    dx = x[i] - x[j]
+    dx -= L * np.round(dx / L)
+    dy = y[i] - y[j]
+    # the velocities about each disk's 1σ-slab flow (docs/physics.md §8)
+    km = np.searchsorted(edges, 0.5 * (yt[i] + yt[j]), side="right") - 1
+    sums = pair_sums(dx, dy, cx[i] - cx[j], cy[i] - cy[j], T[i] + T[j], km, nb, r_edges)
+    return SnapshotSums(edges, r_edges, n_disks, area, *sums)
+
+
+def _sheared_pairs(x, y, L: float, H: float, tilt: float, rmax: float):
+    """Index pairs (i, j) of the disks closer than ``rmax`` in a Lees–Edwards box (x periodic, y periodic with the
+    images shifted by ``tilt`` in x): those inside the box, and those across its y boundary found against the
+    images, one box down, of the disks near its top (each such pair once)."""
+    from scipy.spatial import cKDTree
+
+    yb = y - np.min(y) + H  # the tree's y from H, so the images below stay positive; x periodic, y open
+    box = [L, 10.0 * H + 10.0 * rmax]
+    tree = cKDTree(np.c_[x, yb], boxsize=box)
+    inside = tree.query_pairs(rmax, output_type="ndarray").reshape(-1, 2)
+    # a disk whose image one box down (y − L_y) can be within rmax of a disk: y > min(y) + L_y − rmax
+    top = np.flatnonzero(y > np.min(y) + H - rmax - 1e-12)
+    if top.size == 0:
+        return inside[:, 0], inside[:, 1]
+    # the images one box down of the top disks: at (x − tilt, y − L_y) (shearstudy.lees_edwards.image_separation)
+    ghost = cKDTree(np.c_[np.mod(x[top] - tilt, L), yb[top] - H], boxsize=box)
+    across = [(i, top[g]) for i, gs in enumerate(tree.query_ball_tree(ghost, rmax)) for g in gs]
+    across = np.array(across, int).reshape(-1, 2)
+    both = np.concatenate([inside, across])
+    return both[:, 0], both[:, 1]
+
+
+def box_snapshot_sums(x, y, vx, vy, L: float, height: float, tilt: float, rate: float,
+                      diameter: float = 1.0) -> SnapshotSums:
+    """The pair sums of one snapshot of a Lees–Edwards box (docs/physics.md §10), as one slab, the whole box: disks
+    at (x, y) [σ] with velocities (vx, vy) [any unit, e.g. U/2], box ``L`` × ``height`` [σ] with xy tilt ``tilt``
+    [σ] at the snapshot and shear rate ``rate`` = ∂_y u_x [velocity unit per σ, e.g. U/(2σ)].
+
+    Each pair is taken on the nearest image (:func:`shearstudy.lees_edwards.image_separation`: branch and relative
+    velocity of the sheared image), and its g_n is the true approaching speed, the mean shear's γ̇ r_x r_y/r
+    included: the speed the collision's impulse is made of (docs/physics.md §8).  2T̄ = 2T of the box, T = ½⟨|c|²⟩
+    with c = v − γ̇y e_x − ⟨v − γ̇y e_x⟩ (the temperature the homogeneous measurement reports, about the imposed
+    shear and the box's drift, §10)."""
+    from shearstudy.lees_edwards import image_separation
+
+    L = number(L, "L", 0.0, lo_open=True)
+    height = number(height, "height", 0.0, lo_open=True)
+    d = number(diameter, "diameter", 0.0, lo_open=True)
+    tilt, rate = number(tilt, "tilt"), number(rate, "rate")
+    x = np.mod(np.asarray(x, float), L)
+    y, vx, vy = (np.asarray(a, float) for a in (y, vx, vy))
+    if not (y.shape == x.shape == vx.shape == vy.shape) or x.size < 2:
+        raise InputError("x, y, vx and vy must have one value per disk, for at least two disks")
+    if height <= 2.0 * d * (1.0 + R_MAX):
+        raise InputError(f"height = {height:g}: must be > {2.0 * d * (1.0 + R_MAX):g} σ, twice the pair range")
+    cx = vx - rate * y
+    cx, cy = cx - cx.mean(), vy - vy.mean()
+    T = 0.5 * float(np.mean(cx * cx + cy * cy))
+    r_edges = radial_edges(d)
+    i, j = _sheared_pairs(x, y, L, height, tilt, float(r_edges[-1]))
+    dx, dy, dvx = image_separation(x[i] - x[j], y[i] - y[j], vx[i] - vx[j], L, height, tilt, rate)
+    sums = pair_sums(dx, dy, dvx, vy[i] - vy[j], np.full(i.size, 2.0 * T), np.zeros(i.size, int), 1, r_edges)
+    return SnapshotSums(np.array([-0.5 * height, 0.5 * height]), r_edges, np.array([float(x.size)]),
+                        np.array([L * height]), *sums)
 
 
 def _contact_value(counts, n_disks, area, r_edges):
