@@ -21,7 +21,8 @@ U/(2σ)).  From the run folder of a ``box.kind = "lees-edwards"`` scene (``homog
   docs/physics.md §8 does in the channel); and g_eff = P^c_yy/[½(1+ē)ν²θ], the contact value the collisional
   stress implies (with the normal restitution ē of the contact law).
 * **pairs at contact** (with ``measure.snapshots``): g(σ⁺), R₂ and R₃ counted in the steady snapshots on the
-  sheared images (:func:`contact_pairs`), and the identity g_eff = g(σ⁺)R₂ (:func:`pair_summary`).
+  sheared images (:func:`contact_pairs`), the pre-collisional contact value χ, and the identity g_eff = χR₂
+  (:func:`pair_summary`).
 * **uniformity**: ν(y), u_x(y) − γ̇ y (less each window's drift, its ν-weighted mean) and θ(y) over the steady
   windows against flat (ν̄, 0, their ν-weighted mean), reduced χ² with errors from the scatter of batches of consecutive windows (each at least
   :data:`UNIFORM_BATCH_TIME` long, the variance pooled over the slabs); uniform when each is ≤ :data:`UNIFORM_CHI2`.  Also the largest departure from flat relative to ν̄, θ̄ and γ̇L_y/2 (``max_relative``).
@@ -232,27 +233,33 @@ def analyse(folder, closures=CLOSURES) -> dict:
     prof = folder.profiles()
     out["uniformity"] = _uniformity(prof, prof.t_start >= verdict.t_steady - 1e-9, rate)
     if folder.snapshots() is not None:
-        out["pairs"] = pair_summary(contact_pairs(folder, verdict.t_steady), out["measured"])
+        out["pairs"] = pair_summary(contact_pairs(folder, verdict.t_steady), out["measured"], ebar)
     return out
 
 
-def pair_summary(cp, measured: dict) -> dict | None:
+def pair_summary(cp, measured: dict, ebar: float) -> dict | None:
     """The pair statistics of :func:`contact_pairs` as (value, error) pairs, and the identity of docs/physics.md
-    §8: g_eff = g(σ⁺)R₂ where the collisions are those of hard disks, here as ``identity`` = g_eff/(g(σ⁺)R₂)
-    with g_eff from P^c_yy, and ``identity_trace`` with g_eff from ½(P^c_xx + P^c_yy) (``measured``: the stress's
-    :func:`analyse` means); their errors combine the stress's batch errors and the pairs' in quadrature.
-    ``g_contact_rdf_over_pairs``: LAMMPS's g(σ⁺) of every sample over the pairs' of the snapshots, a check."""
+    §8 for disks whose collisions are those of hard disks of normal restitution ``ebar``: g_eff = χR₂, χ the
+    pre-collisional contact value (``g_contact_in``, twice the approaching pairs' contact value).  ``identity`` =
+    g_eff/(χR₂) with g_eff from P^c_yy, ``identity_trace`` with g_eff from ½(P^c_xx + P^c_yy) (independent of the
+    contacts' orientation), ``identity_all`` = g_eff/(g(σ⁺)R₂) with the contact value of all pairs, which the
+    post-collisional pairs raise: ``all_over_in`` = g(σ⁺)/χ, (1 + 1/ē)/2 under molecular chaos
+    (``all_over_in_chaos``).  ``measured``: the stress's :func:`analyse` means; errors combine the stress's batch
+    errors and the pairs' in quadrature.  ``g_contact_rdf_over_pairs``: LAMMPS's g(σ⁺) of every sample over the
+    pairs' of the snapshots, a check of the counting."""
     if cp is None:
         return None
-    g, ge, R2, R2e, R3, R3e = (float(getattr(cp, a)[0]) for a in
-                               ("g_contact", "g_contact_err", "R2", "R2_err", "R3", "R3_err"))
+    g, ge, gi, gie, R2, R2e, R3, R3e = (float(getattr(cp, a)[0]) for a in (
+        "g_contact", "g_contact_err", "g_contact_in", "g_contact_in_err", "R2", "R2_err", "R3", "R3_err"))
     out = {"n_snapshots": len(cp.times), "t_first": float(cp.times[0]), "t_last": float(cp.times[-1]),
-           "n_pairs": float(cp.n_pairs[0]), "nu": (float(cp.nu[0]), float(cp.nu_err[0])),
-           "g_contact": (g, ge), "R2": (R2, R2e), "R3": (R3, R3e), "g_R2": (g * R2, g * R2 * math.hypot(ge / g, R2e / R2))}
-    for name, key in (("identity", "g_eff"), ("identity_trace", "g_eff_trace")):
+           "n_pairs": float(cp.n_pairs[0]), "g_contact": (g, ge), "g_contact_in": (gi, gie),
+           "R2": (R2, R2e), "R3": (R3, R3e), "g_in_R2": (gi * R2, gi * R2 * math.hypot(gie / gi, R2e / R2)),
+           "all_over_in": (g / gi, g / gi * math.hypot(ge / g, gie / gi)), "all_over_in_chaos": 0.5 * (1 + 1 / ebar)}
+    for name, key, g0, g0e in (("identity", "g_eff", gi, gie), ("identity_trace", "g_eff_trace", gi, gie),
+                               ("identity_all", "g_eff", g, ge)):
         ge_val, ge_err = measured[key]
-        ratio = ge_val / (g * R2)
-        out[name] = (ratio, abs(ratio) * math.sqrt((ge_err / ge_val) ** 2 + (ge / g) ** 2 + (R2e / R2) ** 2))
+        ratio = ge_val / (g0 * R2)
+        out[name] = (ratio, abs(ratio) * math.sqrt((ge_err / ge_val) ** 2 + (g0e / g0) ** 2 + (R2e / R2) ** 2))
     grdf, grdf_err = measured["g_contact"]
     out["g_contact_rdf_over_pairs"] = (grdf / g, abs(grdf / g) * math.hypot(grdf_err / grdf, ge / g))
     return out

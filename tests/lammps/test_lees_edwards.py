@@ -85,10 +85,11 @@ def test_the_sheared_box_stays_uniform(small_box):
 
 
 def test_pairs_at_contact_on_the_sheared_images_give_the_collisional_stress(small_box):
-    """docs/physics.md §8's identity in the sheared box: g(σ⁺)R₂ counted in the snapshots (pairs across the y
-    boundary on their sheared images) equals g_eff = P^c_yy/[½(1+ē)ν²θ] from LAMMPS's virial and the samples'
-    θ, two independent measurements, within their errors; the pairs' g(σ⁺) is LAMMPS's compute rdf's (its own
-    images) within errors; and each snapshot's stored tilt is γ̇L_y t modulo the flips by L_x."""
+    """docs/physics.md §8's identity in the sheared box: χR₂ counted in the snapshots (χ the pre-collisional
+    contact value, R₂ the approaching pairs' normal speeds, pairs across the y boundary on their sheared images)
+    equals g_eff = P^c_yy/[½(1+ē)ν²θ] from LAMMPS's virial and the samples' θ, two independent measurements,
+    within their errors; the pairs' g(σ⁺) of all pairs is LAMMPS's compute rdf's (its own images) within errors;
+    and each snapshot's stored tilt is γ̇L_y t modulo the flips by L_x."""
     s, folder = small_box
     snap = folder.snapshots()
     wrap = (snap["tilt"] - s.box.shear_rate * s.box.height * snap["t"]) / s.length
@@ -110,6 +111,7 @@ def test_pairs_at_contact_on_the_sheared_images_give_the_collisional_stress(smal
 
     w = load_windows(rdf)
     g_rdf = homogeneous.contact_value(w["r_edges"], np.asarray(w["g"])[np.asarray(w["t_start"]) >= START].mean(axis=0))
+    g = float(cp.g_contact[0])
     assert abs(g_rdf - g) <= 3 * cp.g_contact_err[0] + 0.01 * g, (g_rdf, g, cp.g_contact_err[0])
 
 

@@ -44,7 +44,7 @@ def test_a_receding_pair_is_counted_but_not_as_approaching():
     x = np.array([10.0, 11.005, 50.0, 90.0])
     s = pairs.snapshot_sums(x, np.full(4, 0.3), np.array([-0.2, 0.2, 0, 0]), np.zeros(4), L, H,
                             Centreline.flat(0.0, L, H), EDGES)
-    assert s.counts.sum() == 1 and s.n_app.sum() == 0
+    assert s.counts.sum() == 1 and s.n_app.sum() == 0 and s.counts_in.sum() == 0
 
 
 def test_a_pair_across_the_periodic_boundary_is_the_same_pair():
@@ -138,7 +138,7 @@ def test_a_pair_across_the_sheared_boundary_by_hand():
     s = pairs.box_snapshot_sums(x, y, vx, vy, LX, LY, TILT, RATE)
     assert s.n_disks[0] == 4 and s.area[0] == pytest.approx(LX * LY)
     assert s.counts.sum() == 1 and s.counts[0, 0] == 1  # the one pair, in [1.00, 1.01)σ
-    assert s.n_app[0] == 1
+    assert s.n_app[0] == 1 and s.counts_in[0, 0] == 1
     # its true normal speed: −c plus the mean shear across the branch, γ̇ r_x r_y / r
     gn = -c + RATE * r * math.cos(phi) * math.sin(phi)
     cx = vx - RATE * y
@@ -207,7 +207,9 @@ def test_sheared_ideal_gas_has_g_one_and_the_shear_s_normal_speeds(rate):
         assert (R2, R3) == (pytest.approx(1.0, abs=1e-9), pytest.approx(1.0, abs=1e-9))
     else:
         assert R2 > 1.1
-    for name, expected, largest_err in (("g_contact", 1.0, 0.025), ("R2", R2, 0.025), ("R3", R3, 0.04)):
+    # half the pairs approach at every distance without collisions: the pre-collisional χ is g too
+    for name, expected, largest_err in (("g_contact", 1.0, 0.025), ("g_contact_in", 1.0, 0.035), ("R2", R2, 0.025),
+                                        ("R3", R3, 0.04)):
         v, e = float(getattr(cp, name)[0]), float(getattr(cp, name + "_err")[0])
         assert abs(v - expected) < 3.5 * e and e < largest_err, (name, v, e, expected)
     assert cp.nu[0] == pytest.approx(n * math.pi / 4 / (lx * ly))

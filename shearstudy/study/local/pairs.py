@@ -60,7 +60,8 @@ class SnapshotSums:
     ``n_disks`` disks of the slab, ``area`` its area L·h [σ²] (NaN where its curve leaves the channel),
     ``counts`` (slabs × radial bins) pairs by midpoint slab and distance, ``n_app`` approaching pairs in the
     shell, ``s2``, ``s3`` the sums of their g_n²/(2T̄) and |g_n|³/[2√(2/π)(2T̄)^{3/2}], ``q2``, ``q3`` the sums
-    of those values squared (for the pair-to-pair scatter)."""
+    of those values squared (for the pair-to-pair scatter), ``counts_in`` (slabs × radial bins) the approaching
+    pairs among ``counts``."""
 
     y_edges: np.ndarray
     r_edges: np.ndarray
@@ -72,6 +73,7 @@ class SnapshotSums:
     s3: np.ndarray
     q2: np.ndarray
     q3: np.ndarray
+    counts_in: np.ndarray
 
 
 def _local_flow(yt, vx, vy, height: float):
@@ -101,17 +103,21 @@ def pair_sums(dx, dy, dvx, dvy, var, slab, n_slabs: int, r_edges):
     slab flows; the sheared box: the image's true relative velocity) [any unit], ``var`` the Gaussian variance 2T̄
     of its normal component [that unit squared], and ``slab`` the index of the slab it is counted in (pairs with an
     index outside 0 … ``n_slabs`` − 1 or a distance outside ``r_edges`` are left out).  The approaching pairs
-    (g_n = (dv·r)/r < 0) with r < ``r_edges[0]``(1 + :data:`SHELL`) give R₂, R₃ (module docstring)."""
+    (g_n = (dv·r)/r < 0) with r < ``r_edges[0]``(1 + :data:`SHELL`) give R₂, R₃, and all approaching pairs are
+    counted again by distance (``counts_in``, for the pre-collisional contact value; module docstring).  Returns
+    (counts, n_app, s2, s3, q2, q3, counts_in)."""
     dx, dy, dvx, dvy, var = (np.asarray(a, float) for a in (dx, dy, dvx, dvy, var))
     km = np.asarray(slab, int)
     counts = np.zeros((n_slabs, r_edges.size - 1))
     if dx.size == 0:
-        return (counts,) + tuple(np.zeros(n_slabs) for _ in range(5))
+        return (counts,) + tuple(np.zeros(n_slabs) for _ in range(5)) + (counts.copy(),)
     r = np.hypot(dx, dy)
     gn = (dvx * dx + dvy * dy) / r  # relative normal speed, < 0 approaching
     kr = np.searchsorted(r_edges, r, side="right") - 1
     use = (km >= 0) & (km < n_slabs) & (kr >= 0) & (kr < r_edges.size - 1)
     np.add.at(counts, (km[use], kr[use]), 1.0)
+    counts_in = np.zeros_like(counts)
+    np.add.at(counts_in, (km[use & (gn < 0)], kr[use & (gn < 0)]), 1.0)
     with np.errstate(invalid="ignore"):
         app = use & (r < r_edges[0] * (1.0 + SHELL)) & (gn < 0) & np.isfinite(var) & (var > 0)
     n_app = np.bincount(km[app], minlength=n_slabs).astype(float)
@@ -119,7 +125,7 @@ def pair_sums(dx, dy, dvx, dvy, var, slab, n_slabs: int, r_edges):
     v3 = np.abs(gn[app]) ** 3 / (_GAUSS3 * var[app] ** 1.5)
     s2, s3 = np.bincount(km[app], v2, n_slabs), np.bincount(km[app], v3, n_slabs)
     q2, q3 = np.bincount(km[app], v2 * v2, n_slabs), np.bincount(km[app], v3 * v3, n_slabs)
-    return counts, n_app, s2, s3, q2, q3
+    return counts, n_app, s2, s3, q2, q3, counts_in
 
 
 def add_sums(sums: list[SnapshotSums]) -> SnapshotSums:
@@ -131,7 +137,8 @@ def add_sums(sums: list[SnapshotSums]) -> SnapshotSums:
     for s in sums[1:]:
         if s.y_edges.shape != edges.shape or not np.allclose(s.y_edges, edges):
             raise InputError("snapshots must be binned on one set of slabs to be combined")
-    tot = {a: sum(getattr(s, a) for s in sums) for a in ("n_disks", "area", "counts", "n_app", "s2", "s3", "q2", "q3")}
+    tot = {a: sum(getattr(s, a) for s in sums)
+           for a in ("n_disks", "area", "counts", "n_app", "s2", "s3", "q2", "q3", "counts_in")}
     return SnapshotSums(edges, sums[0].r_edges, **tot)
 
 
@@ -258,7 +265,10 @@ class ContactPairs:
     ``g_contact`` [1] g(σ⁺); ``R2``, ``R3`` [1] the approaching pairs' ⟨g_n²⟩ and ⟨|g_n|³⟩ over their Gaussian
     values (1 for molecular chaos); ``n_pairs`` the approaching shell pairs behind R₂, R₃; each with ``*_err``
     (standard error over snapshots).  ``g_r`` (slabs × bins) g(r) on ``r_edges`` [σ].  ``times`` [2σ/U] and
-    ``seeds`` the snapshots used.
+    ``seeds`` the snapshots used.  ``g_contact_in`` [1] the pre-collisional contact value, twice the contact value
+    of the approaching pairs alone (Enskog's χ: the density of pairs about to collide over its uncorrelated value;
+    the receding pairs at contact have left a collision at e times their speed, so with e < 1 they are 1/e as
+    dense and g(σ⁺) = χ(1 + 1/e)/2 under molecular chaos, docs/physics.md §8).
     """
 
     seeds: tuple
@@ -276,6 +286,8 @@ class ContactPairs:
     R3_err: np.ndarray
     n_pairs: np.ndarray
     g_r: np.ndarray = field(repr=False)
+    g_contact_in: np.ndarray | None = None
+    g_contact_in_err: np.ndarray | None = None
 
     @property
     def y(self) -> np.ndarray:
@@ -308,15 +320,19 @@ def combine_sums(sums: list[SnapshotSums], seeds=(), times=(), slab: float = SLA
     n_app, s2, s3, q2, q3 = (sum(getattr(s, a) for s in sums) for a in ("n_app", "s2", "s3", "q2", "q3"))
     nb = edges.size - 1
     g_r = np.full(counts.shape, np.nan)
-    g0, g0_err = np.full(nb, np.nan), np.full(nb, np.nan)
-    per_g0 = np.full((len(sums), nb), np.nan)
+    counts_in = sum(s.counts_in for s in sums)
+    g0, g0_err, gin, gin_err = (np.full(nb, np.nan) for _ in range(4))
+    per_g0, per_gin = np.full((len(sums), nb), np.nan), np.full((len(sums), nb), np.nan)
     for k in range(nb):
         if not inside[k]:
             continue
         # counts summed over snapshots; the density n = N/area the same sum over snapshots (N ∝ area each)
         g_r[k], g0[k], g0_err[k] = _contact_value(counts[k], n_disks[k], area[k], r_edges)
+        _, gin[k], gin_err[k] = _contact_value(counts_in[k], n_disks[k], area[k], r_edges)
         for m, s in enumerate(sums):
             per_g0[m, k] = _contact_value(s.counts[k], s.n_disks[k], s.area[k], r_edges)[1]
+            per_gin[m, k] = _contact_value(s.counts_in[k], s.n_disks[k], s.area[k], r_edges)[1]
+    gin, gin_err, per_gin = 2.0 * gin, 2.0 * gin_err, 2.0 * per_gin  # approaching: half the pairs without collisions
     disk_area = math.pi * diameter**2 / 4
     with np.errstate(invalid="ignore", divide="ignore"):
         nu = np.where(inside, n_disks * disk_area / area, np.nan)
@@ -333,10 +349,10 @@ def combine_sums(sums: list[SnapshotSums], seeds=(), times=(), slab: float = SLA
     if len(sums) >= 2:  # and never less than the scatter between snapshots
         nu_err = np.fmax(nu_err, _sem(per_nu))
         R2_err, R3_err = np.fmax(R2_err, _sem(per["s2"])), np.fmax(R3_err, _sem(per["s3"]))
-        g0_err = np.fmax(g0_err, _sem(per_g0))
+        g0_err, gin_err = np.fmax(g0_err, _sem(per_g0)), np.fmax(gin_err, _sem(per_gin))
     return ContactPairs(tuple(seeds), tuple(times), float(slab), edges, r_edges, nu, np.where(inside, nu_err, np.nan),
                         g0, g0_err, R2, np.where(inside, R2_err, np.nan), R3, np.where(inside, R3_err, np.nan),
-                        np.where(inside, n_app, np.nan), g_r)
+                        np.where(inside, n_app, np.nan), g_r, gin, gin_err)
 
 
 def contact_pairs(runs, windows, slab: float = SLAB) -> ContactPairs:
