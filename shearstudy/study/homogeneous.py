@@ -234,6 +234,9 @@ def analyse(folder, closures=CLOSURES) -> dict:
     out["uniformity"] = _uniformity(prof, prof.t_start >= verdict.t_steady - 1e-9, rate)
     if folder.snapshots() is not None:
         out["pairs"] = pair_summary(contact_pairs(folder, verdict.t_steady), out["measured"], ebar)
+        about = contact_pairs(folder, verdict.t_steady, mean_shear=False)
+        out["pairs"].update({f"{k}_about_shear": (float(getattr(about, k)[0]), float(getattr(about, k + "_err")[0]))
+                             for k in ("R2", "R3")})
     return out
 
 
@@ -246,7 +249,8 @@ def pair_summary(cp, measured: dict, ebar: float) -> dict | None:
     post-collisional pairs raise: ``all_over_in`` = g(σ⁺)/χ, (1 + 1/ē)/2 under molecular chaos
     (``all_over_in_chaos``).  ``measured``: the stress's :func:`analyse` means; errors combine the stress's batch
     errors and the pairs' in quadrature.  ``g_contact_rdf_over_pairs``: LAMMPS's g(σ⁺) of every sample over the
-    pairs' of the snapshots, a check of the counting."""
+    pairs' of the snapshots, a check of the counting.  (:func:`analyse` adds ``R2_about_shear``, ``R3_about_shear``:
+    the same pairs' speeds about the imposed shear, the channel's convention.)"""
     if cp is None:
         return None
     g, ge, gi, gie, R2, R2e, R3, R3e = (float(getattr(cp, a)[0]) for a in (
@@ -265,13 +269,15 @@ def pair_summary(cp, measured: dict, ebar: float) -> dict | None:
     return out
 
 
-def contact_pairs(folder, t_steady: float, n_batches: int = N_BATCHES):
+def contact_pairs(folder, t_steady: float, n_batches: int = N_BATCHES, mean_shear: bool = True):
     """The pair statistics at contact (docs/physics.md §8, "pairs at contact") of the snapshots of a Lees–Edwards
     run folder taken at t ≥ ``t_steady`` [2σ/U]: one :class:`~shearstudy.study.local.pairs.ContactPairs` slab, the
     whole box, each snapshot counted on the sheared images at its own tilt
     (:func:`~shearstudy.study.local.pairs.box_snapshot_sums`).  Errors from the scatter of ``n_batches``
     contiguous batches of snapshots (each batch's counts and sums added), as the stress's errors are from batches
-    of samples, and never less than the counting and pair-to-pair scatter; None without snapshots."""
+    of samples, and never less than the counting and pair-to-pair scatter; None without snapshots.
+    ``mean_shear = False``: R₂, R₃ of the velocities about the imposed shear (the channel's convention,
+    :func:`~shearstudy.study.local.pairs.box_snapshot_sums`)."""
     from shearstudy.study.local import pairs as pairs_mod
 
     snap = folder.snapshots()
@@ -288,7 +294,8 @@ def contact_pairs(folder, t_steady: float, n_batches: int = N_BATCHES):
     L, H, d = float(scene.length), float(scene.box.height), float(scene.particles.diameter)
     rate = float(scene.box.shear_rate)  # ∂_y u_x in U/(2σ), the unit of the snapshots' velocities per σ
     sums = [pairs_mod.box_snapshot_sums(snap["x"][k], snap["y"][k], snap["ux"][k], snap["uy"][k], L, H,
-                                        float(snap["tilt"][k]), rate, diameter=d) for k in keep]
+                                        float(snap["tilt"][k]), rate, diameter=d, mean_shear=mean_shear)
+            for k in keep]
     nb = max(1, min(n_batches, len(sums)))
     batches = [pairs_mod.add_sums(list(b)) for b in np.array_split(np.array(sums, dtype=object), nb)]
     return pairs_mod.combine_sums(batches, seeds=(int(scene.time.seed),), times=tuple(t[keep]), slab=H, diameter=d)

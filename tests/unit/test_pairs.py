@@ -146,6 +146,10 @@ def test_a_pair_across_the_sheared_boundary_by_hand():
     two_T = float(np.mean(cx**2 + cy**2))
     assert s.s2[0] == pytest.approx(gn**2 / two_T, rel=1e-12)
     assert s.s3[0] == pytest.approx(abs(gn) ** 3 / (2 * math.sqrt(2 / math.pi) * two_T**1.5), rel=1e-12)
+    # about the imposed shear (the channel's convention): the same pair, g_n = −c
+    about = pairs.box_snapshot_sums(x, y, vx, vy, LX, LY, TILT, RATE, mean_shear=False)
+    assert about.n_app[0] == 1 and about.s2[0] == pytest.approx(c**2 / two_T, rel=1e-12)
+    np.testing.assert_array_equal(about.counts, s.counts)
     # without the image's x offset the two disks are not in contact
     assert pairs.box_snapshot_sums(x, y, vx, vy, LX, LY, 0.0, RATE).counts.sum() == 0
 

@@ -207,7 +207,7 @@ def _sheared_pairs(x, y, L: float, H: float, tilt: float, rmax: float):
 
 
 def box_snapshot_sums(x, y, vx, vy, L: float, height: float, tilt: float, rate: float,
-                      diameter: float = 1.0) -> SnapshotSums:
+                      diameter: float = 1.0, mean_shear: bool = True) -> SnapshotSums:
     """The pair sums of one snapshot of a Lees–Edwards box (docs/physics.md §10), as one slab, the whole box: disks
     at (x, y) [σ] with velocities (vx, vy) [any unit, e.g. U/2], box ``L`` × ``height`` [σ] with xy tilt ``tilt``
     [σ] at the snapshot and shear rate ``rate`` = ∂_y u_x [velocity unit per σ, e.g. U/(2σ)].
@@ -216,7 +216,10 @@ def box_snapshot_sums(x, y, vx, vy, L: float, height: float, tilt: float, rate: 
     velocity of the sheared image), and its g_n is the true approaching speed, the mean shear's γ̇ r_x r_y/r
     included: the speed the collision's impulse is made of (docs/physics.md §8).  2T̄ = 2T of the box, T = ½⟨|c|²⟩
     with c = v − γ̇y e_x − ⟨v − γ̇y e_x⟩ (the temperature the homogeneous measurement reports, about the imposed
-    shear and the box's drift, §10)."""
+    shear and the box's drift, §10).  ``mean_shear = False``: g_n of the velocities c about the imposed shear
+    instead (the mean shear's part γ̇ r_x r_y/r left out), the channel's convention with its flow taken out
+    (there about each disk's 1σ-slab flow), for comparing the two; which pairs approach is still decided by the
+    true g_n."""
     from shearstudy.lees_edwards import image_separation
 
     L = number(L, "L", 0.0, lo_open=True)
@@ -235,7 +238,15 @@ def box_snapshot_sums(x, y, vx, vy, L: float, height: float, tilt: float, rate: 
     r_edges = radial_edges(d)
     i, j = _sheared_pairs(x, y, L, height, tilt, float(r_edges[-1]))
     dx, dy, dvx = image_separation(x[i] - x[j], y[i] - y[j], vx[i] - vx[j], L, height, tilt, rate)
-    sums = pair_sums(dx, dy, dvx, vy[i] - vy[j], np.full(i.size, 2.0 * T), np.zeros(i.size, int), 1, r_edges)
+    dvy = vy[i] - vy[j]
+    sums = pair_sums(dx, dy, dvx, dvy, np.full(i.size, 2.0 * T), np.zeros(i.size, int), 1, r_edges)
+    if not mean_shear:  # R₂, R₃ of c_i − c_j = g − γ̇ dy e_x, over the same (truly approaching) shell pairs
+        r = np.hypot(dx, dy)
+        app = ((dvx * dx + dvy * dy) < 0) & (r >= r_edges[0]) & (r < r_edges[0] * (1.0 + SHELL))
+        gn = ((dvx - rate * dy) * dx + dvy * dy)[app] / r[app]
+        v2, v3 = gn**2 / (2.0 * T), np.abs(gn) ** 3 / (_GAUSS3 * (2.0 * T) ** 1.5)
+        sums = (sums[0], np.array([float(app.sum())]), np.array([v2.sum()]), np.array([v3.sum()]),
+                np.array([(v2 * v2).sum()]), np.array([(v3 * v3).sum()]), sums[6])
     return SnapshotSums(np.array([-0.5 * height, 0.5 * height]), r_edges, np.array([float(x.size)]),
                         np.array([L * height]), *sums)
 
