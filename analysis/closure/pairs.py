@@ -134,7 +134,7 @@ def report(out: Path) -> None:
                       "pre-collisional χ, R₂, R₃ counted on the sheared images in the steady snapshots "
                       "(shearstudy.study.homogeneous.contact_pairs), the identity g_eff = χR₂ against the collisional "
                       "stress (pair_summary); beside the channel's dense band (analysis/study/results.json)",
-              "commands": {law: " ".join(command(law, out)) for law in SCENES},
+              "commands": {law: shlex.join(command(law, out)) for law in SCENES},  # quoted: the times hold ";"
               "report_command": "python analysis/closure/pairs.py report", "version": __version__,
               "points": points, "channel": {law: _channel(law, e_case[law]) for law in SCENES}}
     (HERE / "pairs.json").write_text(json.dumps(_safe(result), indent=1) + "\n")
