@@ -60,7 +60,7 @@ class Snapshots(Measurement):
             self.snaps.setdefault(k, []).append(val)
         meta = {"L": self.scene.length, "height": self.scene.box.height, "n": int(m.sum()),
                 "units": {"x": "sigma", "t": "2 sigma/U", "u": "U/2", "omega": "U0/sigma (LAMMPS)",
-                          "tilt": "sigma"}}
+                          **({"tilt": "sigma"} if "tilt" in snap else {})}}
         tmp = self.path.with_name("snapshots.tmp.npz")
         np.savez(tmp, meta=np.array(json.dumps(meta)), **{k: np.array(v) for k, v in self.snaps.items()})
         tmp.replace(self.path)
