@@ -126,6 +126,9 @@ def update(file: str | Path, section: str, values: dict, made_by: dict) -> Path:
 CLOSURE_FORMAT = "shearstudy-closure-dem"
 #: the ratios the file holds, measured over the ``enskog`` closure's at the measured ν and θ
 CLOSURE_RATIOS = ("p", "eta", "loss")
+#: the ratios it holds only for a contact law where they were determined, from the heat flux of sheared channels
+#: (``analysis/closure/conductivity.py``): κ/κ_E and λ/λ_E of Eq. (22); where absent the closure keeps enskog's
+CLOSURE_OPTIONAL = ("kappa", "lam")
 
 
 def closure_path() -> Path:
@@ -176,7 +179,8 @@ class RatioFit:
 
 
 def closure_fits(mu: float, file: str | Path | None = None) -> dict[str, RatioFit]:
-    """The ``dem-calibrated`` ratio fits (:data:`CLOSURE_RATIOS`) of the contact law with friction ``mu``."""
+    """The ``dem-calibrated`` ratio fits of the contact law with friction ``mu``: every one of
+    :data:`CLOSURE_RATIOS`, and those of :data:`CLOSURE_OPTIONAL` the file holds for that law."""
     p = Path(file) if file is not None else closure_path()
     doc = _document(p, CLOSURE_FORMAT, "closure calibration", "closure calibration file not found",
                     writer="analysis/closure/calibrate.py")
@@ -185,7 +189,7 @@ def closure_fits(mu: float, file: str | Path | None = None) -> dict[str, RatioFi
     if law is None:
         raise ShearstudyError(f"closure calibration has no contact law {key} (it holds {', '.join(doc.get('laws', {}))})")
     return {name: _ratio_fit(tuple(law[name]["nu"]), tuple(law[name]["r"]), tuple(law[name]["err"]))
-            for name in CLOSURE_RATIOS}
+            for name in CLOSURE_RATIOS + CLOSURE_OPTIONAL if name in CLOSURE_RATIOS or name in law}
 
 
 @functools.lru_cache(maxsize=64)

@@ -300,12 +300,18 @@ class Closure:
         xi_, eta_, kappa_, lam_ = self._table()(nu, n2g, dn2g, e)
         homog, compression = self.loss_factors(e)
         p_, dp_ = _p(nu, n2g, e), _dalpha(dn2g, e)
-        if self.name == "dem-calibrated":  # docs/closures.md §7: enskog times the ratios measured in uniform shear
+        if self.name == "dem-calibrated":  # docs/closures.md §7: enskog times the measured ratios
             r = dict(self.fits)
             rp = r["p"](nu)
             p_, dp_ = p_ * rp, dp_ * rp + p_ * r["p"].derivative(nu)
             eta_ = eta_ * r["eta"](nu)
             homog = compression = 2.0 * r["loss"](nu)
+            # Eq. (22)'s κ and λ: enskog's times the ratios measured in sheared channels, where the calibration
+            # holds them for this law (docs/closures.md §7); otherwise enskog's
+            if "kappa" in r:
+                kappa_ = kappa_ * r["kappa"](nu)
+            if "lam" in r:
+                lam_ = lam_ * r["lam"](nu)
         return Coefficients(nu=nu, e=float(e), closure=self.name, g=n2g / (nu * nu), nu2g=n2g, dnu2g=dn2g,
                             p=p_, dp=dp_, xi=xi_, eta=eta_, kappa=kappa_, lam=lam_,
                             loss_base=_xi(n2g, e), chi_factor=homog, chi_u_factor=compression, model=self)

@@ -312,7 +312,8 @@ def test_paper_reference_values(e):
 def test_dem_calibrated_is_enskog_times_the_shipped_fits_with_a_consistent_pressure_derivative(mu):
     """The closure reads its fits from the package calibration (written by analysis/closure/calibrate.py): η, p and
     the loss are enskog's times r(ν), dp/dν is the derivative of the scaled p (checked by central differences), the
-    dilute limit is enskog's (r(0) = 1 by the fit's form), and κ, λ, ξ are enskog's."""
+    dilute limit is enskog's (r(0) = 1 by the fit's form), ξ is enskog's, and κ, λ are enskog's times their
+    channel-measured ratios where the file holds them, else enskog's."""
     from shearstudy import calibration
     from shearstudy.theory import kinetic as kt
 
@@ -324,8 +325,11 @@ def test_dem_calibrated_is_enskog_times_the_shipped_fits_with_a_consistent_press
     assert np.allclose(cal.eta, ens.eta * fits["eta"](nu), rtol=1e-12)
     assert np.allclose(cal.p, ens.p * fits["p"](nu), rtol=1e-12)
     assert np.allclose(cal.chi_factor, 2.0 * fits["loss"](nu), rtol=1e-12)
-    for k in ("kappa", "lam", "xi", "g"):
+    for k in ("xi", "g"):
         assert np.allclose(getattr(cal, k), getattr(ens, k), rtol=1e-12)
+    for k in ("kappa", "lam"):  # measured in sheared channels where the file holds them (test_conductivity.py)
+        ratio = fits[k](nu) if k in fits else 1.0
+        assert np.allclose(getattr(cal, k), getattr(ens, k) * ratio, rtol=1e-12)
     h = 1e-6
     inside = nu < min(f.nu_max for f in fits.values()) - 2 * h
     num = (kt.coefficients(nu + h, e, "dem-calibrated", {"mu": mu}).p
