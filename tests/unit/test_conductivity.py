@@ -111,3 +111,27 @@ def test_dem_calibrated_kappa_is_enskogs_times_the_stored_ratio_and_chapman_ensk
     assert not np.allclose(fits["kappa"](nu), 1.0)  # the ratio the closure applies is a measured one, not 1
     tiny = kt.coefficients(1e-7, 1.0, "dem-calibrated", {"mu": mu})
     assert float(tiny.kappa) == pytest.approx(math.sqrt(2 * math.pi) / 8, rel=1e-4)
+
+
+@pytest.mark.full
+def test_a_small_real_channel_gives_the_per_atom_heat_flux_by_the_contacts_route_and_finite_stencils(tmp_path):
+    """A real LAMMPS channel without friction (200 disks, Δ = 20σ, ν̄ = 0.3): the flow-frame q_y with its
+    collisional part from the contacts equals the per-atom route of stress.npz within its errors (without friction
+    both carry the same central forces; they differ only by how a contact is shared between slabs and by the steps
+    summed), and the stencils of its bulk hold finite regressors."""
+    from shearstudy import scene
+    from shearstudy.dem.run import run_scene
+    from shearstudy.study.local import steady_run
+
+    s = scene.shipped("quick").with_values({"particles.n": 200, "box.height": 20.0, "box.nubar": 0.3,
+                                            "contact.tangential": False, "time.t_end": 40.0, "measure.window": 2.0,
+                                            "measure.stress": True, "measure.stress_pairs": True,
+                                            "measure.dissipation": True})
+    out = run_scene(s, tmp_path / "run", force=True, progress=False)
+    q, qe, spin, _ = cond.flow_frame_heat_flux(out["run_dir"], 10.0, 40.0)
+    per_atom = steady_run(out["run_dir"], 10.0, 40.0)
+    assert np.all(spin == 0.0)
+    z = (q - per_atom.qy) / np.hypot(qe, per_atom.qy_err)
+    assert np.sqrt(np.mean(z**2)) < 1.0
+    sl = cond.run_slabs(out["run_dir"], 10.0, 40.0, wall_layer=3.0, half_width=1)
+    assert sl.y.size == 4 and np.all(np.isfinite(sl.A)) and np.all(np.isfinite(sl.B)) and np.all(sl.A_err > 0)
