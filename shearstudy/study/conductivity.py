@@ -205,7 +205,9 @@ class MultiplierFit:
     cosine of the weighted regressors (±1: collinear) and ``ill_conditioned`` = |cos_AB| > :data:`COLLINEAR_COS`;
     ``a1`` ± ``a1_err`` the one-parameter fit with b held at 1 (enskog's λ); ``chi2``/``dof`` of the two-parameter
     fit (errors scaled by √(χ²/dof) where that exceeds 1), ``chi2_1``/``dof_1`` of the one-parameter one;
-    ``n`` slabs; ``lam_share`` the median |B|/(|A| + |B|) of the slabs (how much of Eq. (22) the λ term is).
+    ``da1_db`` = −Σ w A B/Σ w A², how far a₁ moves per unit change of the b it holds (a₁ is linear in b: with λ
+    between 0 and 2λ_E, a₁ lies within ±|da1_db| of the value at λ_E); ``n`` slabs; ``lam_share`` the median
+    |B|/(|A| + |B|) of the slabs (how much of Eq. (22) the λ term is).
     ``nu_mean`` the slabs' mean ν.  NaN where there are too few slabs (fewer than 3)."""
 
     n: int
@@ -223,6 +225,7 @@ class MultiplierFit:
     a1_err: float
     chi2_1: float
     dof_1: int
+    da1_db: float
     lam_share: float
 
     def as_dict(self) -> dict:
@@ -264,13 +267,13 @@ def fit_multipliers(q, q_err, A, A_err, B, B_err) -> MultiplierFit:
     nan = math.nan
     if n < 3:
         return MultiplierFit(n, nan, nan, nan, nan, nan, nan, nan, False, nan, max(n - 2, 0), nan, nan, nan,
-                             max(n - 1, 0), nan)
+                             max(n - 1, 0), nan, nan)
     p2, C2, chi2, w = _solve(q, sq, A, sA, B, sB, two=True)
     dof = n - 2
     scale2 = max(1.0, chi2 / dof)
     C2 = C2 * scale2
     cos = float(np.sum(w * A * B) / math.sqrt(np.sum(w * A * A) * np.sum(w * B * B)))
-    p1, C1, chi2_1, _ = _solve(q, sq, A, sA, B, sB, two=False)
+    p1, C1, chi2_1, w1 = _solve(q, sq, A, sA, B, sB, two=False)
     dof1 = n - 1
     C1 = C1 * max(1.0, chi2_1 / dof1)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -279,7 +282,7 @@ def fit_multipliers(q, q_err, A, A_err, B, B_err) -> MultiplierFit:
                          b_err=float(math.sqrt(C2[1, 1])), rho_ab=float(C2[0, 1] / math.sqrt(C2[0, 0] * C2[1, 1])),
                          cos_AB=cos, ill_conditioned=bool(abs(cos) > COLLINEAR_COS), chi2=chi2, dof=dof,
                          a1=float(p1[0]), a1_err=float(math.sqrt(C1[0, 0])), chi2_1=chi2_1, dof_1=dof1,
-                         lam_share=share)
+                         da1_db=float(-np.sum(w1 * A * B) / np.sum(w1 * A * A)), lam_share=share)
 
 
 def binned_fits(slab_sets, edges) -> list[MultiplierFit]:

@@ -15,7 +15,8 @@ def test_the_two_parameter_fit_of_a_hand_computed_three_slab_case():
     """A = (1, 0, 1), B = (0, 1, 1), q = (2, 3, 5.3), unit errors, no regressor errors: the normal equations
     [[2, 1], [1, 2]] (a, b) = (7.3, 8.3) give a = 2.1, b = 3.1, residuals (−0.1, −0.1, 0.1), χ² = 0.03 (below its
     one degree of freedom, so the covariance inv([[2, 1], [1, 2]]) = [[2, −1], [−1, 2]]/3 is not scaled); the
-    regressors' cosine is 1/2.  With b held at 1: a₁ = Σ A(q − B)/Σ A² = (2 + 4.3)/2 = 3.15."""
+    regressors' cosine is 1/2.  With b held at 1: a₁ = Σ A(q − B)/Σ A² = (2 + 4.3)/2 = 3.15, and it moves by
+    −Σ AB/Σ A² = −1/2 per unit of b."""
     A, B = np.array([1.0, 0.0, 1.0]), np.array([0.0, 1.0, 1.0])
     q, zero, one = np.array([2.0, 3.0, 5.3]), np.zeros(3), np.ones(3)
     f = cond.fit_multipliers(q, one, A, zero, B, zero)
@@ -24,7 +25,7 @@ def test_the_two_parameter_fit_of_a_hand_computed_three_slab_case():
     assert (f.a_err, f.b_err) == pytest.approx((math.sqrt(2 / 3), math.sqrt(2 / 3)), rel=1e-12)
     assert f.rho_ab == pytest.approx(-0.5, abs=1e-12)
     assert f.cos_AB == pytest.approx(0.5, abs=1e-12) and not f.ill_conditioned
-    assert f.a1 == pytest.approx(3.15, abs=1e-12)
+    assert f.a1 == pytest.approx(3.15, abs=1e-12) and f.da1_db == pytest.approx(-0.5, abs=1e-12)
 
 
 def test_synthetic_slabs_with_known_multipliers_and_noisy_gradients_are_recovered_within_their_errors():
