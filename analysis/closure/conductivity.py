@@ -38,7 +38,7 @@ DEFAULT_OUT = Path("/work/runs/conductivity")
 #: a run is used when its local energy balance has an RMS pull at most this (the balance closes within errors)
 MAX_PULL = 2.0
 #: the ν bins the stencils are pooled in (area fraction)
-NU_EDGES = (0.03, 0.07, 0.12, 0.18, 0.25, 0.35, 0.45, 0.55, 0.7, 0.85)
+NU_EDGES = (0.03, 0.08, 0.15, 0.25, 0.4, 0.55, 0.7, 0.82)
 #: b = λ/λ_E counts as determined in a bin when the bin is not ill-conditioned and b's error is at most this
 B_ERR_MAX = 0.5
 
@@ -53,11 +53,37 @@ def printable(cmd: list[str]) -> str:
     return " ".join(["python" if c == sys.executable else c for c in cmd])
 
 
+#: the cap a run that was not steady by the scene's cap is extended to, once [2σ/U]
+T_EXTEND = 5500
+
+
+def extension(path: Path) -> list[str] | None:
+    """The command that extends a run which stopped at its first cap (the scene's time.t_end) without having been
+    steady and averaged for ``time.average``: resumed with the cap raised to :data:`T_EXTEND` (it stops earlier
+    once steady and averaged).  None when it needs none or was extended already."""
+    from shearstudy import scene as scene_mod
+
+    s = json.loads((path / "summary.json").read_text())
+    sc = scene_mod.load(path / "scene.toml", recorded=True)
+    base = scene_mod.load(SCENES["rotational" if sc.contact.tangential else "nonrotational"])
+    if float(s.get("t_end", 0.0)) > base.time.t_end + 1e-6 or "averaged" in str(s.get("reason", "")):
+        return None
+    t = T_EXTEND
+    return [sys.executable, "-m", "shearstudy", "run", "--resume", str(path), "--t-end", str(t), "--no-progress"]
+
+
 def run(out: Path) -> None:
+    """The two sweeps, then the extension of every run that needs one (:func:`extension`), one at a time."""
     for law in SCENES:
         cmd = ["nice", "-n", "10", *command(law, out)]
         print("+", printable(cmd), flush=True)
         subprocess.run(cmd, cwd=REPO, check=True)
+    for law in SCENES:
+        for d in _points(out, law):
+            ext = extension(d)
+            if ext:
+                print("+", printable(ext), flush=True)
+                subprocess.run(["nice", "-n", "10", *ext], cwd=REPO, check=True)
 
 
 def _points(out: Path, law: str) -> list[Path]:
@@ -96,7 +122,8 @@ def analyse_run(path: Path) -> tuple[dict, object]:
                               "max_abs_pull": float(np.max(np.abs(eb.z))), "storage_rms": eb.storage_rms},
            "nu_range": [float(np.min(slabs.nu)), float(np.max(slabs.nu))],
            "spin_share_rms": float(np.sqrt(np.mean(slabs.qy_spin ** 2)) / np.sqrt(np.mean(slabs.qy ** 2))),
-           "stencils": slabs.as_dict()}
+           "stencils_dropped": slabs.dropped, "command": json.loads((path / "run.json").read_text()).get("command_line"),
+           "resumed": summary.get("resumed"), "stencils": slabs.as_dict()}
     row["used"] = bool(ss.steady and eb.rms_over_err <= MAX_PULL)
     return row, slabs
 
@@ -213,23 +240,25 @@ def figure(doc: dict) -> None:
         for r in L["runs"]:
             st = r["stencils"]
             q, A, B = (np.asarray(st[k]) for k in ("qy", "A", "B"))
-            sc = axes[0].scatter(A + B, q, c=np.asarray(st["nu"]), cmap="viridis", vmin=0, vmax=0.8,
+            scale = np.max(np.abs(q))  # each run over its own largest |q|: runs differ by orders of magnitude
+            sc = axes[0].scatter((A + B) / scale, q / scale, c=np.asarray(st["nu"]), cmap="viridis", vmin=0, vmax=0.8,
                                  marker=markers[law], s=14 if r["used"] else 6, alpha=1 if r["used"] else 0.3)
         bins = [b for b in L["bins"] if b["n"] >= 3]
         if not bins:
             continue
         nu = np.array([b["nu_mean"] for b in bins])
-        for key, ax, off in (("a1", axes[1], -0.004), ("a", axes[1], 0.004)):
+        for key, ax, off in (("a1", axes[1], -0.002), ("a", axes[1], 0.002)):
             ax.errorbar(nu + off, [b[key] for b in bins], [b[key + "_err"] for b in bins], fmt=markers[law],
                         mfc="none" if key == "a" else None, capsize=2, ms=4,
                         label=f"{law}: " + ("a₁ (b = 1)" if key == "a1" else "a (b free)"))
         axes[2].errorbar(nu, [b["b"] for b in bins], [b["b_err"] for b in bins], fmt=markers[law], capsize=2, ms=4,
                          label=law)
-    lim = axes[0].get_xlim()
-    axes[0].plot(lim, lim, "k-", lw=0.6, label="q = Eq. (22), enskog κ, λ")
+    axes[0].plot([-1.5, 1.5], [-1.5, 1.5], "k-", lw=0.6, label="q = Eq. (22), enskog κ, λ")
+    axes[0].set_xlim(-2, 2)
     fig.colorbar(sc, ax=axes[0], label="ν of the stencil (area fraction)")
-    axes[0].set(xlabel="−κ_E θ^½ ∂θ/∂y − λ_E θ^{3/2} ∂ν/∂y  [ρ_p U³/8]", ylabel="measured q_y, flow frame [ρ_p U³/8]",
-                title="bulk stencils (faint: runs not used)")
+    axes[0].set(xlabel="(−κ_E θ^½ ∂θ/∂y − λ_E θ^{3/2} ∂ν/∂y) / max|q_y|  [1]",
+                ylabel="measured q_y (flow frame) / max|q_y|  [1]",
+                title="bulk stencils, each run over its largest |q_y|\n(o nonrotational, □ rotational; faint: not used)")
     axes[0].legend(fontsize=8)
     axes[1].axhline(1, color="k", lw=0.5)
     axes[1].set(xlabel="ν (area fraction, bin mean)", ylabel="a = κ / κ_enskog  [1]", title="conductivity multiplier")

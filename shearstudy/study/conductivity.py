@@ -53,7 +53,8 @@ class ConductivitySlabs:
     flow-frame heat flux (contacts route) and ``qy_spin`` its spin-energy part; ``A``, ``B`` [ρ_pU³/8] the two
     terms of Eq. (22) with the ``enskog`` coefficients at the slab's ν (``kappa_E``, ``lam_E``); each with
     ``*_err``.  ``e`` the restitution of the closures (Eq. (12) with friction), ``t0``, ``t1`` [2σ/U] the steady
-    interval averaged, ``steady`` whether the run met the package's criterion there."""
+    interval averaged, ``steady`` whether the run met the package's criterion there; ``dropped`` the bulk stencils
+    left out because a slab in them had no heat flux or ν outside (0, ν_c) (a packed, solid band)."""
 
     label: str
     e: float
@@ -81,6 +82,7 @@ class ConductivitySlabs:
     A_err: np.ndarray
     B: np.ndarray
     B_err: np.ndarray
+    dropped: int = 0
 
     def as_dict(self) -> dict:
         return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(self).items()}
@@ -162,13 +164,24 @@ def run_slabs(run, t0: float | None = None, t1: float | None = None, *, wall_lay
     sr = steady_run(r, t0, t1, n_batches=n_batches, label=label)
     q, qe, qs, qse = flow_frame_heat_flux(r.path, t0, t1, n_batches)
     bulk = np.abs(sr.y) <= 0.5 * sr.height - wall_layer
-    if not (np.all(np.isfinite(q[bulk])) and np.all(sr.nu[bulk] > 0) and np.all(sr.nu[bulk] < kinetic.NU_C)):
-        raise InputError(f"run = {str(run)!r}: a bulk slab has no heat flux or an area fraction outside (0, ν_c)")
     y = sr.y[bulk]
-    yc, nu, nu_e, dnu, dnu_e = stencils(y, sr.nu[bulk], sr.nu_err[bulk], half_width)
-    _, th, th_e, dth, dth_e = stencils(y, sr.theta[bulk], sr.theta_err[bulk], half_width)
-    _, qm, qm_e, _, _ = stencils(y, q[bulk], qe[bulk], half_width)
-    _, sm, sm_e, _, _ = stencils(y, qs[bulk], qse[bulk], half_width)
+    # a stencil is kept when every slab in it has a heat flux and 0 < ν < ν_c (g of Eq. (24) diverges at ν_c:
+    # a slab packed beyond it is a solid, not a gas the closure describes)
+    good = (np.isfinite(q) & np.isfinite(sr.theta) & (sr.nu > 0) & (sr.nu < kinetic.NU_C))[bulk].astype(float)
+    _, keep, _, _, _ = stencils(y, good, np.zeros_like(good), half_width)
+    keep = keep > 1.0 - 1e-9
+    if not keep.any():
+        raise InputError(f"run = {str(run)!r}: no bulk stencil of {2 * half_width + 1} slabs holds a heat flux and "
+                         f"0 < ν < {kinetic.NU_C:g} in every slab")
+
+    def tiled(f, f_err):
+        f, f_err = np.where(good > 0, f[bulk], 0.0), np.where(good > 0, f_err[bulk], 0.0)
+        return [a[keep] for a in stencils(y, f, f_err, half_width)]
+
+    yc, nu, nu_e, dnu, dnu_e = tiled(sr.nu, sr.nu_err)
+    _, th, th_e, dth, dth_e = tiled(sr.theta, sr.theta_err)
+    _, qm, qm_e, _, _ = tiled(q, qe)
+    _, sm, sm_e, _, _ = tiled(qs, qse)
     e = sr.e
     vals = {"nu": nu, "theta": th, "dtheta": dth, "dnu": dnu}
     errs = {"nu": nu_e, "theta": th_e, "dtheta": dth_e, "dnu": dnu_e}
@@ -178,7 +191,8 @@ def run_slabs(run, t0: float | None = None, t1: float | None = None, *, wall_lay
                              steady=bool(ss.steady and t0 >= ss.t_from - 1e-9), y=yc, nu=nu, nu_err=nu_e,
                              theta=th, theta_err=th_e, dnu=dnu, dnu_err=dnu_e, dtheta=dth, dtheta_err=dth_e,
                              qy=qm, qy_err=qm_e, qy_spin=sm, qy_spin_err=sm_e, kappa_E=np.asarray(c.kappa),
-                             lam_E=np.asarray(c.lam), A=A, A_err=A_err, B=B, B_err=B_err)
+                             lam_E=np.asarray(c.lam), A=A, A_err=A_err, B=B, B_err=B_err,
+                             dropped=int(np.sum(~keep)))
 
 
 def regressors(values: dict, errors: dict, e: float):
