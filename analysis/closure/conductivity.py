@@ -38,7 +38,7 @@ DEFAULT_OUT = Path("/work/runs/conductivity")
 #: a run is used when its local energy balance has an RMS pull at most this (the balance closes within errors)
 MAX_PULL = 2.0
 #: the ν bins the stencils are pooled in (area fraction)
-NU_EDGES = (0.03, 0.08, 0.15, 0.25, 0.4, 0.55, 0.7, 0.82)
+NU_EDGES = (0.03, 0.08, 0.25, 0.45, 0.7, 0.82)
 #: b = λ/λ_E counts as determined in a bin when the bin is not ill-conditioned and b's error is at most this
 B_ERR_MAX = 0.5
 
@@ -53,37 +53,48 @@ def printable(cmd: list[str]) -> str:
     return " ".join(["python" if c == sys.executable else c for c in cmd])
 
 
-#: the cap a run that was not steady by the scene's cap is extended to, once [2σ/U]
-T_EXTEND = 5500
+#: the caps a run is extended to [2σ/U]: first T_EXTEND, then once more to T_EXTEND_2 if still not steady
+T_EXTEND, T_EXTEND_2 = 5500, 6500
 
 
 def extension(path: Path) -> list[str] | None:
-    """The command that extends a run which stopped at its first cap (the scene's time.t_end) without having been
-    steady and averaged for ``time.average``: resumed with the cap raised to :data:`T_EXTEND` (it stops earlier
-    once steady and averaged).  None when it needs none or was extended already."""
+    """The command that extends a run, or None.  At its first cap (the scene's time.t_end) a run that was not
+    steady and averaged for ``time.average`` is resumed with the cap raised to :data:`T_EXTEND` (it stops earlier
+    once steady and averaged); at that cap a run that the criterion re-evaluated on its files
+    (shearstudy.study.steadystate.seed_steadiness) still finds not steady is resumed once more to
+    :data:`T_EXTEND_2`."""
     from shearstudy import scene as scene_mod
+    from shearstudy.study import measurements as meas
+    from shearstudy.study.steadystate import seed_steadiness
 
     s = json.loads((path / "summary.json").read_text())
     sc = scene_mod.load(path / "scene.toml", recorded=True)
     base = scene_mod.load(SCENES["rotational" if sc.contact.tangential else "nonrotational"])
-    if float(s.get("t_end", 0.0)) > base.time.t_end + 1e-6 or "averaged" in str(s.get("reason", "")):
+    t_end = float(s.get("t_end", 0.0))
+    if "averaged" in str(s.get("reason", "")):
         return None
-    t = T_EXTEND
+    if t_end <= base.time.t_end + 1e-6:
+        t = T_EXTEND
+    elif abs(t_end - T_EXTEND) < 1e-6 and not seed_steadiness(meas.load_run(path)).steady:
+        t = T_EXTEND_2
+    else:
+        return None
     return [sys.executable, "-m", "shearstudy", "run", "--resume", str(path), "--t-end", str(t), "--no-progress"]
 
 
 def run(out: Path) -> None:
-    """The two sweeps, then the extension of every run that needs one (:func:`extension`), one at a time."""
+    """The two sweeps, then the extensions of every run that needs them (:func:`extension`), one at a time."""
     for law in SCENES:
         cmd = ["nice", "-n", "10", *command(law, out)]
         print("+", printable(cmd), flush=True)
         subprocess.run(cmd, cwd=REPO, check=True)
-    for law in SCENES:
-        for d in _points(out, law):
-            ext = extension(d)
-            if ext:
-                print("+", printable(ext), flush=True)
-                subprocess.run(["nice", "-n", "10", *ext], cwd=REPO, check=True)
+    for _ in (T_EXTEND, T_EXTEND_2):  # two passes: the first cap raised, then the second where still not steady
+        for law in SCENES:
+            for d in _points(out, law):
+                ext = extension(d)
+                if ext:
+                    print("+", printable(ext), flush=True)
+                    subprocess.run(["nice", "-n", "10", *ext], cwd=REPO, check=True)
 
 
 def _points(out: Path, law: str) -> list[Path]:
@@ -114,7 +125,8 @@ def analyse_run(path: Path) -> tuple[dict, object]:
     row = {"folder": path.name, "nubar": float(r.scene.box.nubar), "N": int(r.scene.particles.n),
            "height": float(r.scene.box.height), "e": slabs.e, "steady": bool(ss.steady), "t_steady": ss.t_steady,
            "t_from": ss.t_from, "t_end": ss.t_end, "energy_ratio": ss.energy_ratio,
-           "energy_ratio_err": ss.energy_ratio_err, "steps_per_s": summary.get("steps_per_s"),
+           "energy_ratio_err": ss.energy_ratio_err, "t_steady_run": summary.get("t_steady"),
+           "run_reason": summary.get("reason"), "steps_per_s": summary.get("steps_per_s"),
            "wall_s": summary.get("wall_s"),
            "energy_balance": {"route": eb.route, "rms_pull": eb.rms_over_err,
                               "steady_rms_pull": eb.steady_rms_over_err,
@@ -125,7 +137,17 @@ def analyse_run(path: Path) -> tuple[dict, object]:
            "stencils_dropped": slabs.dropped, "command": json.loads((path / "run.json").read_text()).get("command_line"),
            "resumed": summary.get("resumed"), "stencils": slabs.as_dict()}
     row["used"] = bool(ss.steady and eb.rms_over_err <= MAX_PULL)
+    base = _base_cap(r.scene)  # the runs that passed it were resumed by :func:`extension`, cap by cap
+    row["extended_by"] = [f"python -m shearstudy run --resume {path} --t-end {cap} --no-progress"
+                          for cap in (T_EXTEND, T_EXTEND_2) if ss.t_end > base + 1e-6 and
+                          (cap == T_EXTEND or ss.t_end > T_EXTEND + 1e-6)]
     return row, slabs
+
+
+def _base_cap(sc) -> float:
+    from shearstudy import scene as scene_mod
+
+    return float(scene_mod.load(SCENES["rotational" if sc.contact.tangential else "nonrotational"]).time.t_end)
 
 
 def report(out: Path) -> None:
@@ -193,18 +215,23 @@ def markdown(doc: dict) -> str:
              "Written by `" + doc["report_command"] + f"` (shearstudy {doc['version']}) from the runs of", ""]
     lines += [f"    {c}" for c in doc["commands"].values()]
     s = doc["settings"]
-    lines += ["", "Per run: steady by the package's criterion (time.stop = \"steady\"), averaged over [t_steady, t_end]; "
+    lines += ["", "Per run: steady by the package's criterion (shearstudy.dem.steadiness re-evaluated on the run's files "
+              "by shearstudy.study.steadystate.seed_steadiness; in brackets the onset the run's own tracker reported when "
+              "it stopped), averaged over [t_steady, t_end]; "
               "the local energy balance (channel frame, collisional flux from the contacts) as RMS pull over all "
               f"slabs, over the bulk, and without the storage term.  A run is used when steady and its RMS pull is "
               f"≤ {s['max_pull']:g}.  The bulk leaves out {s['wall_layer']:g}σ at each wall; its slabs are taken in "
               f"disjoint stencils of {s['stencil_slabs']} slabs.", ""]
     for law, L in doc["laws"].items():
-        lines += [f"## {law}", "", "| ν̄ | e | steady | t_steady | t_end | energy-balance pull (all / bulk / no storage) "
-                  "| ν of the stencils | spin share of q | steps/s | used |", "|---|---|---|---|---|---|---|---|---|---|"]
+        lines += [f"## {law}", "", "| ν̄ | e | steady | t_steady (the run's own) | t_end | energy-balance pull (all / bulk / "
+                  "no storage) | stencils (dropped) | ν of the stencils | spin share of q | steps/s (last leg) | used |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in L["runs"]:
             eb = r["energy_balance"]
-            lines.append(f"| {r['nubar']:g} | {r['e']:.3f} | {r['steady']} | {_f(r['t_steady'], 0)} | {r['t_end']:.0f} | "
+            lines.append(f"| {r['nubar']:g} | {r['e']:.3f} | {r['steady']} | {_f(r['t_steady'], 0)} "
+                         f"({_f(r['t_steady_run'], 0)}) | {r['t_end']:.0f} | "
                          f"{eb['rms_pull']:.2f} / {eb['bulk_rms_pull']:.2f} / {eb['steady_rms_pull']:.2f} | "
+                         f"{len(r['stencils']['nu'])} ({r['stencils_dropped']}) | "
                          f"{r['nu_range'][0]:.3f}–{r['nu_range'][1]:.3f} | {r['spin_share_rms']:.3f} | "
                          f"{_f(r['steps_per_s'], 0)} | {r['used']} |")
         lines += ["", "| ν bin | n | ⟨ν⟩ | a = κ/κ_E | b = λ/λ_E | ρ(a,b) | cos(A,B) | χ²/dof | a₁ (b = 1) | χ²/dof | "
