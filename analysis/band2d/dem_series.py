@@ -60,8 +60,11 @@ def of_run(path: Path, runs: list) -> dict:
     xavg = meas.steady_ensemble(runs, steady)
     band = steadystate.steady_band_ensemble(runs, steady)
     b = steadystate.band_statistics(runs, steady, xavg, band).as_dict()
-    return {"run": path.name, "steady": bool(s.steady), "t_steady": s.t_steady, "t_from": s.t_from, "t_end": s.t_end,
-            "N": runs[0].scene.particles.n, **{k: b[k] for k in KEYS}}
+    out = {"run": path.name, "steady": bool(s.steady), "t_steady": s.t_steady, "t_from": s.t_from, "t_end": s.t_end,
+           "N": runs[0].scene.particles.n, **{k: b[k] for k in KEYS}}
+    if not s.steady:  # a relaxation time needs a stationary amplitude: none from a run still changing
+        out["amplitude_relaxation"] = out["amplitude_relaxation_err"] = math.nan
+    return out
 
 
 def relaxation(path: Path, t0: float) -> dict:
