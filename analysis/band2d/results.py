@@ -123,7 +123,7 @@ def gather(here: Path = HERE) -> dict:
             if "hydro2d" in cl[best]:
                 e["hydro2d"] = cl[best]["hydro2d"]
             if "dem" in e and "hydro2d" in e:
-                e["verdict"] = verdict(e["dem"], e["hydro2d"], float(L))
+                e["verdict"] = verdict(e["dem"], e["hydro2d"], float(L), e.get("linear"))
     chk = here / "dtcheck" / "hydro2d-nonrotational-garzo-dufty-band-displaced3-180.json"
     if chk.exists() and ("nonrotational", "garzo-dufty", "displaced", 180.0) in runs:
         ref = json.loads(chk.read_text())
@@ -135,19 +135,25 @@ def gather(here: Path = HERE) -> dict:
     return out
 
 
-def verdict(dem: dict, h2: dict, L: float) -> dict:
+def verdict(dem: dict, h2: dict, L: float, linear: dict | None = None) -> dict:
     """Whether the 2D continuum's saturated band reproduces the DEM's undulation at box length ``L`` (σ):
     ``wavelength_ok`` when both have a band and their wavelengths differ by less than one box mode
-    (|1/λ_c − 1/λ_DEM|·L < 1, i.e. the same mode number), ``amplitude_ratio`` = continuum over DEM amplitude,
-    ``amplitude_ok`` when it lies within a factor ``AMPLITUDE_FACTOR``; ``reproduces`` when both hold.  A continuum
-    band below the finder's resolution (``hydro2d.RESOLVED``) has no wavelength."""
-    a_c, a_d = float(h2["amplitude"]), float(dem["amplitude"])
+    (|1/λ_c − 1/λ_DEM|·L < 1, i.e. the same mode number), ``amplitude_ratio`` = the continuum's saturated
+    amplitude over the DEM's, ``amplitude_ok`` when it lies within a factor ``AMPLITUDE_FACTOR``; ``reproduces``
+    when both hold.  The saturated amplitude is the 2D run's at its end, unless that run is still decaying (its
+    end below its start) while the linear theory (``linear``) says the box mode decays: then the only state it
+    saturates at is the flat one, amplitude 0 (``saturated`` says which).  A continuum band below the finder's
+    resolution (``hydro2d.RESOLVED``) has no wavelength."""
+    decaying = float(h2["amplitude"]) < float(h2.get("amplitude_start", np.inf)) and \
+        linear is not None and linear["growth_at_box_mode"] < 0
+    a_c, a_d = (0.0 if decaying else float(h2["amplitude"])), float(dem["amplitude"])
     resolved = bool(h2.get("has_band")) and a_c >= RESOLVED and np.isfinite(h2.get("wavelength", np.nan))
     wl_ok = bool(resolved and abs(L / h2["wavelength"] - L / dem["wavelength"]) < 1.0)
     ratio = a_c / a_d if a_d > 0 else float("nan")
     amp_ok = bool(np.isfinite(ratio) and 1 / AMPLITUDE_FACTOR <= ratio <= AMPLITUDE_FACTOR)
     return {"wavelength_ok": wl_ok, "amplitude_ratio": ratio, "amplitude_ok": amp_ok, "reproduces": wl_ok and amp_ok,
-            "continuum_resolved": resolved}
+            "continuum_resolved": resolved, "saturated": "flat (decaying)" if decaying else "end of run",
+            "saturated_amplitude": a_c}
 
 
 def _first_below(run: dict, level: float) -> float:
@@ -239,8 +245,9 @@ def table(res: dict) -> str:
             continue
         lines.append(f"- L = {L}σ, {c}: the DEM's band undulates at λ = {d['wavelength']:.0f}σ with amplitude "
                      f"{d['amplitude']:.2f}σ{'' if d['steady'] else ' (not yet steady)'}; the 2D continuum "
-                     f"({ce['closure']}) ends at {h['amplitude']:.1e}σ, {v['amplitude_ratio']:.1e} of it"
-                     + ("" if v["continuum_resolved"] else " (no band shape the finder resolves)")
+                     f"({ce['closure']}) ends at {h['amplitude']:.1e}σ at t = {h['t_end']:g}"
+                     + (", still decaying where every box mode decays, so it saturates flat"
+                        if v["saturated"] != "end of run" else f", {v['amplitude_ratio']:.1e} of it")
                      + (": it reproduces the undulation." if v["reproduces"] else
                         f": it does not reproduce it (wavelength within one box mode: {'yes' if v['wavelength_ok'] else 'no'}; "
                         f"amplitude within a factor {AMPLITUDE_FACTOR:g}: {'yes' if v['amplitude_ok'] else 'no'})."))
