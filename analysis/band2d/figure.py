@@ -54,9 +54,11 @@ def main() -> int:
             if g:
                 bx.plot([L for L, _ in g], [v for _, v in g], mk + ls, color=col, label=f"{case}, {closure}")
         # time scales
-        tr = [(L, 2 * d["amplitude_relaxation"]) for L, d in dem if _finite(d.get("amplitude_relaxation"))]
+        tr = [(L, 2 * d["amplitude_relaxation"], 2 * d["amplitude_relaxation_err"]) for L, d in dem
+              if _finite(d.get("amplitude_relaxation")) and _finite(d.get("amplitude_relaxation_err"))]
         if tr:
-            cx.plot([L for L, _ in tr], [v for _, v in tr], mk + "-", color=col, ms=8, label=f"DEM, {case}: 2 × amplitude relaxation")
+            cx.errorbar([L for L, _, _ in tr], [v for _, v, _ in tr], yerr=[e for _, _, e in tr], fmt=mk + "-", color=col,
+                        ms=8, capsize=3, label=f"DEM, {case}: 2 × amplitude relaxation (± its error)")
         hd = [(L, x["decay_time"]) for L, x, _ in h if _finite(x.get("decay_time"))]
         if hd:
             cx.plot([L for L, _ in hd], [v for _, v in hd], mk + "--", color=col, mfc="none",
