@@ -91,7 +91,8 @@ def test_report_html_embeds_every_figure_and_table(quick_study, quick_report):
     imgs = soup.find_all("img")
     n_sens = len(list((out / "sensitivity").glob("*.png")))
     n_study = len(list((out / "figures").glob("*.png")))
-    assert len(imgs) == n_study + n_sens  # every figure of the study and of the sensitivity study
+    n_band2d = int((REPO / "analysis" / "band2d" / "band2d.png").exists())  # the report is made with --band2d
+    assert len(imgs) == n_study + n_sens + n_band2d  # every figure of the study, the sensitivity study and band2d
     assert all(i["src"].startswith("data:image/png;base64,") for i in imgs)
     body = _visible(soup)
     assert "contact fraction" in body and "Traceback" not in text
