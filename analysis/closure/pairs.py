@@ -29,7 +29,8 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
-SCENES = {"nonrotational": HERE / "scenes" / "le-nonrotational.toml", "rotational": HERE / "scenes" / "le-rotational.toml"}
+sys.path.insert(0, str(HERE))
+from sweep import SCENES, json_safe, plus_minus  # noqa: E402  the committed sweep's scenes and formats
 #: the area fractions measured (a subset of the committed sweep's)
 NUS = (0.2, 0.4, 0.55, 0.65, 0.7, 0.75)
 #: snapshots every SNAPSHOT_EVERY time units (2σ/U) from SNAPSHOT_FROM to the scene's t_end: the first steady
@@ -137,27 +138,9 @@ def report(out: Path) -> None:
               "commands": {law: shlex.join(command(law, out)) for law in SCENES},  # quoted: the times hold ";"
               "report_command": "python analysis/closure/pairs.py report", "version": __version__,
               "points": points, "channel": {law: _channel(law, e_case[law]) for law in SCENES}}
-    (HERE / "pairs.json").write_text(json.dumps(_safe(result), indent=1) + "\n")
+    (HERE / "pairs.json").write_text(json.dumps(json_safe(result), indent=1) + "\n")
     _markdown(result)
     _figure(result)
-
-
-def _safe(o):
-    if isinstance(o, float) and not math.isfinite(o):
-        return None
-    if isinstance(o, dict):
-        return {k: _safe(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_safe(v) for v in o]
-    if isinstance(o, (np.floating, np.integer)):
-        return _safe(o.item())
-    return o
-
-
-def _pm(v, digits=3) -> str:
-    if v is None or v[0] is None or not math.isfinite(v[0]):
-        return "—"
-    return f"{v[0]:.{digits}g} ± {v[1]:.2g}"
 
 
 def _markdown(result: dict) -> None:
@@ -188,15 +171,15 @@ def _markdown(result: dict) -> None:
                 continue
             p = r["pairs"]
             lines.append(
-                f"| {r['nu']:g} | {r['t_steady']:g} | {p['n_snapshots']} | {_pm(r['theta'])} | "
-                f"{_pm(r['shear_over_thermal'])} | {_pm(p['g_contact'])} | {_pm(r['g_over_eq24'])} | "
-                f"{_pm(r['chi_over_eq24'])} | {_pm(p['R2'])} | {_pm(p['R3'])} | {_pm(p['R2_about_shear'])}, "
-                f"{_pm(p['R3_about_shear'])} | {_pm(r['g_eff'])} | "
-                f"{_pm(p['identity'])} | {_pm(p['identity_trace'])} | {_pm(p['identity_all'])} | "
-                f"{_pm(p['all_over_in'])} ({p['all_over_in_chaos']:.3g}) | {_pm(p['g_contact_rdf_over_pairs'])} | "
+                f"| {r['nu']:g} | {r['t_steady']:g} | {p['n_snapshots']} | {plus_minus(r['theta'])} | "
+                f"{plus_minus(r['shear_over_thermal'])} | {plus_minus(p['g_contact'])} | {plus_minus(r['g_over_eq24'])} | "
+                f"{plus_minus(r['chi_over_eq24'])} | {plus_minus(p['R2'])} | {plus_minus(p['R3'])} | {plus_minus(p['R2_about_shear'])}, "
+                f"{plus_minus(p['R3_about_shear'])} | {plus_minus(r['g_eff'])} | "
+                f"{plus_minus(p['identity'])} | {plus_minus(p['identity_trace'])} | {plus_minus(p['identity_all'])} | "
+                f"{plus_minus(p['all_over_in'])} ({p['all_over_in_chaos']:.3g}) | {plus_minus(p['g_contact_rdf_over_pairs'])} | "
                 f"{'yes' if r['uniform'] else 'no'} |")
         lines += ["", "Same trajectories as the committed sweep (θ, g_eff, t_steady there): " + "; ".join(
-            f"ν = {r['nu']:g}: θ {_pm(r['committed_sweep']['theta'])}, g_eff {_pm(r['committed_sweep']['g_eff'])}, "
+            f"ν = {r['nu']:g}: θ {plus_minus(r['committed_sweep']['theta'])}, g_eff {plus_minus(r['committed_sweep']['g_eff'])}, "
             f"t_steady {r['committed_sweep']['t_steady']:g}" for r in rows if "committed_sweep" in r), ""]
     lines += ["## The channel's dense band (committed study, band frame)", "",
               "| case | region | ν ≥ | slabs | g(σ⁺)/g₂₄ | R₂ | R₃ |", "|---|---|---|---|---|---|---|"]

@@ -115,24 +115,26 @@ def report(out: Path) -> None:
                            for law in SCENES for n in SIZES},
               "report_command": "python analysis/closure/sweep.py report", "version": __version__,
               "theta_target": THETA_TARGET, "points": rows}
-    (HERE / "homogeneous.json").write_text(json.dumps(_safe(result), indent=1) + "\n")
+    (HERE / "homogeneous.json").write_text(json.dumps(json_safe(result), indent=1) + "\n")
     _markdown(result)
     _figure(result)
 
 
-def _safe(o):
+def json_safe(o):
+    """``o`` with non-finite floats as None and numpy scalars as Python's, for strict JSON."""
     if isinstance(o, float) and not math.isfinite(o):
         return None
     if isinstance(o, dict):
-        return {k: _safe(v) for k, v in o.items()}
+        return {k: json_safe(v) for k, v in o.items()}
     if isinstance(o, (list, tuple)):
-        return [_safe(v) for v in o]
+        return [json_safe(v) for v in o]
     if isinstance(o, (np.floating, np.integer)):
-        return _safe(o.item())
+        return json_safe(o.item())
     return o
 
 
-def _pm(v, digits=3) -> str:
+def plus_minus(v, digits=3) -> str:
+    """A (value, error) pair as 'value ± error', or '—' where there is no finite value."""
     if v is None or v[0] is None or not math.isfinite(v[0]):
         return "—"
     return f"{v[0]:.{digits}g} ± {v[1]:.2g}"
@@ -167,10 +169,10 @@ def _markdown(result: dict) -> None:
             chi += "; " + ", ".join(f"{100 * u[k]['max_relative']:.1f} %" for k in ("nu", "ux_minus_shear", "theta"))
             lines.append(
                 f"| {r['nu']:g} | {r['N']} | {r['L_x']:.1f} × {r['L_y']:g} | {r['shear_rate']:.4g} | {r['t_steady']:g} | "
-                f"{_pm(m['theta'])} | {_pm(m['Z'])} | {_pm(m['eta'])} | {_pm(m['work_over_loss'])} | "
-                f"{_pm(m['g_contact'])} | {_pm(m['g_eff'])} | {_pm(q['paper']['p'])} | {_pm(q['paper']['eta'])} | "
-                f"{_pm(q['enskog']['eta'])} | {_pm(q['paper']['loss'])} | {_pm(q['enskog']['loss'])} | "
-                f"{_pm(m.get('spin_over_vorticity'))} | {_pm(m.get('theta_rot_over_theta'))} | "
+                f"{plus_minus(m['theta'])} | {plus_minus(m['Z'])} | {plus_minus(m['eta'])} | {plus_minus(m['work_over_loss'])} | "
+                f"{plus_minus(m['g_contact'])} | {plus_minus(m['g_eff'])} | {plus_minus(q['paper']['p'])} | {plus_minus(q['paper']['eta'])} | "
+                f"{plus_minus(q['enskog']['eta'])} | {plus_minus(q['paper']['loss'])} | {plus_minus(q['enskog']['loss'])} | "
+                f"{plus_minus(m.get('spin_over_vorticity'))} | {plus_minus(m.get('theta_rot_over_theta'))} | "
                 f"{'yes' if u['uniform'] else 'no'} ({chi}) |")
         lines += [""]
     lines += ["## Cost", "", "| law | ν | N | steps | wall s | steps/s |", "|---|---|---|---|---|---|"]
