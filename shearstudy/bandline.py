@@ -90,8 +90,12 @@ class Centreline:
 
     def ytilde(self, x, y) -> np.ndarray:
         """Normal distance ỹ (σ) of the points (x, y) from the centreline: (y − y_c)/√(1 + y_c′²)."""
+        return self.ytilde_with_slope(x, y)[0]
+
+    def ytilde_with_slope(self, x, y) -> tuple[np.ndarray, np.ndarray]:
+        """(ỹ, y_c′) at the points (x, y): :meth:`ytilde` and the slope it was taken with, one evaluation."""
         yc, dy = self.evaluate_with_slope(x)
-        return (np.asarray(y, float) - yc) / np.sqrt(1.0 + dy**2)
+        return (np.asarray(y, float) - yc) / np.sqrt(1.0 + dy**2), dy
 
     def edges_inside(self, edges, xs) -> np.ndarray:
         """Whether each curve y = y_c + ỹ √(1 + y_c′²) of the ỹ values ``edges`` (σ) stays inside the channel

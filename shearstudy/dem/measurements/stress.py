@@ -343,8 +343,7 @@ class StressBand(Stress):
         if self.ctx.root and self.active is not None:
             m = frame.mobile
             x, y = np.mod(frame.x[m, 0], self.scene.length), frame.x[m, 1]
-            yt = self.frame_acc.ytilde(x, y, self.active)
-            slope = self.active.evaluate_with_slope(x)[1]
+            yt, slope = self.active.ytilde_with_slope(x, y)
             yt_new = self.frame_acc.ytilde(x, y, cl) if cl is not None else y  # no band: the flat frame y~ = y
             curve = curve_moments(yt, yt_new, slope, frame.v[m, 0], frame.v[m, 1], self.scene.particles.mass,
                                   self.edges)
