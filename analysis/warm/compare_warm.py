@@ -34,6 +34,9 @@ from shearstudy.study import measurements as dem
 ROOT = Path(__file__).resolve().parents[2]
 COLD = ROOT / "analysis" / "study"
 BULK = 10.0  # σ from each wall crest left out of the profile comparison (the wall layer)
+#: what the comparison keeps of a momentum balance, in either frame (the x-averaged one adds the walls' pulls)
+BALANCE_KEYS = ("pxy_rms_over_err", "pyy_rms_over_err", "pxy_steady_rms_over_err", "pyy_steady_rms_over_err",
+                "pxy_storage_rms", "pyy_storage_rms", "pxy_residual_rms", "pyy_residual_rms", "tau_wall", "tau_wall_err")
 
 
 def _pull(a, ea, b, eb) -> float:
@@ -92,15 +95,10 @@ def compare(paths: list[Path], case: str, t0: float | None = None) -> dict:
     steady_runs = [local.steady_run(r, a, b, label=case) for r, (a, b) in zip(runs, windows)]
     conservation = {"windows": [list(w) for w in windows]}
     mb = local.momentum_balance(steady_runs)
-    conservation["momentum_balance"] = {k: getattr(mb, k) for k in (
-        "pxy_rms_over_err", "pyy_rms_over_err", "pxy_steady_rms_over_err", "pyy_steady_rms_over_err",
-        "pxy_storage_rms", "pyy_storage_rms", "pxy_residual_rms", "pyy_residual_rms", "walls_z", "walls_steady_z",
-        "tau_wall", "tau_wall_err")}
+    conservation["momentum_balance"] = {k: getattr(mb, k) for k in BALANCE_KEYS + ("walls_z", "walls_steady_z")}
     try:  # the band frame: across the moving curves, with their content's change where the run measured it
         mbb = local.momentum_balance([local.steady_run(r, a, b, label=case, frame="band") for r, (a, b) in zip(runs, windows)])
-        conservation["momentum_balance_band"] = {k: getattr(mbb, k) for k in (
-            "pxy_rms_over_err", "pyy_rms_over_err", "pxy_steady_rms_over_err", "pyy_steady_rms_over_err",
-            "pxy_storage_rms", "pyy_storage_rms", "pxy_residual_rms", "pyy_residual_rms", "tau_wall", "tau_wall_err")}
+        conservation["momentum_balance_band"] = {k: getattr(mbb, k) for k in BALANCE_KEYS}
     except shearstudy.errors.ShearstudyError as exc:
         conservation["momentum_balance_band"] = {"error": str(exc)}
     for name, fn in (("energy_balance_local", lambda: local.energy_balance_local(steady_runs)),

@@ -110,8 +110,11 @@ def momentum_balance(runs, t0: float | None = None, t1: float | None = None, *,
     _, ry_steady = _rms_pull(r.Pyy, r.Pyy_err, p, p_err)
     # with the storage term wherever it is measured: on (nearly) every slab that has a stress (a slab empty in
     # some window has no content there and is left out of the pulls, as a slab without stress is)
-    with_storage = all(np.isfinite(getattr(r, f) + getattr(r, s)).sum() >= STORAGE_COVERAGE * np.isfinite(getattr(r, p)).sum() > 0
-                       for f, s, p in (("Fxy", "Sxy", "Pxy"), ("Fyy", "Syy", "Pyy")))
+    def covered(flux, storage, stress) -> bool:
+        n_stress = np.isfinite(stress).sum()
+        return n_stress > 0 and np.isfinite(flux + storage).sum() >= STORAGE_COVERAGE * n_stress
+
+    with_storage = covered(r.Fxy, r.Sxy, r.Pxy) and covered(r.Fyy, r.Syy, r.Pyy)
     if with_storage:  # the whole momentum flux (the stress + the mean flow's) and what the state stores
         zx, rx = _rms_pull(r.Fxy + r.Sxy, np.hypot(r.Fxy_err, r.Sxy_err), tau, tau_err)
         zy, ry = _rms_pull(r.Fyy + r.Syy, np.hypot(r.Fyy_err, r.Syy_err), p, p_err)
