@@ -40,7 +40,7 @@ import numpy as np
 
 import shearstudy
 from shearstudy import stats
-from shearstudy.runfolder import BAND_LINE
+from shearstudy.runfolder import BAND_LINE, RunFolder
 from shearstudy.study import measurements as meas
 from shearstudy.study import steadystate
 
@@ -79,6 +79,11 @@ def relaxation(path: Path, t0: float) -> dict:
             "amplitude_relaxation_run": f"{path.name}, t = {t[0]:g}-{t[-1]:g}"}
 
 
+def case_of(scene) -> str:
+    """The paper case a run's scene is: rotational when its contacts are tangential."""
+    return "rotational" if scene.contact.tangential else "nonrotational"
+
+
 def committed(case: str) -> dict:
     b = json.loads(STUDY.read_text())["cases"][case]["band"]
     return {"run": "analysis/study (committed, 4 cold-start seeds)", "steady": True, **{k: b.get(k) for k in KEYS}}
@@ -96,16 +101,14 @@ def main(argv=None) -> int:
         L, path = spec.split("=", 1)
         path = Path(path)
         runs = meas.load_runs([path])
-        case = "rotational" if runs[0].scene.contact.tangential else "nonrotational"
-        out.setdefault(case, {})[str(float(L))] = of_run(path, runs)
+        out.setdefault(case_of(runs[0].scene), {})[str(float(L))] = of_run(path, runs)
     for case in list(out):
         out[case].setdefault("180.0", committed(case))
     for spec in a.relaxation_run:
         L, rest = spec.split("=", 1)
         path, _, t0 = rest.rpartition(":") if ":" in rest else (rest, "", "0")
         path = Path(path)
-        runs = meas.load_runs([path])
-        case = "rotational" if runs[0].scene.contact.tangential else "nonrotational"
+        case = case_of(RunFolder(path).scene())  # only the amplitude series is read: no need to load the run
         row = out.setdefault(case, {}).setdefault(str(float(L)), committed(case))
         row.update(relaxation(path, float(t0)))
     for case in list(out):
