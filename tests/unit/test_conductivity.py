@@ -93,15 +93,14 @@ def test_the_calibration_takes_kappa_from_a1_where_b_is_undetermined_and_keeps_e
 
 @pytest.mark.parametrize("mu", [0.0, 0.2])
 def test_dem_calibrated_kappa_is_enskogs_times_the_stored_ratio_and_chapman_enskog_when_dilute(mu):
-    """Where the shipped calibration holds κ/κ_E for the law, the closure's κ is enskog's times it at every ν, and
+    """The shipped calibration holds κ/κ_E for each law, and the closure's κ is enskog's times it at every ν, and
     at ν → 0 it is enskog's (the curve passes through (0, 1)), whose elastic dilute limit is the 2D
     Chapman–Enskog κ₀* = √(2π)/8 (docs/closures.md §1); λ is enskog's unless the file holds its ratio."""
     from shearstudy import calibration
     from shearstudy.theory import kinetic as kt
 
     fits = calibration.closure_fits(mu)
-    if "kappa" not in fits:
-        pytest.skip(f"the shipped calibration holds no kappa ratio for mu = {mu:g}")
+    assert "kappa" in fits, f"the shipped calibration holds no kappa ratio for mu = {mu:g} (calibrate.py writes one per law)"
     e = 0.885
     nu = np.linspace(0.02, 0.78, 25)
     cal = kt.coefficients(nu, e, "dem-calibrated", {"mu": mu})
