@@ -142,7 +142,10 @@ def config(quick: bool, preset: str = "", seeds: int | None = None) -> Config:
         seeds = {case: tuple(range(1, n[case] + 1)) for case in scenes}
         # --seeds N: every seed averages ENSEMBLE_AVERAGE after its own onset, as documented (FAST_AVERAGE/N would
         # not be a whole number of windows for N = 3)
-        over = {case: {"time.average": ENSEMBLE_AVERAGE if seeds_given else FAST_AVERAGE / n[case]} for case in scenes}
+        # the study also measures the collisional stress by its second route (stress_methods), which costs
+        # nothing measurable beside the presets' own measurements (same steps, pair lists LAMMPS keeps anyway)
+        over = {case: {"time.average": ENSEMBLE_AVERAGE if seeds_given else FAST_AVERAGE / n[case],
+                       "measure.stress_pairs": True} for case in scenes}
         u_sweep["u_overrides"] |= {"time.stop": "end", "measure.snapshots": "", "measure.stress": False,
                                    "measure.dissipation": False, "measure.band": False}
         return Config(quick=False, scenes=scenes, overrides={}, seeds=(1,), times=(20.0, 60.0, 380.0), width=8.0,
@@ -151,7 +154,7 @@ def config(quick: bool, preset: str = "", seeds: int | None = None) -> Config:
     full = {"time.t_end": 8000.0, "time.stop": "steady", "time.average": 1000.0, "time.steady_block": 100.0,
             "time.checkpoint": 100.0, "measure.window": 10.0,
             "measure.snapshots": ", ".join(f"{t:g}" for t in snaps),
-            "measure.dissipation": True, "measure.stress": True, "measure.band": True}
+            "measure.dissipation": True, "measure.stress": True, "measure.band": True, "measure.stress_pairs": True}
     sampling = {case: {"measure.sample_every": _sampling(name)} for case, name in scenes.items()}
     return Config(quick=False, scenes=scenes, overrides=full, seeds=(1, 2, 3, 4), times=(20.0, 60.0, 380.0), width=8.0,
                   t_min=380.0, block=100.0, jobs=jobs, case_overrides=sampling, **u_sweep)
