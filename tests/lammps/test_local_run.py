@@ -132,7 +132,8 @@ def dense(tmp_path_factory):
 def test_pairs_at_contact_agree_with_the_collisional_stress(dense):
     # three independent measurements of the same collisions: pairs counted at contact g(σ⁺), the normal speeds of
     # the approaching ones R₂ (snapshots), and the collisional P_yy measured inside LAMMPS at every step (g_eff);
-    # in this mild gas molecular chaos holds, so g(σ⁺) is Eq. (24)'s, R₂ = 1 and g_eff = g(σ⁺)R₂
+    # in this mild gas molecular chaos holds, so g(σ⁺) is Eq. (24)'s, R₂ = 1 and g_eff = χR₂, χ the pre-collisional
+    # contact value; with g(σ⁺) of all pairs, (1 + 1/ē)/2 ≈ 1.06 larger, the ratio is still 1 within this run's error
     from shearstudy.dem.band import Centreline
     from shearstudy.study import measurements as meas
     from shearstudy.study.local import pairs
@@ -149,7 +150,7 @@ def test_pairs_at_contact_agree_with_the_collisional_stress(dense):
     g_eff, g_eff_err = pairs.stress_contact_value(cp, st)
     summary = pairs.region_summary(cp, st.e, 0.3, g_eff, g_eff_err)
     assert summary["n"] >= 6
-    for name in ("g_over_eq24", "R2", "identity"):
+    for name in ("g_over_eq24", "R2", "identity", "identity_all"):
         s = summary[name]
         assert s.mean_err < 0.25 and abs(s.mean - 1) < 3 * s.mean_err, (name, s)
 

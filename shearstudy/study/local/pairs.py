@@ -422,7 +422,9 @@ def region_summary(cp: ContactPairs, e: float, nu_min: float, g_eff=None, g_eff_
     """Statistics over the pair slabs with ν ≥ ``nu_min`` (:func:`~shearstudy.study.local.region_stat`, each a
     ratio tested against 1): ``g_over_eq24`` g(σ⁺)/g(ν) of Eq. (24) at the closures' ``e``, ``g_over_henderson``
     g(σ⁺)/g_c(ν), ``R2``, ``R3`` (1 for molecular chaos) and, with the stress's ``g_eff``, ``identity`` =
-    g_eff/(g(σ⁺)R₂), which is 1 where the DEM's collisions are those of hard disks (docs/physics.md §8)."""
+    g_eff/(χR₂) with χ the pre-collisional contact value (``g_contact_in``), which is 1 where the DEM's collisions
+    are those of hard disks, and ``identity_all`` = g_eff/(g(σ⁺)R₂) with the contact value of all pairs, which
+    molecular chaos puts (1 + 1/ē)/2 below it (docs/physics.md §8)."""
     from shearstudy.study.local.slabs import region_stat
     from shearstudy.theory import kinetic
 
@@ -434,10 +436,13 @@ def region_summary(cp: ContactPairs, e: float, nu_min: float, g_eff=None, g_eff_
            "g_over_henderson": region_stat((cp.g_contact / gh)[use], (cp.g_contact_err / gh)[use]),
            "R2": region_stat(cp.R2[use], cp.R2_err[use]), "R3": region_stat(cp.R3[use], cp.R3_err[use])}
     if g_eff is not None:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            prod = cp.g_contact * cp.R2
-            ratio = np.asarray(g_eff, float) / prod
-            rel = np.sqrt((np.asarray(g_eff_err, float) / np.asarray(g_eff, float)) ** 2
-                          + (cp.g_contact_err / cp.g_contact) ** 2 + (cp.R2_err / cp.R2) ** 2)
-        out["identity"] = region_stat(ratio[use], (np.abs(ratio) * rel)[use])
+        contact = [("identity_all", cp.g_contact, cp.g_contact_err)]
+        if cp.g_contact_in is not None:
+            contact.insert(0, ("identity", cp.g_contact_in, cp.g_contact_in_err))
+        for name, g0, g0_err in contact:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                ratio = np.asarray(g_eff, float) / (g0 * cp.R2)
+                rel = np.sqrt((np.asarray(g_eff_err, float) / np.asarray(g_eff, float)) ** 2
+                              + (g0_err / g0) ** 2 + (cp.R2_err / cp.R2) ** 2)
+            out[name] = region_stat(ratio[use], (np.abs(ratio) * rel)[use])
     return out
