@@ -80,6 +80,9 @@ def scene_problems(s, raw: dict) -> list[str]:
     if s.initial.profile:
         out.append(f"initial.profile = {s.initial.profile!r}: must be empty with box.kind = 'lees-edwards' "
                    "(the box starts uniform, at initial.theta about the imposed shear)")
+    if s.initial.state:
+        out.append(f"initial.state = {s.initial.state!r}: must be empty with box.kind = 'lees-edwards' "
+                   "(the box starts uniform, at initial.theta about the imposed shear)")
     return out
 
 

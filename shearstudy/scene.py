@@ -139,6 +139,16 @@ class Initial:
                                 "says ('paper-nonrotational', 'paper-rotational': the committed study's; a "
                                 "profiles .npz file; a run folder), instead of at random at initial.theta "
                                 "('': the paper's cold start; shearstudy.dem.initial)")
+    state: str = spec("", doc="warm start from a steady configuration: the disks where a steady state had them, "
+                              "with that state's velocity fluctuations handed out anew within 1σ slabs (seeded "
+                              "by time.seed), so every seed is a new microstate of the same state (a shipped "
+                              "name, see shearstudy.profiles.SHIPPED_STATES; a snapshots .npz, its last frame; "
+                              "a run folder, its last snapshot; '': no)")
+
+    @property
+    def warm(self) -> bool:
+        """Whether the run starts warm (from a profile or a configuration), its disks read from a data file."""
+        return bool(self.profile or self.state)
 
 
 @dataclass(frozen=True)
@@ -427,6 +437,9 @@ def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
         from shearstudy.lees_edwards import scene_problems
 
         problems.extend(scene_problems(s, raw))
+    if s.initial.profile and s.initial.state:
+        problems.append(f"initial.profile = {s.initial.profile!r} and initial.state = {s.initial.state!r}: a warm "
+                        "start takes one source; give one of them and leave the other ''")
     if s.walls.spacing - s.walls.diameter >= d:
         problems.append(f"walls.spacing = {s.walls.spacing}: the gap between wall disks must be smaller than "
                         f"a disk, i.e. spacing < walls.diameter + particles.diameter = {s.walls.diameter + d}")
@@ -621,8 +634,16 @@ def _source_problems(s: Scene) -> list[str]:
     """The files a scene names that are not there to run it from: the source of a warm start."""
     from shearstudy.profiles import check_source
 
+    from shearstudy.states import check_state_source
+
+    problems = []
     problem = check_source(s.initial.profile)
-    return [f"initial.profile = {s.initial.profile!r}: {problem}"] if problem else []
+    if problem:
+        problems.append(f"initial.profile = {s.initial.profile!r}: {problem}")
+    problem = check_state_source(s.initial.state, s)
+    if problem:
+        problems.append(f"initial.state = {s.initial.state!r}: {problem}")
+    return problems
 
 
 #: scenes shipped inside the package (``shearstudy/data/<name>.toml``); ``inputs/`` holds editable copies

@@ -27,7 +27,7 @@ def main(args) -> int:
         return 0
     path = deck.write(out)
     print(f"wrote {path} ({scene.particles.n} disks + {2 * scene.n_wall} wall disks, {deck.n_steps} steps)")
-    if scene.initial.profile:  # the warm start's disks, which the deck reads from its own folder
+    if scene.initial.warm:  # the warm start's disks, which the deck reads from its own folder
         from shearstudy.dem.initial import write_data
         from shearstudy.runfolder import INITIAL
 

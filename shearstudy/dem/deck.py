@@ -170,10 +170,13 @@ def _header(s: Scene) -> list[str]:
 
 def _mobile_disks(s: Scene, inner: float, initial_path: str) -> list[str]:
     """The mobile disks: at random non-overlapping positions (the paper's cold start, Sec. II C), or, with
-    ``initial.profile``, the warm start of :mod:`shearstudy.dem.initial` read from ``initial_path``."""
+    ``initial.profile`` or ``initial.state``, the warm start of :mod:`shearstudy.dem.initial` read from
+    ``initial_path``."""
     p, L = s.particles, s.length
-    if s.initial.profile:
-        return [f"# mobile disks of a warm start: placed and moving as the steady profile {s.initial.profile!r} says",
+    if s.initial.warm:
+        said = (f"placed and moving as the steady profile {s.initial.profile!r} says" if s.initial.profile else
+                f"where the steady configuration {s.initial.state!r} has them, with fresh velocity fluctuations")
+        return [f"# mobile disks of a warm start: {said}",
                 f"read_data       {initial_path} add append   # positions, velocities, spins (shearstudy.dem.initial)"]
     return ["# mobile disks at random non-overlapping positions (Sec. II C)",
             f"region          inner block 0 {_f(L)} {_f(-inner)} {_f(inner)} -0.5 0.5 units box",
@@ -231,7 +234,7 @@ def _initial_velocities(s: Scene) -> list[str]:
     T0 = s.initial.theta * s.walls.U * s.walls.U / 8  # θ = 8T/U² (Eq. 19); LAMMPS 2D temperature = ½⟨|c|²⟩ m = T
     mobile = ([f"# Maxwellian initial velocities at theta = {_f(s.initial.theta)} (T = theta U^2/8), no net momentum",
                f"velocity        mobile create {_f(T0)} {s.time.seed} dist gaussian mom yes rot no loop geom"]
-              if not s.initial.profile else ["# the warm start's velocities and spins came with its data file"])
+              if not s.initial.warm else ["# the warm start's velocities and spins came with its data file"])
     return [
         *mobile,
         f"velocity        wtop set {_f(v_wall)} 0 0",

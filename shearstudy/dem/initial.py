@@ -20,6 +20,14 @@ units.  A warm start samples the state from a profile ν(y), u_x(y), θ(y) inste
   the rolling of a frictional shear flow) with rotational variance T/I, I = mσ²/8.  The profile's flow is
   scaled to the scene's U.
 
+A warm start from a steady **configuration** (``initial.state``, :func:`shearstudy.states.load_state`) keeps the disks where a
+steady run had them: a shipped name (``shearstudy/data/states/<name>.npz``), a snapshots file (its last frame)
+or a run folder (its last snapshot).  Each disk keeps its mean flow, the slab mean of u_x, u_y (and ω_z) about
+its 1σ slab, and the slab's velocity fluctuations are handed out to its disks in a new, seeded order
+(:func:`shearstudy.dem.refresh.permute_fluctuations`): every slab keeps its density, flow, temperature and
+velocity distribution exactly, and the collisions that follow are new.  The band, its shape and its position
+are those of the configuration; contact history (the tangential springs) starts from zero.
+
 The state is written to ``initial.data`` in the run folder and read by the deck (``read_data ... add
 append``).  Deterministic: the scene's ``time.seed`` seeds the generator.  docs/physics.md §9 says how soon a
 warm start reaches the cold start's steady state and how the two compare.
@@ -142,19 +150,49 @@ def velocities(scene, profile: dict, y: np.ndarray, rng: np.random.Generator) ->
     return v, omega
 
 
+#: the slabs (σ) within which a start from a configuration hands out the velocity fluctuations anew, as a fresh
+#: branch does (shearstudy.dem.worker.FRESH_SLAB)
+STATE_SLAB = 1.0
+
+
+def state_start(scene, state: dict, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions (N, 2) [σ], velocities (N, 2) and spins (N,) [LAMMPS units] of a start from ``state``: the
+    configuration's positions, and in every slab of :data:`STATE_SLAB` its velocity (and spin) fluctuations
+    handed out anew (module docstring).  The configuration's velocities in U/2 become LAMMPS units at the
+    scene's U (Eq. 19's velocity unit), and its spins are scaled by the ratio of the two wall speeds (unscaled
+    where the configuration does not record its own)."""
+    from shearstudy.dem.refresh import permute_fluctuations
+
+    xy = np.column_stack([state["x"] % scene.length, state["y"]])
+    v = np.column_stack([state["ux"], state["uy"]]) * scene.walls.U / 2
+    v = permute_fluctuations(xy[:, 1], v, STATE_SLAB, rng)
+    omega = np.zeros(xy.shape[0])
+    if scene.contact.tangential:
+        ratio = scene.walls.U / state["U"] if np.isfinite(state.get("U", math.nan)) else 1.0
+        omega = permute_fluctuations(xy[:, 1], state["omega"] * ratio, STATE_SLAB, rng)[:, 0]
+    return xy, v, omega
+
+
 def write_data(path: Path, scene) -> Path:
     """The warm start of ``scene`` as a LAMMPS data file for ``read_data ... add append`` (atom style sphere)."""
     from shearstudy.dem.deck import MOBILE, y_bounds
 
     s = scene
     rng = np.random.default_rng(s.time.seed)
-    profile = profile_for(s.initial.profile)
-    xy = place(s, profile, rng)
-    v, omega = velocities(s, profile, xy[:, 1], rng)
+    if s.initial.state:
+        from shearstudy.states import load_state
+
+        xy, v, omega = state_start(s, load_state(s.initial.state), rng)
+        what = f"the steady configuration {s.initial.state!r}, with fresh velocity fluctuations"
+    else:
+        profile = profile_for(s.initial.profile)
+        xy = place(s, profile, rng)
+        v, omega = velocities(s, profile, xy[:, 1], rng)
+        what = f"the profile {s.initial.profile!r}"
     ylo, yhi = y_bounds(s)
     d = s.particles.diameter
     density = s.particles.mass / (math.pi * d**3 / 6)  # LAMMPS's sphere density; the deck sets the mass again
-    rows = [f"# warm start of {s.name!r} from the profile {s.initial.profile!r} (shearstudy.dem.initial)", "",
+    rows = [f"# warm start of {s.name!r} from {what} (shearstudy.dem.initial)", "",
             f"{xy.shape[0]} atoms", "2 atom types", "", f"0 {float(s.length)!r} xlo xhi", f"{float(ylo)!r} {float(yhi)!r} ylo yhi",
             "-0.5 0.5 zlo zhi", "", "Atoms # sphere", ""]
     f = lambda x: repr(float(x))  # noqa: E731 (full precision, plain text)

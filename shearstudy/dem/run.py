@@ -124,7 +124,7 @@ def prepare(scene: Scene, run_dir: str | Path, force: bool = False, np: int = 1,
             stale.unlink()
         folder.scene_file.write_text(scene.to_toml())
         folder.file(INITIAL).unlink(missing_ok=True)
-        if scene.initial.profile:  # a warm start: its disks, which the deck reads
+        if scene.initial.warm:  # a warm start: its disks, which the deck reads
             from shearstudy.dem.initial import write_data
 
             write_data(folder.file(INITIAL), scene)

@@ -59,20 +59,30 @@ def allowed_text(key: str, value=None) -> str:
     if kind(f) == "str":
         if not isinstance(value, str):
             return "must be a string"
-        return "a shipped name" if key == PROFILE else "comma-separated positive times"
+        return "a shipped name" if key in SOURCES else "comma-separated positive times"
     return scene_mod._describe_range(m)
 
 
-#: the one free-text key that names a file (a warm start's source), refused when that file is not usable
+#: the free-text keys that name a file (a warm start's source, a profile or a configuration), refused when that
+#: file is not usable; each with the shipped names it also takes
 PROFILE = "initial.profile"
+STATE = "initial.state"
 
 
-def _not_a_source(text: str) -> bool:
+def _shipped(key: str) -> tuple[str, ...]:
+    from shearstudy.profiles import SHIPPED_STEADY
+    from shearstudy.states import SHIPPED_STATES
+
+    return {PROFILE: SHIPPED_STEADY, STATE: SHIPPED_STATES}[key]
+
+
+SOURCES = (PROFILE, STATE)
+
+
+def _not_a_source(key: str, text: str) -> bool:
     from pathlib import Path
 
-    from shearstudy.profiles import SHIPPED_STEADY
-
-    return text not in ("", *SHIPPED_STEADY) and not Path(text).exists()
+    return text not in ("", *_shipped(key)) and not Path(text).exists()
 
 
 # -- values -------------------------------------------------------------------------------------------------
@@ -115,8 +125,9 @@ def bad_values(key: str):
                              NON_FINITE, st.lists(st.integers(), max_size=2))
         bad_text = st.one_of(st.sampled_from(["nan", "inf", "-1", "0", "1, x", "20;;-3", "1e400", "abc"]),
                              TEXT.filter(lambda s: not _is_snapshot_list(s)))
-        if key == PROFILE:
-            bad_text = st.one_of(st.sampled_from(["nan", "no/such/run", "paper-sideways"]), TEXT).filter(_not_a_source)
+        if key in SOURCES:
+            bad_text = st.one_of(st.sampled_from(["nan", "no/such/run", "paper-sideways"]), TEXT).filter(
+                lambda text, key=key: _not_a_source(key, text))
         return st.one_of(bad_text, st.booleans(), st.integers(), NON_FINITE)
     out = [NON_FINITE, st.booleans(), FOREIGN]
     if m["lo"] is not None:
@@ -141,8 +152,8 @@ def boundary_values(key: str):
     if k == "bool":
         return st.booleans()
     if k == "str":
-        if key == PROFILE:
-            return st.sampled_from(["", "paper-nonrotational", "paper-rotational"])
+        if key in SOURCES:
+            return st.sampled_from(["", *_shipped(key)])
         return st.sampled_from(m["choices"]) if m["choices"] else st.sampled_from(["", "1", "5, 10", "0.5;100"])
     ends = []
     if m["lo"] is not None:

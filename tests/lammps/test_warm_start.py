@@ -96,3 +96,91 @@ def test_a_warm_start_begins_in_the_state_it_was_given(tmp_path):
         got = smoothed(np.where(ok, b, 0), 1.0, 5.0)[ok]
         want = smoothed(np.where(ok, a, 0), 1.0, 5.0)[ok]
         assert np.max(np.abs(got - want)) < tol, name
+
+
+@pytest.fixture(scope="module")
+def steady_small(tmp_path_factory):
+    """A small frictional channel run to t = 40 with snapshots, whose last frame is a configuration to start from."""
+    folder = tmp_path_factory.mktemp("state") / "source"
+    values = {"particles.n": 200, "box.height": 24.0, "box.nubar": 0.2, "contact.target_e": 0.8,
+              "contact.tangential": True, "contact.mu": 0.2, "time.t_end": 40.0, "measure.window": 4.0,
+              "measure.snapshots": "20", "time.seed": 3}
+    run_scene(scene_mod.shipped("quick").with_values(values), folder, progress=False)
+    return folder, values
+
+
+def _slab_moments(y, v, slab=1.0):
+    """Per 1σ slab (from the lowest disk, as the permutation cuts them): count, mean and sorted deviations."""
+    index = np.floor((y - y.min()) / slab).astype(int)
+    out = {}
+    for s in np.unique(index):
+        rows = index == s
+        out[s] = (rows.sum(), v[rows].mean(axis=0), np.sort(v[rows] - v[rows].mean(axis=0), axis=0))
+    return out
+
+
+def test_a_start_from_a_configuration_keeps_it_and_draws_new_collisions(steady_small):
+    from shearstudy import runfolder, states
+    from shearstudy.dem.initial import state_start
+    from shearstudy.states import load_state
+
+    assert states.SNAPSHOTS == runfolder.SNAPSHOTS  # the one file name states.py may not import
+
+    folder, values = steady_small
+    scene = scene_mod.shipped("quick").with_values({**values, "initial.state": str(folder), "time.seed": 9})
+    st = load_state(str(folder))
+    snap = np.load(folder / "snapshots.npz")
+    assert st["t"] == pytest.approx(40.0, abs=0.2) and np.array_equal(st["x"], snap["x"][-1])  # the last frame
+    xy, v, w = state_start(scene, st, np.random.default_rng(9))
+    # the disks stay where they were ...
+    assert np.allclose(xy[:, 0], st["x"] % scene.length) and np.array_equal(xy[:, 1], st["y"])
+    # ... every slab keeps its flow and its multiset of velocity and spin deviations exactly ...
+    v_old = np.column_stack([st["ux"], st["uy"]]) * scene.walls.U / 2
+    for name, new, old in (("v", v, v_old), ("omega", w[:, None], st["omega"][:, None])):
+        a, b = _slab_moments(xy[:, 1], new), _slab_moments(xy[:, 1], old)
+        assert a.keys() == b.keys()
+        for s in a:
+            assert a[s][0] == b[s][0]
+            assert np.allclose(a[s][1], b[s][1], atol=1e-12) and np.allclose(a[s][2], b[s][2], atol=1e-12), name
+    # ... so the energy is the same to round-off, and still each disk carries another disk's fluctuation
+    assert 0.5 * np.sum(v**2) == pytest.approx(0.5 * np.sum(v_old**2), rel=1e-12)
+    assert np.mean(np.all(np.isclose(v, v_old), axis=1)) < 0.2
+    # another seed, another microstate of the same state
+    _, v2, _ = state_start(scene, st, np.random.default_rng(10))
+    assert not np.allclose(v2, v)
+
+
+def test_a_run_from_a_configuration_continues_the_steady_state(steady_small, tmp_path):
+    folder, values = steady_small
+    scene = scene_mod.shipped("quick").with_values({**values, "initial.state": str(folder), "time.t_end": 8.0,
+                                                    "time.seed": 9, "measure.snapshots": ""})
+    deck = shear_deck(scene).text
+    assert "read_data       initial.data add append" in deck and "velocity        mobile create" not in deck
+    summary = run_scene(scene, tmp_path / "warm", progress=False)
+    assert summary["status"] == "finished" and summary["N"] == 200
+    src, new = Profiles.load(folder / "profiles.npz"), Profiles.load(tmp_path / "warm" / "profiles.npz")
+    # its first window is the source's last one's state: the same band and temperature, within the window noise
+    last, first = src.t_start >= 36.0 - 1e-9, slice(0, 1)
+    bulk = np.abs(src.y) < 12.0 - 2.0
+    for name, tol in (("nu", 0.06), ("theta", 0.03)):
+        a = smoothed(np.nan_to_num(np.nanmean(getattr(src, name)[last], axis=0)), 1.0, 5.0)[bulk]
+        b = smoothed(np.nan_to_num(np.nanmean(getattr(new, name)[first], axis=0)), 1.0, 5.0)[bulk]
+        assert np.max(np.abs(a - b)) < tol, name
+
+
+def test_a_configuration_the_scene_cannot_start_from_is_refused(steady_small, tmp_path):
+    folder, values = steady_small
+    base = scene_mod.shipped("quick").with_values(values)
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "bad.npz").write_text("not a state")
+    for given, why in (("nowhere", "no such configuration"), (str(tmp_path / "empty"), "has no snapshots.npz"),
+                       (str(tmp_path / "bad.npz"), "is not a snapshots or state"),
+                       (str(folder / "profiles.npz"), "lacks")):
+        with pytest.raises(SceneError, match=f"initial.state = .*{why}"):
+            base.with_values({"initial.state": given})
+    with pytest.raises(SceneError, match="holds 200 disks; particles.n = 150"):
+        base.with_values({"initial.state": str(folder), "particles.n": 150})
+    with pytest.raises(SceneError, match="box.height"):
+        base.with_values({"initial.state": str(folder), "box.height": 30.0})
+    with pytest.raises(SceneError, match="one source"):
+        base.with_values({"initial.state": str(folder), "initial.profile": "paper-rotational"})

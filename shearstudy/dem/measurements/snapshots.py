@@ -58,7 +58,7 @@ class Snapshots(Measurement):
             snap["tilt"] = box_tilt(self.ctx.lmp)[2]
         for k, val in snap.items():
             self.snaps.setdefault(k, []).append(val)
-        meta = {"L": self.scene.length, "height": self.scene.box.height, "n": int(m.sum()),
+        meta = {"L": self.scene.length, "height": self.scene.box.height, "n": int(m.sum()), "U": self.scene.walls.U,
                 "units": {"x": "sigma", "t": "2 sigma/U", "u": "U/2", "omega": "U0/sigma (LAMMPS)",
                           **({"tilt": "sigma"} if "tilt" in snap else {})}}
         tmp = self.path.with_name("snapshots.tmp.npz")
