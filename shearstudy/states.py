@@ -13,8 +13,6 @@ import json
 import math
 from pathlib import Path
 
-import numpy as np
-
 #: a run folder's snapshots file (shearstudy.runfolder.SNAPSHOTS, which cannot be imported here: the run folder
 #: imports the scene, which checks a configuration through this module)
 SNAPSHOTS = "snapshots.npz"
@@ -24,6 +22,16 @@ SNAPSHOTS = "snapshots.npz"
 #: committed study's cold seeds are to give them)
 SHIPPED_STATES: tuple[str, ...] = tuple(sorted(
     p.stem for p in Path(__file__).resolve().parent.joinpath("data", "states").glob("*.npz")))
+
+#: how a study's seeds start (``shearstudy study --warm``): "none", the paper's cold start; "states", seed k of a
+#: case from the shipped configuration :func:`study_state` names
+WARM_STARTS = ("none", "states")
+
+
+def study_state(case: str, seed: int) -> str:
+    """The shipped steady configuration seed ``seed`` of the paper case ``case`` starts from with ``--warm
+    states``: the final frame of the committed study's seed ``seed`` of that case."""
+    return f"paper-{case}-seed{seed}"
 
 
 def shipped_state_path(name: str) -> Path:
@@ -61,6 +69,8 @@ def load_state(spec: str) -> dict:
     ``omega`` [LAMMPS units, U0/σ] of every mobile disk, the channel's length ``L`` and ``height`` [σ], its wall
     speed ``U`` [U0] (NaN where the file does not say), the time ``t`` [2σ/U] it was taken at and ``source``
     (module docstring).  Raises ValueError naming what is missing."""
+    import numpy as np
+
     if spec in SHIPPED_STATES:
         path = shipped_state_path(spec)
     else:
@@ -88,7 +98,7 @@ def load_state(spec: str) -> dict:
         last = (lambda a: np.asarray(a[-1], float)) if frames else (lambda a: np.asarray(a, float))  # noqa: E731
         arrays = {k: last(data[k]) for k in ("x", "y", "ux", "uy")}
         arrays["omega"] = last(data["omega"]) if "omega" in data else np.zeros(arrays["x"].shape)
-        t = float(np.ravel(data["t"])[-1]) if "t" in data and np.size(data["t"]) else math.nan
+        t = float(np.ravel(data["t"])[-1]) if "t" in data and np.size(data["t"]) else float(meta.get("t", math.nan))
     except (TypeError, KeyError, IndexError, ValueError):
         raise ValueError(f"{str(path)!r} is not a snapshots or state file (its meta or arrays cannot be read)") from None
     n = arrays["x"].size

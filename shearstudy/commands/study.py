@@ -1,4 +1,4 @@
-"""``shearstudy study [--quick] --out DIR [--preset fast [--seeds N]] [--runs RUNS] [--dem all|usweep|none] [--json]``."""
+"""``shearstudy study [--quick] --out DIR [--preset fast [--seeds N] [--warm states]] [--runs RUNS] [--dem all|usweep|none] [--json]``."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import sys
 
 def register(sub) -> None:
     from shearstudy.cli import positive_int
+    from shearstudy.states import WARM_STARTS
 
     p = sub.add_parser("study", help="run the paper's study (DEM ensembles, theory, hydro, figures) into a folder",
                        description="DEM ensembles of both cases run to their steady state (or reused), the steady "
@@ -25,6 +26,10 @@ def register(sub) -> None:
                    help="with --preset: N seeds per case, each averaging 1000 time units after its own steady onset "
                         "(default: the cheapest design, 2000 time units per case in 1 rotational and 2 "
                         "nonrotational seeds)")
+    p.add_argument("--warm", choices=WARM_STARTS, default="none",
+                   help="with --preset: 'states' starts seed k of each case from the shipped steady configuration "
+                        "paper-<case>-seed<k> with fresh velocity fluctuations (initial.state), so no transient is "
+                        "run; 'none' (default): the paper's cold start")
     p.add_argument("--runs", metavar="DIR", help="folder of the DEM run folders (default OUT/runs); finished runs "
                                                  "in it are reused, interrupted ones resumed")
     p.add_argument("--dem", choices=("all", "usweep", "none"), default="all",
@@ -43,7 +48,7 @@ def main(args) -> int:
 
     log = (lambda m: print(m, file=sys.stderr, flush=True)) if args.json else (lambda m: print(m, flush=True))
     res = run_study(args.out, quick=args.quick, runs=args.runs, dem_runs=args.dem, sensitivity=args.sensitivity,
-                    log=log, preset=args.preset, progress=not args.no_progress, seeds=args.seeds)
+                    log=log, preset=args.preset, progress=not args.no_progress, seeds=args.seeds, warm=args.warm)
     if args.json:
         print(json.dumps(res))
     else:

@@ -80,12 +80,17 @@ class Config:
     extra: dict = field(default_factory=dict)
     case_seeds: dict = field(default_factory=dict)  # case -> seeds, where a case differs from ``seeds``
     case_overrides: dict = field(default_factory=dict)  # case -> dotted keys on top of ``overrides``
+    warm: str = "none"  # how the seeds start (shearstudy.states.WARM_STARTS)
 
     def seeds_of(self, case: str) -> tuple:
         return tuple(self.case_seeds.get(case, self.seeds))
 
-    def overrides_of(self, case: str) -> dict:
-        return {**self.overrides, **self.case_overrides.get(case, {})}
+    def overrides_of(self, case: str, seed: int | None = None) -> dict:
+        """The dotted scene values of ``case``'s runs; with ``seed`` also that seed's own start (``warm``)."""
+        from shearstudy.states import study_state
+
+        start = {"initial.state": study_state(case, seed)} if self.warm == "states" and seed is not None else {}
+        return {**self.overrides, **self.case_overrides.get(case, {}), **start}
 
 
 #: the ``--preset`` study: steady averaging per case (2σ/U), split over this many seeds per case
@@ -103,17 +108,25 @@ def _sampling(scene_name: str) -> int:
     return max(1, round(SAMPLE_TIME / scene_mod.shipped(scene_name).time.dt))
 
 
-def config(quick: bool, preset: str = "", seeds: int | None = None) -> Config:
+def config(quick: bool, preset: str = "", seeds: int | None = None, warm: str = "none") -> Config:
     """The study's plan.  ``preset``: "" for the paper's literal scenes, or a shipped preset suffix such as
     "fast" (``paper-rotational-fast``: the time step chosen by analysis/benchmarks/timestep_steady.py).
     ``seeds``: with a preset, run that many seeds of every case, each averaging ``time.average`` = 1000 after
-    its own onset (the paper-ensemble design), instead of the cheapest design (:data:`FAST_SEEDS`)."""
+    its own onset (the paper-ensemble design), instead of the cheapest design (:data:`FAST_SEEDS`).
+    ``warm``: with a preset, "states" starts seed k of every case from the shipped steady configuration
+    :func:`shearstudy.states.study_state` names (fresh velocity fluctuations, no transient); "none" cold."""
+    from shearstudy.states import SHIPPED_STATES, WARM_STARTS, study_state
     from shearstudy.checks import integer
     from shearstudy.dem.engine import usable_cores
     from shearstudy.dem.sweep import MAX_POINTS
 
     if seeds is not None:  # each seed is a run folder of every case: the sweep's bound on one command's runs
         seeds = integer(seeds, "--seeds", 1, MAX_POINTS)
+    if warm not in WARM_STARTS:
+        raise ShearstudyError(f"--warm {warm!r}: must be one of {', '.join(WARM_STARTS)}")
+    if warm != "none" and not preset:
+        raise ShearstudyError(f"--warm {warm}: applies to a --preset study (the literal study reproduces the paper's "
+                              "cold start)")
     scenes = {case: f"{name}-{preset}" if preset else name for case, name in CASE_SCENES.items()}
     for name in scenes.values():
         if name not in scene_mod.SHIPPED:
@@ -148,8 +161,15 @@ def config(quick: bool, preset: str = "", seeds: int | None = None) -> Config:
                        "measure.stress_pairs": True} for case in scenes}
         u_sweep["u_overrides"] |= {"time.stop": "end", "measure.snapshots": "", "measure.stress": False,
                                    "measure.dissipation": False, "measure.band": False}
+        if warm == "states":
+            missing = [study_state(case, k) for case in scenes for k in seeds[case]
+                       if study_state(case, k) not in SHIPPED_STATES]
+            if missing:
+                raise ShearstudyError(f"--warm states: no shipped steady configuration {', '.join(missing)} (shipped: "
+                                      f"{', '.join(SHIPPED_STATES) or 'none'}); run fewer --seeds, or cold")
         return Config(quick=False, scenes=scenes, overrides={}, seeds=(1,), times=(20.0, 60.0, 380.0), width=8.0,
-                      t_min=380.0, block=100.0, jobs=jobs, case_seeds=seeds, case_overrides=over, **u_sweep)
+                      t_min=380.0, block=100.0, jobs=jobs, case_seeds=seeds, case_overrides=over, warm=warm,
+                      **u_sweep)
     snaps = (20.0, 60.0, 380.0, 1000.0)  # plus the frame at which the steady state is found and the last one
     full = {"time.t_end": 8000.0, "time.stop": "steady", "time.average": 1000.0, "time.steady_block": 100.0,
             "time.checkpoint": 100.0, "measure.window": 10.0,
@@ -251,7 +271,19 @@ def measurement_branch(folder: Path, log=print) -> Path:
     return bdir
 
 
+def _same_start(scene, folder: Path) -> None:
+    """Refuse a run folder that started otherwise than the plan (cold, or from another profile or configuration):
+    reusing or resuming it would pass another experiment off as this one."""
+    if not (folder / "scene.toml").exists():
+        return
+    starts = [d for d in _scene_differences(scene, folder) if d.startswith(("initial.state", "initial.profile"))]
+    if starts:
+        raise ShearstudyError(f"{folder} started otherwise than this study plans ({'; '.join(starts)}): give the "
+                              "study another --runs folder, or remove that run")
+
+
 def _run_one(scene, folder: Path, log) -> Path:
+    _same_start(scene, folder)
     summary = folder / "summary.json"
     if summary.exists() and json.loads(summary.read_text()).get("status") == "finished":
         diff = _scene_differences(scene, folder)
@@ -284,7 +316,7 @@ def dem_plan(cfg: Config, runs: Path, usweep_runs: Path, what: str = "all") -> l
         for case, path in cfg.scenes.items():
             base = scene_mod.shipped(path)
             for seed in cfg.seeds_of(case):
-                plan.append((base.with_values({**cfg.overrides_of(case), "time.seed": seed}),
+                plan.append((base.with_values({**cfg.overrides_of(case, seed), "time.seed": seed}),
                              runs / f"{case}-seed{seed}"))
     if what in ("all", "usweep"):
         base = scene_mod.shipped(cfg.scenes["rotational"])
@@ -784,7 +816,7 @@ def _prepare_out(out: Path) -> bool:
 
 
 def run_study(out, quick: bool = False, runs=None, dem_runs: str = "all", sensitivity=None, log=print,
-              preset: str = "", progress: bool = True, seeds: int | None = None) -> dict:
+              preset: str = "", progress: bool = True, seeds: int | None = None, warm: str = "none") -> dict:
     """Run (or reuse) the DEM ensembles, analyse them, compare with theory and hydro, write ``out``.
 
     The DEM runs share a pool sized to the usable cores; each case is analysed in a second thread as soon as
@@ -802,7 +834,7 @@ def run_study(out, quick: bool = False, runs=None, dem_runs: str = "all", sensit
                               "(analysis/sensitivity in the repository holds the committed study)")
     if seeds is not None and not preset:
         raise ShearstudyError("--seeds applies to a --preset study (the literal study runs 4 seeds per case)")
-    cfg = config(quick, preset, seeds)
+    cfg = config(quick, preset, seeds, warm)
     if dem_runs != "all" and runs is not None:
         # without the main DEM the study analyses what --runs holds: refuse an empty or missing one up front
         if not Path(runs).is_dir():

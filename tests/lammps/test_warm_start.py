@@ -184,3 +184,28 @@ def test_a_configuration_the_scene_cannot_start_from_is_refused(steady_small, tm
         base.with_values({"initial.state": str(folder), "box.height": 30.0})
     with pytest.raises(SceneError, match="one source"):
         base.with_values({"initial.state": str(folder), "initial.profile": "paper-rotational"})
+
+
+def test_a_shipped_configuration_is_the_runs_last_frame(steady_small, tmp_path):
+    """analysis/warm/ship_states.py writes a seed's last frame in the compact form the package ships; read back,
+    it is that frame (velocities to float32) with the run's channel and wall speed."""
+    import importlib.util
+
+    from shearstudy.states import load_state
+
+    folder, values = steady_small
+    seed_dir = tmp_path / "rotational-seed3"
+    folder_copy = __import__("shutil").copytree(folder, seed_dir)
+    spec = importlib.util.spec_from_file_location("ship_states", ANALYSIS / "warm" / "ship_states.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    path = mod.ship(folder_copy, tmp_path / "states", "test")
+    assert path.name == "paper-rotational-seed3.npz"
+    a, b = load_state(str(path)), load_state(str(folder))
+    assert np.array_equal(a["x"], b["x"]) and np.array_equal(a["y"], b["y"])
+    for k in ("ux", "uy", "omega"):
+        assert np.allclose(a[k], b[k], rtol=1e-6, atol=1e-7)
+    assert (a["L"], a["height"], a["U"], a["t"]) == (b["L"], b["height"], 1.0, b["t"])
+    # a scene of the run's own N and channel starts from it
+    scene = scene_mod.shipped("quick").with_values({**values, "initial.state": str(path)})
+    assert scene.initial.state == str(path)

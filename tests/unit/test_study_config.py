@@ -101,3 +101,35 @@ def test_a_study_analyses_its_own_finished_seeds_of_a_shared_runs_folder(tmp_pat
     assert "rotational-seed3 (interrupted)" in lines[0] and "rotational-seed4 (running)" in lines[0]
     got = pipeline.case_folders(tmp_path, "rotational", None, lines.append)
     assert [p.name for p in got] == ["rotational-seed1", "rotational-seed2", "rotational-seed10"]
+
+
+def test_a_warm_study_needs_a_preset_and_a_shipped_configuration_for_every_seed(monkeypatch):
+    from shearstudy import states
+    from shearstudy.errors import ShearstudyError
+
+    with pytest.raises(ShearstudyError, match="--warm states: applies to a --preset study"):
+        pipeline.config(False, "", warm="states")
+    with pytest.raises(ShearstudyError, match="--warm 'tepid': must be one of none, states"):
+        pipeline.config(False, "fast", warm="tepid")
+    monkeypatch.setattr(states, "SHIPPED_STATES", ("paper-rotational-seed1", "paper-nonrotational-seed1"))
+    with pytest.raises(ShearstudyError, match="no shipped steady configuration paper-nonrotational-seed2 "):
+        pipeline.config(False, "fast", warm="states")  # the cheapest design runs two nonrotational seeds
+    cfg = pipeline.config(False, "fast", 1, warm="states")
+    for case in paper.CASES:  # each seed starts from its own case's configuration of the same number
+        assert cfg.overrides_of(case, 1)["initial.state"] == f"paper-{case}-seed1"
+        assert "initial.state" not in cfg.overrides_of(case)  # what every seed of the case shares: no start
+    assert "initial.state" not in pipeline.config(False, "fast", 1).overrides_of("rotational", 1)
+
+
+def test_a_run_folder_that_started_otherwise_is_never_reused(tmp_path):
+    from shearstudy.errors import ShearstudyError
+
+    cold = scene_mod.shipped("quick")
+    folder = tmp_path / "rotational-seed1"
+    folder.mkdir()
+    (folder / "scene.toml").write_text(cold.to_toml())
+    pipeline._same_start(cold, folder)  # the same start: fine
+    warm = cold.with_values({"initial.profile": "paper-rotational"})
+    with pytest.raises(ShearstudyError, match=r"started otherwise than this study plans \(initial.profile: "
+                                              r"planned 'paper-rotational', ran ''\)"):
+        pipeline._same_start(warm, folder)
