@@ -1,4 +1,4 @@
-"""``shearstudy sweep SCENE.toml --vary KEY=V1,V2 [--vary ...] [--zip KEY=V1,V2 ...] [--seeds N] [--jobs J] --out DIR``."""
+"""``shearstudy sweep SCENE.toml --vary KEY=V1,V2 [--vary ...] [--zip KEY=V1,V2 ...] [--seeds N] [--jobs J] [--warm neighbour] --out DIR``."""
 
 from __future__ import annotations
 
@@ -22,6 +22,9 @@ def register(sub) -> None:
                    help="seeds per parameter set: time.seed = s..s+N-1, s the scene's seed (default 1 seed); "
                         "or give time.seed with --vary/--zip instead, not both")
     p.add_argument("--jobs", type=c_int, default=os.cpu_count() or 1, help="points run at once (default: cores)")
+    p.add_argument("--warm", choices=("none", "neighbour"), default="none",
+                   help="'neighbour': one point per seed starts cold, every other from the steady state of its "
+                        "nearest finished point (shearstudy.dem.sweep_warm); 'none' (default): every point cold")
     p.add_argument("--out", required=True, help="sweep folder")
     p.add_argument("--json", action="store_true", help="print the per-point results as JSON")
     p.set_defaults(func=main)
@@ -30,9 +33,11 @@ def register(sub) -> None:
 def main(args) -> int:
     from shearstudy import scene as scene_mod
     from shearstudy.dem.sweep import parse_vary, run_sweep
+    from shearstudy.dem.sweep_warm import run_warm_sweep
 
     base = scene_mod.load(args.scene)
-    results = run_sweep(base, parse_vary(args.vary), args.seeds, args.out, jobs=args.jobs,
+    run = run_warm_sweep if args.warm == "neighbour" else run_sweep
+    results = run(base, parse_vary(args.vary), args.seeds, args.out, jobs=args.jobs,
                         progress=not args.json, zipped=parse_vary(args.zip, flag="--zip"),
                         command=["shearstudy", *sys.argv[1:]])
     if args.json:

@@ -63,6 +63,10 @@ class Point:
     overrides: dict
     seed: int
     scene: Scene
+    #: the scene the run starts from when it is not the point's own cold start: a warm start from a neighbouring
+    #: point (:mod:`shearstudy.dem.sweep_warm`); the folder stays named by the point's physics, ``scene``
+    start: Scene | None = None
+    warm_from: str | None = None  # the neighbouring point's key it starts from
 
     @property
     def key(self) -> str:
@@ -74,7 +78,10 @@ class Point:
         return identity_hash(self.scene)
 
     def statepoint(self) -> dict:
-        return {"overrides": self.overrides, "seed": self.seed, "hash": self.key, "scene": self.scene.to_dict()}
+        sp = {"overrides": self.overrides, "seed": self.seed, "hash": self.key, "scene": self.scene.to_dict()}
+        if self.warm_from is not None:
+            sp["warm_from"] = self.warm_from
+        return sp
 
 
 def identity_hash(scene: Scene) -> str:
@@ -174,7 +181,7 @@ def run_point(point: Point, out: Path, np_ranks: int = 1, command: list[str] | N
             if folder.restarts() and folder.is_run:
                 summary = resume_run(folder.path, np=np_ranks, progress=False)
             else:
-                summary = run_scene(point.scene, folder.path, np=np_ranks, force=True, progress=False,
+                summary = run_scene(point.start or point.scene, folder.path, np=np_ranks, force=True, progress=False,
                                     command=[*(command or ["shearstudy", "sweep"]), f"(point {point.key})"])
     except Claimed as exc:
         return {"status": "claimed", "skipped": True, "claimed_by": exc.holder, "run_dir": str(folder.path),
@@ -253,6 +260,11 @@ def run_points(work: list[tuple[Point, Path]], jobs: int = 1, progress: bool = T
                  "continue (finished points are skipped, stopped ones resumed from their checkpoints)", *ran]
         raise RunInterrupted("\n".join(lines), signum=stopped[0].signum)
     return results
+
+
+#: how a sweep's points start (``--warm``): "none", each its own cold start (:func:`run_sweep`); "neighbour",
+#: each from the steady state of its nearest finished point (:func:`shearstudy.dem.sweep_warm.run_warm_sweep`)
+WARM = ("none", "neighbour")
 
 
 def run_sweep(base: Scene, vary: dict[str, list], seeds: int | None, out: str | Path, jobs: int = 1,

@@ -211,3 +211,39 @@ def test_a_claim_not_yet_named_is_reported_plainly(tmp_path):
         with folder.claim():
             pass
     assert "None" not in str(exc.value) and "claimed by another process" in str(exc.value)
+
+
+@pytest.mark.full  # six tiny runs in two waves (about 12 s); parents() is checked by hand in test_sweep_warm.py
+def test_a_warm_sweep_continues_each_point_from_its_nearest_finished_one(tmp_path):
+    """--warm neighbour on a tiny wall-speed sweep: the middle point runs cold, its two neighbours start from its
+    last frame (same N and channel); on a ν̄ sweep, whose channels differ in length, from its profile."""
+    from shearstudy.dem.sweep_warm import parents, run_warm_sweep
+
+    base = scene_mod.from_dict({**TINY, "measure": {"window": 2.0, "snapshots": "2"}})
+    vary = parse_vary(["walls.U=0.8,1.0,1.2"])
+    results = run_warm_sweep(base, vary, None, tmp_path / "u", jobs=2, progress=False)
+    assert [r["status"] for r in results] == ["finished"] * 3
+    pts = points(base, vary)
+    assert parents(pts) == [1, None, 1]
+    root = tmp_path / "u" / pts[1].key
+    for i in (0, 2):
+        sp = json.loads((tmp_path / "u" / pts[i].key / "statepoint.json").read_text())
+        assert sp["warm_from"] == pts[1].key
+        ran = RunFolder(tmp_path / "u" / pts[i].key).scene()
+        assert ran.initial.state == str(root) and ran.walls.U == pts[i].scene.walls.U
+        # the child's disks start where the parent's last frame has them
+        text = (tmp_path / "u" / pts[i].key / "initial.data").read_text().split("Atoms # sphere")[1]
+        rows = [r.split() for r in text.split("Velocities")[0].strip().splitlines()]
+        xy = np.array([[float(r[4]), float(r[5])] for r in rows])
+        frame = np.load(root / "snapshots.npz")
+        assert np.allclose(xy[:, 0], frame["x"][-1] % ran.length) and np.array_equal(xy[:, 1], frame["y"][-1])
+    assert "warm_from" not in json.loads((root / "statepoint.json").read_text())
+    assert RunFolder(root).scene().initial.state == ""
+    # a sweep whose points have other channels continues from the profile instead
+    nu = run_warm_sweep(scene_mod.from_dict(TINY), parse_vary(["box.nubar=0.09,0.1,0.11"]), None, tmp_path / "nu",
+                        jobs=2, progress=False)
+    assert [r["status"] for r in nu] == ["finished"] * 3
+    pts = points(scene_mod.from_dict(TINY), parse_vary(["box.nubar=0.09,0.1,0.11"]))
+    for i in (0, 2):
+        ran = RunFolder(tmp_path / "nu" / pts[i].key).scene()
+        assert ran.initial.profile == str(tmp_path / "nu" / pts[1].key) and ran.initial.state == ""
