@@ -696,6 +696,19 @@ def tracker_for(scene) -> SteadinessTracker:
 FRAMES = ("channel", "band")
 
 
+def criterion_energy(folder, ts=None) -> np.ndarray:
+    """The energy the criterion balances, per sample of a run folder's time series (mU²/2): the kinetic and
+    rotational E of ``timeseries.csv`` plus, where the run measured it (``measure.dissipation``), the elastic
+    energy of its contacts, which a dense band stores and releases.  The running worker adds the same E_el of
+    each sample (:class:`shearstudy.dem.worker.StopAtSteady`), so a run's stop and the study judge one E."""
+    ts = folder.timeseries() if ts is None else ts
+    E = np.asarray(ts["E"], float).copy()
+    dis = folder.dissipation_series()
+    if dis is not None and dis["t"].size == ts["t"].size:
+        E = E + dis["E_el"]
+    return E
+
+
 def run_inputs(folder, scene=None, frame: str = "channel") -> dict:
     """The criterion's inputs from a run folder: t, E (kinetic + elastic when the run measured it), P, the
     windows' end times, their order parameters and the x-averaged profiles.
@@ -710,10 +723,7 @@ def run_inputs(folder, scene=None, frame: str = "channel") -> dict:
 
     scene = scene or folder.scene()
     ts = folder.timeseries()
-    E = np.asarray(ts["E"], float).copy()
-    dis = folder.dissipation_series()
-    if dis is not None and dis["t"].size == ts["t"].size:
-        E = E + dis["E_el"]
+    E = criterion_energy(folder, ts)
     prof = folder.profiles()
     op = order_parameters(prof, nubar=scene.box.nubar)
     order = {k: np.asarray(op[k], float) for k in ORDER_NAMES}

@@ -118,12 +118,15 @@ class StopAtSteady:
             ts = self.folder.timeseries()
             keep = ts["step"] <= step
             P = self.mod.wall_power(ts, self.scene)
-            self.rows = list(zip(ts["t"][keep], ts["E"][keep], P[keep]))
+            E = self.mod.criterion_energy(self.folder, ts)
+            self.rows = list(zip(ts["t"][keep], E[keep], P[keep]))
 
     def sample(self, row: dict) -> None:
+        """One sample's t, E (with the contacts' elastic energy when measured: the study's E,
+        :func:`shearstudy.dem.steadiness.criterion_energy`) and wall power."""
         P = self.mod.wall_power({k: np.atleast_1d(row.get(k, np.nan)) for k in
                                  ("fx_top", "fx_bot", "vwall_top", "vwall_bot")}, self.scene)[0]
-        self.rows.append((row["t"], row["E"], P))
+        self.rows.append((row["t"], row["E"] + row.get("E_el", 0.0), P))
 
     def done(self, profiles_measure, t: float, band_measure=None) -> bool:
         prof, op = profiles_measure.current()
@@ -245,7 +248,9 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
                 if root:
                     checkpoints.prune(folder.path, step)
                 found_before = steadiness is not None and steadiness.t_steady is not None
-                if steadiness is not None and step < n_steps and steadiness.done(profiles_m, step * scene.time.dt, band_m):
+                # judged at the last window too, so that the run's own verdict covers all it sampled, as the
+                # study's judgement of its files does
+                if steadiness is not None and steadiness.done(profiles_m, step * scene.time.dt, band_m):
                     reason = (f"steady from t = {steadiness.t_steady:g}; averaged {scene.time.average:g} "
                               "(time.average) after the onset" if steadiness is not None else "steady")
                     break
@@ -278,8 +283,12 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
         summary.update(t_steady=steadiness.t_steady, steadiness_check_s=steadiness.seconds)
         if steadiness.verdict is not None:
             v = steadiness.verdict
+            # each block's tests as the stop rule last judged them: why a run is, or is not yet, steady
+            blocks = [{"t0": b.t0, "t1": b.t1, "dEdt": b.dEdt, "loss": b.loss, "energy_ok": b.energy_ok,
+                       "trend_ok": b.trend_ok, "chi2": b.chi2} for b in v.blocks]
             summary["steadiness"] = {"t_steady": v.t_steady, "energy_ratio": v.energy_ratio,
-                                     "energy_ratio_err": v.energy_ratio_err, "criterion": v.criterion}
+                                     "energy_ratio_err": v.energy_ratio_err, "criterion": v.criterion,
+                                     "blocks": blocks}
         if status == "finished" and not reason:
             reason = ("not steady by t_end" if steadiness.t_steady is None else
                       f"steady from t = {steadiness.t_steady:g}, but t_end came before time.average had passed")

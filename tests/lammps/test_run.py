@@ -168,3 +168,30 @@ def test_wall_forces_sampled_every_tenth_of_a_contact_match_every_step(tmp_path)
         err = a.std(ddof=1) / np.sqrt(a.size)
         assert abs(a.mean() - b.mean()) < 0.2 * err
         assert not np.array_equal(a, b)  # the samples differ: the sub-sampled average is a different estimate
+
+
+def test_the_run_stops_by_the_verdict_the_study_gives_on_its_files(tmp_path):
+    """One criterion, one E: the stop rule of a run with its contacts' elastic energy measured judges each block's
+    energy balance with E_el included, as the study does when it judges the run folder afterwards
+    (steadiness.of_run): every block's dE/dt, loss and verdict agree, and so does the onset."""
+    from shearstudy.dem import steadiness
+    from shearstudy.runfolder import RunFolder
+
+    values = {"particles.n": 200, "box.height": 20.0, "time.t_end": 30.0, "measure.window": 1.0,
+              "measure.sample_every": 50, "time.checkpoint": 10.0, "measure.dissipation": True,
+              "time.stop": "steady", "time.average": 20.0, "time.steady_block": 5.0, "initial.theta": 0.25,
+              "time.seed": 2}
+    summary = run_scene(scene_mod.shipped("quick").with_values(values), tmp_path / "run", progress=False)
+    folder = RunFolder(tmp_path / "run")
+    E, ts = steadiness.criterion_energy(folder), folder.timeseries()
+    assert np.all(E >= ts["E"]) and np.mean(E > ts["E"]) > 0.2  # contacts often hold energy, and it is counted
+    v = steadiness.of_run(folder)
+    live = summary["steadiness"]["blocks"]
+    assert len(live) == len(v.blocks) >= 5
+    for a, b in zip(live, v.blocks):
+        assert (a["t0"], a["t1"], a["energy_ok"]) == (b.t0, b.t1, b.energy_ok)
+        assert a["dEdt"] == pytest.approx(b.dEdt, rel=1e-9, abs=1e-12) and a["loss"] == pytest.approx(b.loss, rel=1e-9)
+    assert summary["t_steady"] == v.t_steady
+    # judged without E_el the blocks' slopes differ: the elastic energy is not a rounding of E
+    without = steadiness.tracker_for(folder.scene()).update(**{**steadiness.run_inputs(folder), "E": ts["E"]})
+    assert max(abs(a.dEdt - b.dEdt) for a, b in zip(without.blocks, v.blocks)) > 0

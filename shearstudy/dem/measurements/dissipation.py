@@ -131,6 +131,7 @@ class Dissipation(Measurement):
                "Dt_pw": float(tang[~bulk].sum()) if self.tangential else float("nan")}
         self.series.write(row)
         self.frames.append(np.stack([per_slab_n + per_slab_t, per_slab_t]))
+        sampled = {"E_el": row["E_el"]}  # the sample's row carries it to the run's stop rule (E of steadiness)
         if self.band is not None:
             from shearstudy.dem.measurements.band import frame_centreline
 
@@ -141,7 +142,7 @@ class Dissipation(Measurement):
                 edges = self.band.y_edges
                 self.band_frames.append(np.stack([self._bin(yt, (power + tang)[bulk], edges),
                                                   self._bin(yt, tang[bulk], edges), self.band.accessible_area(cl)]))
-        return {}
+        return sampled
 
     def _bin(self, y, w, edges=None) -> np.ndarray:
         edges = self.edges if edges is None else edges
