@@ -1,12 +1,14 @@
 """The full study from scratch, timed: wall time per stage against the error of its steady profiles.
 
     python analysis/benchmarks/study_timing.py run --shearstudy /path/to/venv/bin/shearstudy --out STUDY [--preset fast]
+        [--warm states] [--reference analysis/study]
     python analysis/benchmarks/study_timing.py table [--literal-runs OLD_RUNS]
 
 ``run`` runs ``shearstudy study [--preset P] --out STUDY`` and ``shearstudy report`` with the given (installed)
 command, from an empty folder, and writes ``analysis/benchmarks/full/study/timing.json``: the stages' wall
 times (the study's own ``timings``), the cores, δt, seeds, t_steady and the RMS error of the steady profiles
-per case, and the machine's load before and after.  ``table`` adds the literal settings for comparison (from
+per case, and the machine's load before and after; with ``--reference`` also ``verdicts_match``
+(:func:`shearstudy.study.verdicts.match` against that study) and ``verdicts.{json,md}``.  ``table`` adds the literal settings for comparison (from
 the run folders of a literal study, ``--literal-runs``: their own wall times and steady-profile errors) and
 writes ``timing.md`` and ``timing.png``.
 """
@@ -41,7 +43,8 @@ def run(args) -> int:
     if out.exists() and any(out.iterdir()) and not args.earlier_s:
         raise SystemExit(f"{out} is not empty: the benchmark times a study from scratch (or give --earlier-s, "
                          "the wall time of an interrupted first session of the same study, to resume it)")
-    cmd = [args.shearstudy, "study", "--out", str(out), "--no-progress"] + (["--preset", args.preset] if args.preset else [])
+    cmd = [args.shearstudy, "study", "--out", str(out), "--no-progress"] + (["--preset", args.preset] if args.preset else []) \
+        + (["--warm", args.warm] if args.warm != "none" else [])
     load_before = os.getloadavg()
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True)
@@ -69,8 +72,19 @@ def run(args) -> int:
         "steady_profile_err": {c: profile_error(out / "profiles" / f"{c}-steady.npz")
                                for c in scenes if (out / "profiles" / f"{c}-steady.npz").exists()},
         "load_before": load_before, "load_after": load_after, "command": cmd,
-        "study_folder": str(out), "version": res.get("provenance", {}).get("shearstudy_version")}
+        "study_folder": str(out), "version": res.get("provenance", {}).get("shearstudy_version"), "warm": args.warm,
+        "t_steady_cold" if args.warm == "none" else "t_steady_warm":
+            {c: (cases.get(c, {}).get("steady") or {}).get("t_steady_seeds") for c in scenes}}
     OUT.mkdir(parents=True, exist_ok=True)
+    if args.reference:  # does it say what the reference study says (every steady verdict, every ratio)?
+        from shearstudy.study import verdicts
+
+        m = verdicts.match(res, json.loads((Path(args.reference) / "results.json").read_text()))
+        timing["verdicts_match"] = m["verdicts_match"]
+        timing["verdicts_reference"] = str(args.reference)
+        (OUT / "verdicts.json").write_text(json.dumps(m, indent=1) + "\n")
+        (OUT / "verdicts.md").write_text("# This study against the reference (made by study_timing.py run)\n\n"
+                                         + verdicts.markdown(m, "this study", "reference"))
     (OUT / "timing.json").write_text(json.dumps(timing, indent=1) + "\n")
     print(json.dumps(timing, indent=1))
     return 0
@@ -162,6 +176,8 @@ def main(argv=None) -> int:
     r.add_argument("--earlier-s", type=float, default=0.0,
                    help="wall seconds of an earlier, interrupted session of this study (its DEM resumes)")
     r.add_argument("--earlier-note", default="", help="why the earlier session was interrupted")
+    r.add_argument("--warm", default="none", choices=("none", "states"), help="the study's --warm")
+    r.add_argument("--reference", help="a committed study folder (analysis/study) whose verdicts this one must match")
     t = sub.add_parser("table")
     t.add_argument("--literal-runs", help="run folders of a literal study (their wall times)")
     a = ap.parse_args(argv)

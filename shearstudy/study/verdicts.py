@@ -1,0 +1,109 @@
+"""Do two studies say the same?  One study's steady verdicts and constitutive ratios against another's.
+
+For issue-style questions such as "does the cheap study reach the committed study's conclusions": given two
+``results.json`` (:func:`match`),
+
+* **agreement verdicts**: every steady row of each case's agreement table (closure × wall law × method × frame;
+  the rows at the transient times t = 60, 380 are left out, since a warm start has no transient) judged by the
+  figures' rule (:func:`shearstudy.study.figures.judge`: "agrees" when every field's bulk RMS is within
+  ``AGREE_FACTOR`` DEM errors), in both studies; the two must give the same verdict;
+* **constitutive ratios**: every measured/closure ratio of ``cases[case].constitutive`` (x-averaged) and of
+  ``cases[case].band_frame.constitutive`` (band frame), per closure, quantity and region, as mean ± its error in
+  both studies; the two must agree within ``n_sigma`` combined errors;
+* **the best fit-free closure** of each frame (``best_fit_free``), reported beside them.
+
+``verdicts_match`` is True when every verdict is the same and every ratio agrees.  Ratios or rows present in one
+study only are listed, not judged.
+"""
+
+from __future__ import annotations
+
+import math
+
+FIELDS = ("nu", "theta", "ux")
+
+
+def _finite(x) -> float | None:
+    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) else None
+
+
+def agreement_verdicts(case: dict) -> dict:
+    """(closure, wall, method, frame) -> (verdict, reason) for every steady row of one case's agreement table."""
+    from shearstudy.study.figures import judge
+
+    out = {}
+    for r in case.get("agreement") or []:
+        if r.get("t") != "steady":
+            continue
+        key = (r["closure"], r["wall"], r["method"], r["frame"])
+        if r.get("error"):
+            out[key] = judge(None, failure=str(r["error"])[:80])
+            continue
+        a = {k: {"rms": r.get(f"rms_{k}"), "err_rms": r.get(f"err_{k}")} for k in FIELDS if r.get(f"rms_{k}") is not None}
+        out[key] = judge(a or None)
+    return out
+
+
+def ratios(case: dict) -> dict:
+    """(frame, closure, quantity, region) -> (mean, error) of every constitutive ratio of one case."""
+    out = {}
+    for frame, block in (("xavg", case.get("constitutive")), ("band", (case.get("band_frame") or {}).get("constitutive"))):
+        for closure, quantities in (block or {}).items():
+            for quantity, regions in (quantities or {}).items():
+                for region, stat in (regions or {}).items():
+                    if isinstance(stat, dict):
+                        out[(frame, closure, quantity, region)] = (_finite(stat.get("mean")), _finite(stat.get("mean_err")))
+    return out
+
+
+def match(a: dict, b: dict, n_sigma: float = 2.0) -> dict:
+    """Compare the studies ``a`` and ``b`` (their ``results.json`` as dicts; module docstring)."""
+    rows, ratio_rows, only = [], [], []
+    for case in sorted(set(a.get("cases", {})) & set(b.get("cases", {}))):
+        ca, cb = a["cases"][case], b["cases"][case]
+        va, vb = agreement_verdicts(ca), agreement_verdicts(cb)
+        for key in sorted(set(va) | set(vb), key=str):
+            if key not in va or key not in vb:
+                only.append({"case": case, "what": "agreement", "key": list(key), "in": "a" if key in va else "b"})
+                continue
+            rows.append({"case": case, "closure": key[0], "wall": key[1], "method": key[2], "frame": key[3],
+                         "a": va[key][0], "b": vb[key][0], "same": va[key][0] == vb[key][0]})
+        ra, rb = ratios(ca), ratios(cb)
+        for key in sorted(set(ra) | set(rb), key=str):
+            if key not in ra or key not in rb:
+                only.append({"case": case, "what": "ratio", "key": list(key), "in": "a" if key in ra else "b"})
+                continue
+            (ma, ea), (mb, eb) = ra[key], rb[key]
+            comb = math.hypot(ea or 0.0, eb or 0.0)
+            pull = (ma - mb) / comb if None not in (ma, mb) and comb > 0 else None
+            ratio_rows.append({"case": case, "frame": key[0], "closure": key[1], "quantity": key[2],
+                               "region": key[3], "a": ma, "a_err": ea, "b": mb, "b_err": eb, "pull": pull,
+                               "agrees": pull is not None and abs(pull) <= n_sigma})
+    best = {case: {frame: [((a["cases"][case].get("best_fit_free") or {}).get(frame) or {}).get("closure"),
+                           ((b["cases"][case].get("best_fit_free") or {}).get(frame) or {}).get("closure")]
+                   for frame in ("xavg", "band")}
+            for case in sorted(set(a.get("cases", {})) & set(b.get("cases", {})))}
+    judged = [r for r in ratio_rows if r["pull"] is not None]
+    return {"agreement": rows, "ratios": ratio_rows, "best_fit_free": best, "only_in_one": only,
+            "n_sigma": n_sigma,
+            "verdicts_match": bool(rows or judged) and all(r["same"] for r in rows) and all(r["agrees"] for r in judged),
+            "differing_verdicts": sum(not r["same"] for r in rows),
+            "disagreeing_ratios": sum(not r["agrees"] for r in judged), "ratios_judged": len(judged)}
+
+
+def markdown(m: dict, a_name: str = "a", b_name: str = "b") -> str:
+    """The comparison as tables: differing verdicts and disagreeing ratios first, then counts."""
+    lines = [f"verdicts_match: **{str(m['verdicts_match']).lower()}** ({len(m['agreement'])} steady agreement "
+             f"verdicts, {m['differing_verdicts']} differ; {m['ratios_judged']} constitutive ratios, "
+             f"{m['disagreeing_ratios']} beyond {m['n_sigma']:g} combined errors)", "",
+             f"| case | closure | wall | method | frame | {a_name} | {b_name} |", "|---|---|---|---|---|---|---|"]
+    lines += [f"| {r['case']} | {r['closure']} | {r['wall']} | {r['method']} | {r['frame']} | {r['a']} | {r['b']} |"
+              for r in m["agreement"] if not r["same"]] or ["| (every verdict the same) | | | | | | |"]
+    lines += ["", f"| case | frame | closure | quantity | region | {a_name} | {b_name} | pull |", "|---|---|---|---|---|---|---|---|"]
+    fmt = lambda v, e: "—" if v is None else f"{v:.3g} ± {e:.2g}" if e is not None else f"{v:.3g}"  # noqa: E731
+    lines += [f"| {r['case']} | {r['frame']} | {r['closure']} | {r['quantity']} | {r['region']} | {fmt(r['a'], r['a_err'])} "
+              f"| {fmt(r['b'], r['b_err'])} | {r['pull']:+.1f} |" for r in m["ratios"] if r["pull"] is not None and not r["agrees"]] \
+        or ["| (every ratio within the combined errors) | | | | | | | |"]
+    lines += ["", "Best fit-free closure (" + a_name + " / " + b_name + "): " + "; ".join(
+        f"{c} {f} {v[0]} / {v[1]}" for c, d in m["best_fit_free"].items() for f, v in d.items())]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,39 @@
+"""Two studies' verdicts against each other (shearstudy.study.verdicts), on the committed study and copies of it."""
+
+import copy
+import json
+
+from repo_paths import ANALYSIS
+
+from shearstudy.study import verdicts
+
+STUDY = json.loads((ANALYSIS / "study" / "results.json").read_text())
+
+
+def test_a_study_matches_itself_on_every_steady_verdict_and_ratio():
+    m = verdicts.match(STUDY, STUDY)
+    assert m["verdicts_match"] and m["differing_verdicts"] == 0 and m["disagreeing_ratios"] == 0
+    n_rows = sum(1 for c in STUDY["cases"].values() for r in c["agreement"] if r["t"] == "steady")
+    assert len(m["agreement"]) == n_rows > 0 and m["ratios_judged"] > 0 and not m["only_in_one"]
+
+
+def test_a_ratio_moved_by_three_errors_and_a_verdict_turned_are_each_found():
+    other = copy.deepcopy(STUDY)
+    stat = other["cases"]["rotational"]["constitutive"]["enskog"]["viscosity"]["dense"]
+    stat["mean"] += 3 * (2 ** 0.5) * stat["mean_err"]  # 3 combined errors of two equal errors
+    row = next(r for r in other["cases"]["nonrotational"]["agreement"] if r["t"] == "steady" and r["method"] == "bvp"
+               and all(r.get(f"rms_{k}") is not None and r.get(f"err_{k}") for k in verdicts.FIELDS))
+    key = (row["closure"], row["wall"], row["method"], row["frame"])
+    was = verdicts.agreement_verdicts(STUDY["cases"]["nonrotational"])[key][0]
+    for k in verdicts.FIELDS:  # within the factor everywhere if it disagreed, far beyond it if it agreed
+        row[f"rms_{k}"] = (10.0 if was == "agrees" else 0.5) * row[f"err_{k}"]
+    m = verdicts.match(STUDY, other)
+    assert not m["verdicts_match"] and m["disagreeing_ratios"] == 1
+    bad = [r for r in m["ratios"] if not r["agrees"] and r["pull"] is not None]
+    assert [(r["case"], r["frame"], r["closure"], r["quantity"], r["region"]) for r in bad] == \
+        [("rotational", "xavg", "enskog", "viscosity", "dense")]
+    assert abs(bad[0]["pull"] + 3.0) < 1e-9
+    turned = [r for r in m["agreement"] if not r["same"]]
+    assert [(r["closure"], r["wall"], r["method"], r["frame"]) for r in turned] == [key]
+    assert turned[0]["a"] == was and turned[0]["b"] == ("disagrees" if was == "agrees" else "agrees")
+    assert "viscosity" in verdicts.markdown(m)
