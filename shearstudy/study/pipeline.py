@@ -165,8 +165,10 @@ def config(quick: bool, preset: str = "", seeds: int | None = None, warm: str = 
             missing = [study_state(case, k) for case in scenes for k in seeds[case]
                        if study_state(case, k) not in SHIPPED_STATES]
             if missing:
+                advice = ("fewer --seeds, or cold (--warm none)" if SHIPPED_STATES else
+                          "cold (--warm none): this package ships no steady configuration yet")
                 raise ShearstudyError(f"--warm states: no shipped steady configuration {', '.join(missing)} (shipped: "
-                                      f"{', '.join(SHIPPED_STATES) or 'none'}); run fewer --seeds, or cold")
+                                      f"{', '.join(SHIPPED_STATES) or 'none'}); run {advice}")
         return Config(quick=False, scenes=scenes, overrides={}, seeds=(1,), times=(20.0, 60.0, 380.0), width=8.0,
                       t_min=380.0, block=100.0, jobs=jobs, case_seeds=seeds, case_overrides=over, warm=warm,
                       **u_sweep)
