@@ -49,11 +49,13 @@ VARIANTS = [  # (name, scene overrides on top of the default measurements)
     ("worker + band", {"measure.band": True}),
     ("worker + stress + band (stress also in the band frame)", {"measure.stress": True, "measure.band": True}),
     ("worker + everything", {"measure.stress": True, "measure.dissipation": True, "measure.band": True}),
+    ("worker + everything + stress by the contacts (what the preset study measures)",
+     {"measure.stress": True, "measure.dissipation": True, "measure.band": True, "measure.stress_pairs": True}),
 ]
 
 
-#: the variant with every measurement the -fast presets switch on
-ALL_ON = "worker + everything"
+#: the variant with every measurement the preset study runs: the -fast presets' and the contacts' stress route
+ALL_ON = "worker + everything + stress by the contacts (what the preset study measures)"
 
 
 def bench_scene(case: str, steps: int, dt_factor: float, sample_time: float):
@@ -107,7 +109,7 @@ def measure(case: str, restart: Path, steps: int, repeats: int, dt_factor: float
             "repeats": repeats, "restart": str(restart), "rows": rows,
             "bare_steps_per_s": steps / best["bare"], "worker_steps_per_s": steps / best["worker"],
             "ratio": best["bare"] / best["worker"],
-            "ratio_all_on": best["bare"] / best[ALL_ON],  # the presets' measurements (issue target ≥ 0.90)
+            "ratio_all_on": best["bare"] / best[ALL_ON],  # the preset study's measurements (issue target ≥ 0.90)
             "load_before": load_before, "load_after": os.getloadavg(),
             "cores": os.cpu_count()}
 
@@ -121,7 +123,7 @@ def markdown(res: dict) -> str:
     for r in res["rows"]:
         lines.append(f"| {r['variant']} | {r['best_s']:.2f} | {r['steps_per_s']:.0f} | {r['ratio_to_bare']:.1%} |")
     lines += ["", f"ratio (worker with the default measurements / bare) = {res['ratio']:.1%} (target ≥ 95 %).",
-              f"ratio_all_on (worker with every measurement of the -fast presets / bare) = {res['ratio_all_on']:.1%} "
+              f"ratio_all_on (worker with every measurement of the preset study / bare) = {res['ratio_all_on']:.1%} "
               "(target ≥ 90 %)."]
     return "\n".join(lines)
 
