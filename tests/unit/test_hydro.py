@@ -40,7 +40,7 @@ def test_elastic_unsheared_uniform_state_stays_uniform(model):
     assert np.max(np.abs(st["ux"])) < 1e-12 and np.max(np.abs(st["uy"])) < 1e-12
 
 
-@pytest.mark.parametrize("model", ["full", "reduced"])
+@pytest.mark.parametrize("model", ["full", pytest.param("reduced", marks=pytest.mark.full)])  # one model by default
 def test_standing_sound_wave_has_the_adiabatic_period(model):
     """Elastic gas at rest between resting, lossless walls, lowest standing mode ν ∝ cos(k(y + Δ/2)), k = π/Δ.
 
@@ -334,7 +334,8 @@ def test_full_and_reduced_steady_states_differ_only_through_lambda(steady_runs):
 
 
 # -- closures ------------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("closure", ["enskog", "ekt", "garzo-dufty"])
+@pytest.mark.parametrize("closure", ["enskog", pytest.param("ekt", marks=pytest.mark.full),  # the other two with -m full
+                                     pytest.param("garzo-dufty", marks=pytest.mark.full)])
 def test_closure_steady_state_balances_and_matches_its_quadrature(closure):
     """With another closure the FiPy steady state still closes its energy balance (bulk loss from the closure's χ),
     and ν(y) matches steady.solve_steady with the same closure and the stresses the solution implies (O(h²):

@@ -196,7 +196,7 @@ def _noisy(state, rng, rel=0.03):
     return prof
 
 
-@pytest.mark.parametrize("case", [PAPER[0], (0.85, -0.012, 0.1)])
+@pytest.mark.parametrize("case", [PAPER[0], pytest.param((0.85, -0.012, 0.1), marks=pytest.mark.full)])
 def test_fit_recovers_synthetic_profiles_within_errors(case, tmp_path):
     """Noisy slab profiles of a known state, written to a file: the fit finds ε, p, τ within 3σ."""
     e, tau, p = case
