@@ -61,6 +61,10 @@ def check_state_source(spec: str, scene=None) -> str | None:
         if not abs(float(have) - float(want)) <= 1e-6:
             return (f"was taken in a channel of {key} {float(have):.6g} σ, this scene's is {float(want):.6g} σ "
                     "(box.nubar and box.height set it); they must be equal")
+    half = scene.box.height / 2
+    if float(abs(st["y"]).max()) > half:
+        return (f"holds disks outside the channel (|y| up to {float(abs(st['y']).max()):.6g} σ; "
+                f"box.height / 2 = {half:.6g} σ)")
     return None
 
 
