@@ -9,7 +9,10 @@ judged and analysed with the study's own functions (``shearstudy.study.steadysta
 study (``analysis/study/results.json`` and its ``profiles/``): the energy ratio, the band's peak ν in both frames
 and its width, the undulation amplitude, the wall stresses, and the ν, θ, u_x profiles in both frames (RMS pull
 over the bulk slabs).  Pull = (warm − cold)/√(err_warm² + err_cold²); "same" when |pull| ≤ 2 (profiles: RMS pull
-≤ 2).  With the runs' contact route and energy flux (this version's measurements), it also gives the full-size
+≤ 2), and only once every warm seed is steady by the study's criterion.  The cold errors are seed-to-seed standard errors of its mean over n seeds.  A single warm seed is one
+draw of the state, not a mean over seeds: its error is at least the cold seeds' own spread, err_cold·√n (the
+spread that its band's position and shape, set where the band formed, add to a time average), and at least its
+own time error.  With the runs' contact route and energy flux (this version's measurements), it also gives the full-size
 numbers of the conservation checks: the momentum balance with its storage term, the energy balance slab by slab
 and the two routes to the collisional stress.
 
@@ -44,14 +47,24 @@ def _pull(a, ea, b, eb) -> float:
     return float((a - b) / e) if e > 0 else math.nan
 
 
-def _profile_pulls(warm: Profiles, cold: Profiles, height: float) -> dict:
+def _one_seed(err_warm, err_cold, n_cold: int, n_warm: int):
+    """The warm error to judge with (module docstring): its own, or for a single seed at least the cold seeds'
+    spread err_cold·√n_cold."""
+    if n_warm > 1:
+        return err_warm
+    return np.fmax(np.nan_to_num(np.asarray(err_warm, float)), np.asarray(err_cold, float) * math.sqrt(n_cold))
+
+
+def _profile_pulls(warm: Profiles, cold: Profiles, height: float, n_warm: int) -> dict:
     """RMS pull of ν, θ, u_x over the slabs both hold, away from the walls (x-averaged: |y| ≤ Δ/2 − BULK)."""
     out = {}
     y = warm.y
     keep = np.abs(y) <= height / 2 - BULK
+    n_cold = int(cold.meta.get("n_seeds") or 1)
     for name in ("nu", "theta", "ux"):
         a, ea = getattr(warm, name)[0], getattr(warm, name + "_err")[0]
         b, eb = np.interp(y, cold.y, getattr(cold, name)[0]), np.interp(y, cold.y, getattr(cold, name + "_err")[0])
+        ea = _one_seed(ea, eb, n_cold, n_warm)
         z = (a - b) / np.hypot(ea, eb)
         ok = keep & np.isfinite(z)
         out[name] = float(np.sqrt(np.mean(z[ok] ** 2))) if ok.any() else math.nan
@@ -77,14 +90,22 @@ def compare(paths: list[Path], case: str, t0: float | None = None) -> dict:
         "tau": (st["tau"], st["tau_err"], cold["stress"]["tau"], cold["stress"]["tau_err"]),
         "p": (st["p"], st["p_err"], cold["stress"]["p"], cold["stress"]["p_err"]),
     }
-    groups = {k: {"warm": a, "warm_err": ea, "cold": b, "cold_err": eb, "pull": _pull(a, ea, b, eb)}
-              for k, (a, ea, b, eb) in rows.items()}
+    n_cold, n_warm = int(cold.get("n_seeds") or len(cold.get("seeds", [])) or 1), len(runs)
+    groups = {}
+    for k, (a, ea, b, eb) in rows.items():
+        ej = float(_one_seed(ea, eb, n_cold, n_warm)) if eb is not None and np.isfinite(eb) else ea
+        groups[k] = {"warm": a, "warm_err": ea, "warm_err_judged": ej, "cold": b, "cold_err": eb,
+                     "pull": _pull(a, ej, b, eb)}
     groups["width_band"] = {"warm": bs["width_band"], "cold": cb["width_band"]}
-    profiles = {"x-averaged": _profile_pulls(xavg, Profiles.load(COLD / "profiles" / f"{case}-steady.npz"), height)}
+    profiles = {"x-averaged": _profile_pulls(xavg, Profiles.load(COLD / "profiles" / f"{case}-steady.npz"), height,
+                                             n_warm)}
     if band is not None:
         cold_band = Profiles.load(COLD / "profiles" / f"{case}-steady-band.npz")
-        profiles["band"] = _profile_pulls(band, cold_band, np.inf)
-    same = all(abs(g["pull"]) <= 2 for g in groups.values() if "pull" in g and np.isfinite(g["pull"])) and \
+        profiles["band"] = _profile_pulls(band, cold_band, np.inf, n_warm)
+    # the steady state is the same only if the warm seeds reached one (by the study's criterion) and every group
+    # and profile agrees with the cold study's
+    same = all(s.t_steady is not None for s in steady.seeds) and \
+        all(abs(g["pull"]) <= 2 for g in groups.values() if "pull" in g and np.isfinite(g["pull"])) and \
         all(v <= 2 for f in profiles.values() for v in f.values() if np.isfinite(v))
     out = {"case": case, "runs": [str(p) for p in paths], "seeds": [r.seed for r in runs],
            "t_steady_warm": steady.t_steady, "t_steady_warm_seeds": [s.t_steady for s in steady.seeds],
@@ -119,13 +140,15 @@ def markdown(res: dict) -> str:
     lines = [f"# Warm start against the committed cold-start study: {res['case']} (made by compare_warm.py)", "",
              f"Warm seeds {res['seeds']}, steady from t = {res['t_steady_warm_seeds']} (cold seeds: "
              f"{res['t_steady_cold_seeds']}); steady windows {res['windows']}.  Same state: **{res['same_state']}**.",
-             "", "| group | warm | cold | pull |", "|---|---|---|---|"]
+             "", "A single warm seed is judged with at least the cold seeds' own spread as its error (module docstring):",
+             "the third column.", "",
+             "| group | warm (own error) | warm error judged with | cold | pull |", "|---|---|---|---|---|"]
     for k, g in res["groups"].items():
         if "pull" in g:
-            lines.append(f"| {k} | {g['warm']:.4g} ± {g['warm_err']:.2g} | {g['cold']:.4g} ± {g['cold_err']:.2g} | "
-                         f"{g['pull']:+.2f} |")
+            lines.append(f"| {k} | {g['warm']:.4g} ± {g['warm_err']:.2g} | {g.get('warm_err_judged', g['warm_err']):.2g} "
+                         f"| {g['cold']:.4g} ± {g['cold_err']:.2g} | {g['pull']:+.2f} |")
         else:
-            lines.append(f"| {k} | {g['warm']:.4g} | {g['cold']:.4g} | |")
+            lines.append(f"| {k} | {g['warm']:.4g} | | {g['cold']:.4g} | |")
     lines += ["", "| profiles (RMS pull, bulk) | ν | θ | u_x |", "|---|---|---|---|"]
     for f, v in res["profiles_rms_pull"].items():
         lines.append(f"| {f} | {v['nu']:.2f} | {v['theta']:.2f} | {v['ux']:.2f} |")
