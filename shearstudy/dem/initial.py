@@ -150,26 +150,21 @@ def velocities(scene, profile: dict, y: np.ndarray, rng: np.random.Generator) ->
     return v, omega
 
 
-#: the slabs (σ) within which a start from a configuration hands out the velocity fluctuations anew, as a fresh
-#: branch does (shearstudy.dem.worker.FRESH_SLAB)
-STATE_SLAB = 1.0
-
-
 def state_start(scene, state: dict, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Positions (N, 2) [σ], velocities (N, 2) and spins (N,) [LAMMPS units] of a start from ``state``: the
-    configuration's positions, and in every slab of :data:`STATE_SLAB` its velocity (and spin) fluctuations
-    handed out anew (module docstring).  The configuration's velocities in U/2 become LAMMPS units at the
+    configuration's positions, and in every slab of :data:`shearstudy.dem.refresh.SLAB` its velocity (and spin)
+    fluctuations handed out anew (module docstring).  The configuration's velocities in U/2 become LAMMPS units at the
     scene's U (Eq. 19's velocity unit), and its spins are scaled by the ratio of the two wall speeds (unscaled
     where the configuration does not record its own)."""
-    from shearstudy.dem.refresh import permute_fluctuations
+    from shearstudy.dem.refresh import SLAB, permute_fluctuations
 
     xy = np.column_stack([state["x"] % scene.length, state["y"]])
     v = np.column_stack([state["ux"], state["uy"]]) * scene.walls.U / 2
-    v = permute_fluctuations(xy[:, 1], v, STATE_SLAB, rng)
+    v = permute_fluctuations(xy[:, 1], v, SLAB, rng)
     omega = np.zeros(xy.shape[0])
     if scene.contact.tangential:
         ratio = scene.walls.U / state["U"] if np.isfinite(state.get("U", math.nan)) else 1.0
-        omega = permute_fluctuations(xy[:, 1], state["omega"] * ratio, STATE_SLAB, rng)[:, 0]
+        omega = permute_fluctuations(xy[:, 1], state["omega"] * ratio, SLAB, rng)[:, 0]
     return xy, v, omega
 
 

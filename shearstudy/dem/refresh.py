@@ -18,6 +18,10 @@ import numpy as np
 
 from shearstudy.dem.sampling import gather
 
+#: σ: the slabs within which fresh velocity fluctuations are handed out, for a fresh branch of a running state
+#: (:func:`refresh_velocities`) and for a start from a steady configuration (:mod:`shearstudy.dem.initial`)
+SLAB = 1.0
+
 
 def permute_fluctuations(y: np.ndarray, values: np.ndarray, slab: float, rng: np.random.Generator) -> np.ndarray:
     """``values`` (n × k) with each slab's deviations from its mean handed out in a random order.

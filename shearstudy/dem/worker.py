@@ -30,7 +30,7 @@ from shearstudy import __version__, scene as scene_mod
 from shearstudy.contact import theory_restitution
 from shearstudy.dem import checkpoints, lees_edwards, monitors
 from shearstudy.dem.decks import branch_setup, resume_setup, shear_deck
-from shearstudy.dem.refresh import refresh_velocities
+from shearstudy.dem.refresh import SLAB as FRESH_SLAB, refresh_velocities
 from shearstudy.dem.engine import new_lammps
 from shearstudy.dem.measurements import Frame, RunContext, measurements_for
 from shearstudy.dem.measurements.profiles import json_safe
@@ -40,7 +40,6 @@ from shearstudy.errors import RunAborted
 from shearstudy.runfolder import INITIAL, LOG, RunFolder, write_json
 
 MOBILE = 1
-FRESH_SLAB = 1.0  # σ: the slabs within which a fresh branch permutes velocity fluctuations
 
 
 class Interrupted(Exception):
