@@ -21,7 +21,7 @@ import itertools
 import json
 import math
 import tomllib
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -221,9 +221,14 @@ def write_manifest(base: Scene, vary: dict[str, list], seeds: int | None, out: s
 
 
 def run_points(work: list[tuple[Point, Path]], jobs: int = 1, progress: bool = True,
-               desc: str = "sweep", command: list[str] | None = None) -> list[dict]:
+               desc: str = "sweep", command: list[str] | None = None, after: list[int | None] | None = None,
+               start=None) -> list[dict]:
     """Run (point, sweep folder) pairs ``jobs`` at a time in the order given (so several sweeps can
     share one pool); returns one result per pair, in order.  A stopped run is reported, not raised.
+
+    ``after``: for every pair the index of the pair it waits for (None: it starts at once), and ``start(i,
+    result)`` the point pair i runs once that pair has ended with ``result`` (a warm sweep,
+    :mod:`shearstudy.dem.sweep_warm`); without them every pair is submitted at once.
 
     SIGINT and SIGTERM (Ctrl-C, ``kill``, a scheduler's time limit or its warning signal) go to every running
     worker, which stops at its next sample keeping what it sampled; points not yet started are not started,
@@ -232,6 +237,11 @@ def run_points(work: list[tuple[Point, Path]], jobs: int = 1, progress: bool = T
     from shearstudy.dem.run import SignalForwarding
     from shearstudy.errors import RunInterrupted
 
+    after = after or [None] * len(work)
+    waiting: dict[int, list[int]] = {}
+    for j, i in enumerate(after):
+        if i is not None:
+            waiting.setdefault(i, []).append(j)
     results: list[dict | None] = [None] * len(work)
     stopped: list[RunInterrupted] = []
     bar = None
@@ -239,24 +249,39 @@ def run_points(work: list[tuple[Point, Path]], jobs: int = 1, progress: bool = T
         from tqdm import tqdm
         bar = tqdm(total=len(work), unit="point", desc=desc)
     with SignalForwarding(), ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = {pool.submit(run_point, p, out, 1, command): i for i, (p, out) in enumerate(work)}
-        for fut in as_completed(futures):
-            i = futures[fut]
-            try:
-                results[i] = fut.result()
-            except RunAborted as exc:
-                results[i] = {"status": "aborted", "reason": str(exc), "run_dir": str(work[i][1] / work[i][0].key)}
-            except RunInterrupted as exc:
-                stopped.append(exc)
-                results[i] = {"status": "interrupted", "reason": str(exc), "run_dir": str(work[i][1] / work[i][0].key)}
-            if bar is not None:
-                bar.update(1)
+        futures = {}
+
+        def launch(i: int) -> None:
+            p, out = work[i]
+            if after[i] is not None and start is not None:
+                p = start(i, results[after[i]])
+            futures[pool.submit(run_point, p, out, 1, command)] = i
+
+        for i, a in enumerate(after):
+            if a is None:
+                launch(i)
+        while futures:
+            done, _ = wait(futures, return_when=FIRST_COMPLETED)
+            for fut in done:
+                i = futures.pop(fut)
+                try:
+                    results[i] = fut.result()
+                except RunAborted as exc:
+                    results[i] = {"status": "aborted", "reason": str(exc), "run_dir": str(work[i][1] / work[i][0].key)}
+                except RunInterrupted as exc:
+                    stopped.append(exc)
+                    results[i] = {"status": "interrupted", "reason": str(exc),
+                                  "run_dir": str(work[i][1] / work[i][0].key)}
+                if bar is not None:
+                    bar.update(1)
+                for j in waiting.get(i, []):
+                    launch(j)
     if bar is not None:
         bar.close()
     if stopped:
         ran = [str(e) for e in stopped if not str(e).startswith("not started")]
-        waiting = len(stopped) - len(ran)
-        lines = [f"sweep interrupted: {len(ran)} point(s) stopped, {waiting} not started; rerun the same sweep to "
+        waiting_n = len(stopped) - len(ran)
+        lines = [f"sweep interrupted: {len(ran)} point(s) stopped, {waiting_n} not started; rerun the same sweep to "
                  "continue (finished points are skipped, stopped ones resumed from their checkpoints)", *ran]
         raise RunInterrupted("\n".join(lines), signum=stopped[0].signum)
     return results

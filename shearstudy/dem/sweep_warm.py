@@ -25,12 +25,10 @@ check it on one point run both ways (``analysis/warm/compare_warm.py``).
 from __future__ import annotations
 
 import math
-from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import replace
 from pathlib import Path
 
-from shearstudy.dem.sweep import SEED, Point, run_point, write_manifest
-from shearstudy.errors import RunAborted, RunInterrupted
+from shearstudy.dem.sweep import SEED, Point, run_points, write_manifest
 from shearstudy.scene import Scene
 
 
@@ -90,56 +88,17 @@ def warm_point(point: Point, parent: Point, out: Path) -> Point:
 
 def run_warm(points: list[Point], out: Path, jobs: int = 1, progress: bool = True, desc: str = "sweep",
              command: list[str] | None = None) -> list[dict]:
-    """Run the points, each once its parent has finished (:func:`parents`), ``jobs`` at a time; one result per
-    point, in point order, as :func:`shearstudy.dem.sweep.run_points` gives them (signals stop the runs, keep
-    their samples and leave the points not started unstarted)."""
-    from shearstudy.dem.run import SignalForwarding
-
+    """Run the points, each once its parent has finished (:func:`parents`), ``jobs`` at a time, through
+    :func:`shearstudy.dem.sweep.run_points` (its results, signals and messages); a point whose parent did not
+    finish starts cold."""
     par = parents(points)
-    children = {i: [j for j, p in enumerate(par) if p == i] for i in range(len(points))}
-    results: list[dict | None] = [None] * len(points)
-    stopped: list[RunInterrupted] = []
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(points), unit="point", desc=desc)
-    with SignalForwarding(), ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = {}
 
-        def launch(i: int) -> None:
-            p, q = points[i], par[i]
-            if q is not None and (results[q] or {}).get("status") == "finished":
-                p = warm_point(p, points[q], out)
-            futures[pool.submit(run_point, p, out, 1, command)] = i
+    def start(i: int, parent_result: dict | None) -> Point:
+        finished = (parent_result or {}).get("status") == "finished"
+        return warm_point(points[i], points[par[i]], out) if finished else points[i]
 
-        for i, q in enumerate(par):
-            if q is None:
-                launch(i)
-        while futures:
-            done, _ = wait(futures, return_when=FIRST_COMPLETED)
-            for fut in done:
-                i = futures.pop(fut)
-                run_dir = str(out / points[i].key)
-                try:
-                    results[i] = fut.result()
-                except RunAborted as exc:
-                    results[i] = {"status": "aborted", "reason": str(exc), "run_dir": run_dir}
-                except RunInterrupted as exc:
-                    stopped.append(exc)
-                    results[i] = {"status": "interrupted", "reason": str(exc), "run_dir": run_dir}
-                if bar is not None:
-                    bar.update(1)
-                for j in children[i]:
-                    launch(j)
-    if bar is not None:
-        bar.close()
-    if stopped:
-        ran = [str(e) for e in stopped if not str(e).startswith("not started")]
-        lines = [f"sweep interrupted: {len(ran)} point(s) stopped, {len(stopped) - len(ran)} not started; rerun the "
-                 "same sweep to continue (finished points are skipped, stopped ones resumed from their checkpoints)",
-                 *ran]
-        raise RunInterrupted("\n".join(lines), signum=stopped[0].signum)
-    return results
+    return run_points([(p, Path(out)) for p in points], jobs, progress, desc=desc, command=command, after=par,
+                      start=start)
 
 
 def run_warm_sweep(base: Scene, vary: dict[str, list], seeds: int | None, out: str | Path, jobs: int = 1,
