@@ -60,6 +60,7 @@ def run(args) -> int:
 
     scenes = res["config"]["scenes"]
     earlier = float(args.earlier_s or 0.0)
+    t_steady = {c: (cases.get(c, {}).get("steady") or {}).get("t_steady_seeds") for c in scenes}
     timing = {
         "total_s": earlier + study_s + report_s, "dem_s": earlier + (tm.get("dem_s") or 0.0),
         "analysis_s": tm.get("analysis_s"), "sessions": ([{"wall_s": earlier, "note": args.earlier_note}]
@@ -68,13 +69,12 @@ def run(args) -> int:
         "cores": tm.get("cores"), "preset": args.preset,
         "dt": {c: scene_mod.shipped(n).time.dt for c, n in scenes.items()},
         "seeds": {c: len(cases.get(c, {}).get("seeds", [])) or None for c in scenes},
-        "t_steady": {c: (cases.get(c, {}).get("steady") or {}).get("t_steady_seeds") for c in scenes},
+        "t_steady": t_steady,
         "steady_profile_err": {c: profile_error(out / "profiles" / f"{c}-steady.npz")
                                for c in scenes if (out / "profiles" / f"{c}-steady.npz").exists()},
         "load_before": load_before, "load_after": load_after, "command": cmd,
         "study_folder": str(out), "version": res.get("provenance", {}).get("shearstudy_version"), "warm": args.warm,
-        "t_steady_cold" if args.warm == "none" else "t_steady_warm":
-            {c: (cases.get(c, {}).get("steady") or {}).get("t_steady_seeds") for c in scenes}}
+        "t_steady_cold" if args.warm == "none" else "t_steady_warm": t_steady}
     OUT.mkdir(parents=True, exist_ok=True)
     if args.reference:  # does it say what the reference study says (every steady verdict, every ratio)?
         from shearstudy.study import verdicts
