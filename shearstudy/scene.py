@@ -177,6 +177,10 @@ class Measure:
     stress_every: int = spec(0, lo=0, units="steps",
                              doc="steps between evaluations of the collisional stress (0: about half a contact "
                                  "duration, so each contact is seen about twice); a divisor of sample_every")
+    compiled: bool = spec(False, doc="sum measure.stress per slab with shearstudy's compiled LAMMPS plugin, one "
+                                     "pass over the atoms per evaluation, instead of atom-style variables: the "
+                                     "same numbers, faster; built on first use with the machine's C++ compiler "
+                                     "(shearstudy.dem.native); needs measure.stress")
     stress_pairs: bool = spec(False, doc="check measure.stress by a second route: at every sample, every contact's "
                                          "force and branch vector from LAMMPS's pair list, shared among the slabs "
                                          "its branch crosses (collisional P_xy, P_yx, P_yy, P_xx and the energy flux "
@@ -512,6 +516,8 @@ def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
             if abs(steps - round(steps)) > 1e-6 * max(1, steps) or round(steps) % max(1, s.window_steps):
                 problems.append(f"{key} = {value:g}: must be a whole number of windows "
                                 f"(measure.window = {s.measure.window:g}) with time.stop = 'steady'")
+    if s.measure.compiled and not s.measure.stress:
+        problems.append("measure.compiled = true: needs measure.stress = true (it is how that measurement is summed)")
     if s.measure.stress_pairs and not s.measure.stress:
         problems.append("measure.stress_pairs = true: needs measure.stress = true (it checks that measurement)")
     for key, every in (("measure.dump_every", s.measure.dump_every), ("measure.wall_every", s.measure.wall_every),

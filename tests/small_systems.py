@@ -1,10 +1,15 @@
 """Small LAMMPS systems built by hand for the measurement tests: a few disks at chosen places, with the shear
 decks' own measurement lines, so the numbers tested are the ones a run computes."""
 
-from shearstudy.dem import deck
+import pytest
+
+from shearstudy.dem import deck, native
 from shearstudy.dem.engine import new_lammps
 
 KN = 3000.0  # normal stiffness of the hand-built Hooke contacts, (U/σ)²
+
+#: tests of measure.compiled: they need the plugin built with this machine's C++ compiler
+needs_plugin = pytest.mark.skipif(native.unavailable() is not None, reason=str(native.unavailable()))
 
 
 def disks(s, xy, v=None, pair=None, extra=()):

@@ -8,7 +8,8 @@ best of ``--repeats``:
   (wall forces) and nothing gathered into Python;
 * ``worker``: :func:`shearstudy.dem.worker.drive` with the scene's default measurements (energy, wall
   forces, contacts, x-profiles), chunked every ``measure.sample_every`` steps;
-* one variant per optional measurement (stress, dissipation, band) and all of them on.
+* one variant per optional measurement (stress, dissipation, band) and all of them on, the stress summed by
+  LAMMPS variables and by the compiled plugin (``measure.compiled``, :mod:`shearstudy.dem.native`).
 
 Both sides count the setup (read_restart, first neighbour list) and the run; the worker also writes its
 files.  ``ratio`` = worker steps/s over bare steps/s.  Writes ``analysis/benchmarks/full/dem/
@@ -39,6 +40,9 @@ HERE = Path(__file__).resolve().parent
 OUT = HERE / "full" / "dem"
 CASES = {"rotational": "paper-rotational", "nonrotational": "paper-nonrotational"}
 
+#: every measurement the preset study turns on (the -fast presets' and the contacts' stress route)
+EVERYTHING = {"measure.stress": True, "measure.dissipation": True, "measure.band": True, "measure.stress_pairs": True}
+
 VARIANTS = [  # (name, scene overrides on top of the default measurements)
     ("worker", {}),
     ("worker, no wall forces", {"measure.wall_forces": False}),
@@ -49,13 +53,17 @@ VARIANTS = [  # (name, scene overrides on top of the default measurements)
     ("worker + band", {"measure.band": True}),
     ("worker + stress + band (stress also in the band frame)", {"measure.stress": True, "measure.band": True}),
     ("worker + everything", {"measure.stress": True, "measure.dissipation": True, "measure.band": True}),
-    ("worker + everything + stress by the contacts (what the preset study measures)",
-     {"measure.stress": True, "measure.dissipation": True, "measure.band": True, "measure.stress_pairs": True}),
+    ("worker + everything + stress by the contacts", EVERYTHING),
+    ("worker + stress, compiled sums", {"measure.stress": True, "measure.compiled": True}),
+    ("worker + stress + band, compiled sums", {"measure.stress": True, "measure.band": True, "measure.compiled": True}),
+    ("worker + everything + stress by the contacts, compiled sums (what the preset study measures)",
+     {**EVERYTHING, "measure.compiled": True}),
 ]
 
 
-#: the variant with every measurement the preset study runs: the -fast presets' and the contacts' stress route
-ALL_ON = "worker + everything + stress by the contacts (what the preset study measures)"
+#: the variant with every measurement the preset study runs: the -fast presets', the contacts' stress route,
+#: and the stress summed by the compiled plugin (shearstudy.dem.native), as the study does where it builds
+ALL_ON = "worker + everything + stress by the contacts, compiled sums (what the preset study measures)"
 
 
 def bench_scene(case: str, steps: int, dt_factor: float, sample_time: float):

@@ -365,6 +365,17 @@ def _stress_lines(s: Scene) -> list[str]:
         "# local stress and heat flux (measure.stress): per-bin sums of the per-atom forces f, f*y, the per-atom",
         f"# virial and its energy flux, every {E} steps (about half a contact) and averaged over the {S} steps",
         f"# between samples; bins of {h} sigma spanning the whole box, wall disks included",
+    ]
+    if s.measure.compiled:
+        from shearstudy.dem import native
+
+        return rows + [
+            f"# (measure.compiled: summed in one pass by shearstudy's plugin, {native.SOURCE.name})",
+            f"plugin          load {native.plugin_path()}",
+            "compute         stsa all stress/atom NULL virial",
+            f"fix             stress all {native.FIX_STYLE} {E} {S // E} {S} stsa channel {y0} {h} {g['bins']}",
+        ] + _stress_columns("stress", "stcol", first_column=3)
+    rows += [
         f"compute         stbin all chunk/atom bin/1d y {y0} {h} bound y {y0} {_f(g['y1'])} units box",
         "variable        stfxy atom fx*y",
         "variable        stfyy atom fy*y",
@@ -376,14 +387,19 @@ def _stress_lines(s: Scene) -> list[str]:
 
 def _stress_sums(s: Scene, fix: str, chunk: str, var: str, column_prefix: str, first_column: int) -> list[str]:
     """The fix averaging the per-bin sums of :data:`STRESS_COLUMNS` between samples, and one vector-style
-    variable per column (``column_prefix`` + name) so the sampler reads each in one call.  ``var`` prefixes the
-    f·y (or f·ỹ) atom variables; ``first_column`` is the fix's column of the first sum (after the chunk's
-    coordinate and count columns)."""
+    variable per column (:func:`_stress_columns`).  ``var`` prefixes the f·y (or f·ỹ) atom variables;
+    ``first_column`` is the fix's column of the first sum (after the chunk's coordinate and count columns)."""
     E, S = stress_every(s), s.measure.sample_every
     rows = [f"fix             {fix} all ave/chunk {E} {S // E} {S} {chunk} fx fy v_{var}fxy v_{var}fyy "
             "c_stsa[1] c_stsa[2] c_stsa[4] v_stqc norm none"]
-    return rows + [f"variable        {column_prefix}{name} vector f_{fix}[{k + first_column}]"
-                   for k, name in enumerate(STRESS_COLUMNS)]
+    return rows + _stress_columns(fix, column_prefix, first_column)
+
+
+def _stress_columns(fix: str, column_prefix: str, first_column: int) -> list[str]:
+    """One vector-style variable per column of :data:`STRESS_COLUMNS` (``column_prefix`` + name), so the sampler
+    reads each in one call; ``first_column`` is the fix's column of the first sum."""
+    return [f"variable        {column_prefix}{name} vector f_{fix}[{k + first_column}]"
+            for k, name in enumerate(STRESS_COLUMNS)]
 
 
 def dissipation_lines(s: Scene) -> list[str]:
@@ -431,15 +447,24 @@ def _stress_band_lines(s: Scene) -> list[str]:
     next sample ỹ = (y − y_c − y_c′ (x_u − x_0)) / √(1 + y_c′²): the centreline continued along its tangent, as
     the atom moves a fraction of σ in x between samples (docs/physics.md §8).  ỹ is evaluated once per stress
     evaluation (``fix store/state``) and shared by the bin index and the f·ỹ sums; evaluating the Fourier
-    series itself in an atom-style variable made the run seven times slower (measured)."""
+    series itself in an atom-style variable made the run seven times slower (measured).  With
+    ``measure.compiled`` the plugin's fix (:mod:`shearstudy.dem.native`) computes ỹ, its bin and the sums in one
+    pass, from the same stored centreline."""
     g = band_stress_bins(s)
-    E = stress_every(s)
+    E, S = stress_every(s), s.measure.sample_every
     rows = [
         "# the same sums in the band's frame (measure.stress with measure.band): binned by the distance from the",
         "# band centreline, which shearstudy stores in every atom at every sample (height, slope, 1/sqrt(1+slope^2),",
         f"# unwrapped x), continued along its tangent until the next; bins of {_f(g['h'])} sigma",
         f"fix             {BAND_FRAME_FIX} all property/atom d_sbyc d_sbsl d_sbis d_sbx0 ghost no",
         "compute         sbxu all property/atom xu",
+    ]
+    if s.measure.compiled:
+        from shearstudy.dem import native
+
+        return rows + [f"fix             stressband all {native.FIX_STYLE} {E} {S // E} {S} stsa band "
+                       f"{_f(g['y0'])} {_f(g['h'])} {g['bins']}"] + _stress_columns("stressband", "sbcol", 2)
+    rows += [
         "variable        sbytv atom (y-d_sbyc-d_sbsl*(c_sbxu-d_sbx0))*d_sbis",
         f"fix             sbyt all store/state {E} v_sbytv",
         f"variable        sbbin atom floor((f_sbyt-({_f(g['y0'])}))/{_f(g['h'])})+1",

@@ -42,6 +42,7 @@ from shearstudy import calibration, paper, scene as scene_mod
 from shearstudy.runfolder import RunFolder
 from shearstudy.errors import RunInterrupted, ShearstudyError
 from shearstudy.profiles import Profiles
+from shearstudy.dem import native
 from shearstudy.dem.run import branch_run, resume_run, run_scene
 from shearstudy.study import agreement, compare, measurements as dem
 from shearstudy.theory import kinetic
@@ -132,15 +133,18 @@ def config(quick: bool, preset: str = "", seeds: int | None = None, warm: str = 
         if name not in scene_mod.SHIPPED:
             raise ShearstudyError(f"--preset {preset!r}: no shipped scene {name!r} (shipped: {', '.join(scene_mod.SHIPPED)})")
     jobs = usable_cores()
+    # the stress sums compiled where the plugin builds (the same numbers, faster: shearstudy.dem.native)
+    compiled = native.unavailable() is None
     if quick:
         small = {"particles.n": 300, "box.height": 30.0, "time.t_end": 30.0, "measure.window": 2.0,
                  "measure.sample_every": 50, "time.checkpoint": 10.0, "measure.snapshots": "1, 5, 10, 30",
                  "measure.dissipation": True, "measure.stress": True, "measure.band": True,
-                 "time.stop": "steady", "time.average": 10.0, "time.steady_block": 4.0}
+                 "time.stop": "steady", "time.average": 10.0, "time.steady_block": 4.0,
+                 "measure.compiled": compiled}
         return Config(quick=True, scenes=scenes, overrides=small, seeds=(1, 2), times=(5.0, 10.0, 15.0), width=4.0,
                       t_min=15.0, block=4.0, u_values=(0.5, 1.0, 2.0),
                       u_overrides={k: v for k, v in small.items() if not k.startswith(("time.stop", "time.average",
-                                   "time.steady_block", "measure.stress", "measure.band"))}
+                                   "time.steady_block", "measure.stress", "measure.band", "measure.compiled"))}
                       | {"time.t_end": 10.0, "measure.snapshots": "", "measure.dissipation": False},
                       u_window=(4.0, 10.0), hydro_h=2.0, jobs=jobs, agreement_h=2.0)
     u_sweep = dict(u_values=(0.5, 1.0, 2.0), u_window=(52.0, 100.0),
@@ -158,7 +162,7 @@ def config(quick: bool, preset: str = "", seeds: int | None = None, warm: str = 
         # the study also measures the collisional stress by its second route (stress_methods), which costs
         # nothing measurable beside the presets' own measurements (same steps, pair lists LAMMPS keeps anyway)
         over = {case: {"time.average": ENSEMBLE_AVERAGE if seeds_given else FAST_AVERAGE / n[case],
-                       "measure.stress_pairs": True} for case in scenes}
+                       "measure.stress_pairs": True, "measure.compiled": compiled} for case in scenes}
         u_sweep["u_overrides"] |= {"time.stop": "end", "measure.snapshots": "", "measure.stress": False,
                                    "measure.dissipation": False, "measure.band": False}
         if warm == "states":
@@ -176,7 +180,8 @@ def config(quick: bool, preset: str = "", seeds: int | None = None, warm: str = 
     full = {"time.t_end": 8000.0, "time.stop": "steady", "time.average": 1000.0, "time.steady_block": 100.0,
             "time.checkpoint": 100.0, "measure.window": 10.0,
             "measure.snapshots": ", ".join(f"{t:g}" for t in snaps),
-            "measure.dissipation": True, "measure.stress": True, "measure.band": True, "measure.stress_pairs": True}
+            "measure.dissipation": True, "measure.stress": True, "measure.band": True, "measure.stress_pairs": True,
+            "measure.compiled": compiled}
     sampling = {case: {"measure.sample_every": _sampling(name)} for case, name in scenes.items()}
     return Config(quick=False, scenes=scenes, overrides=full, seeds=(1, 2, 3, 4), times=(20.0, 60.0, 380.0), width=8.0,
                   t_min=380.0, block=100.0, jobs=jobs, case_overrides=sampling, **u_sweep)
@@ -880,6 +885,9 @@ def _run_study(cfg, out, runs, dem_runs, sensitivity, log, progress, t_start, fi
         if dem_runs != "none":
             n = len(dem_plan(cfg, runs, out / "runs", dem_runs))
             log(f"DEM: {n} runs ({cfg.jobs} at a time)")
+            why = native.unavailable()
+            log("  stress summed by the compiled plugin (measure.compiled)" if why is None else
+                f"  stress summed by LAMMPS variables ({why})")
             t0 = time.perf_counter()
             on_done = (lambda case: futures.append(analysis.submit(analyse, case))) if dem_runs == "all" else None
             timings["dem_case_done_s"] = run_dem(cfg, runs, out / "runs", dem_runs, log, on_case_done=on_done,

@@ -20,13 +20,13 @@ from shearstudy.dem.measurements.stress import Stress, StressBand
 from shearstudy.dem.measurements.windows import load
 from shearstudy.dem.sampling import gather
 from shearstudy.runfolder import RunFolder
-from small_systems import KN, disks
+from small_systems import KN, disks, needs_plugin
 
 
-def _scene(height=6.0, band=False):
+def _scene(height=6.0, band=False, compiled=False):
     # sample_every = 1, so one step's forces are one sample; tangential forces off for pure Hooke
     return scene_mod.shipped("quick").with_values({
-        "measure.band": band, "box.height": height, "particles.n": 4, "box.nubar": 0.01, "time.t_end": 0.002, "measure.window": 0.002,
+        "measure.band": band, "measure.compiled": compiled, "box.height": height, "particles.n": 4, "box.nubar": 0.01, "time.t_end": 0.002, "measure.window": 0.002,
         "measure.sample_every": 1, "measure.blocks": 2, "measure.stress": True, "contact.eta_n": 0.0,
         "contact.eta_t": 0.0, "contact.tangential": False, "measure.contacts": False, "measure.wall_forces": False})
 
@@ -95,13 +95,18 @@ def _hand_ik(xy, edges, L, coord=None):
     return out / (L * h), half / (L * h)
 
 
+#: both ways the deck sums the stress: LAMMPS atom-style variables, and shearstudy's compiled plugin
+SUMS = [pytest.param(False, id="variables"), pytest.param(True, id="compiled", marks=needs_plugin)]
+
+
+@pytest.mark.parametrize("compiled", SUMS)
 @pytest.mark.parametrize("xy", [
     [(2.0, -0.3), (2.5, 0.45)],  # two disks, branch crossing the slab edge at y = 0
     [(2.0, -0.3), (2.5, 0.45), (3.3, 0.2)],  # three disks, two contacts
     [(2.0, 0.2), (2.9, 0.6)],  # one contact inside one slab
 ])
-def test_collisional_stress_is_the_irving_kirkwood_slab_form(xy, tmp_path):
-    s = _scene()
+def test_collisional_stress_is_the_irving_kirkwood_slab_form(xy, compiled, tmp_path):
+    s = _scene(compiled=compiled)
     lmp = disks(s, [(x, y) for x, y in xy])
     try:
         res = _measure(s, lmp, tmp_path)
@@ -137,11 +142,14 @@ def _ytilde(cl):
     return coord
 
 
+@pytest.mark.parametrize("compiled", SUMS)
 @pytest.mark.parametrize("modes", [[], [-0.8j], [0.5, 0.3 + 0.2j]], ids=["flat", "sine", "two-modes"])
-def test_band_frame_collisional_stress_is_the_slab_form_in_the_distance_from_the_centreline(modes, tmp_path):
-    """The deck's atom-variable frame against the slab form computed by hand in ỹ: each contact's force shared
-    along its branch's extent in ỹ (P_xy, P_yy), half of each r ⊗ F to each partner's ỹ slab (P_xx)."""
-    s = _scene(height=10.0, band=True)
+def test_band_frame_collisional_stress_is_the_slab_form_in_the_distance_from_the_centreline(modes, compiled,
+                                                                                            tmp_path):
+    """The deck's band frame (atom variables, or the compiled plugin) against the slab form computed by hand
+    in ỹ: each contact's force shared along its branch's extent in ỹ (P_xy, P_yy), half of each r ⊗ F to each
+    partner's ỹ slab (P_xx)."""
+    s = _scene(height=10.0, band=True, compiled=compiled)
     xy = [(2.0, -0.3), (2.5, 0.45), (3.3, 0.2), (20.0, 0.9), (20.6, 1.6)]
     cl = Centreline.from_modes(0.37, modes, s.length, s.box.height)
     lmp = disks(s, xy)
