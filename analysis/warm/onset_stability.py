@@ -8,6 +8,13 @@ momentum content reported, not judged) on the data up to each cut: t_cut = cut �
 The onset t_steady per cut, how far it moves between a cut T and the next cut that has half as much data again
 (1.5 T, or the longest cut below it), and that move in blocks (``time.steady_block``) are printed and written as
 JSON with the command and the package version.  The issue's target: a move of at most one block.
+
+Beside the criterion's onset, each cut also gets a candidate that does not test for trends: the MSER
+truncation point (the marginal standard error rule of simulation output analysis: the first d blocks are
+dropped where Σ_{i≥d} (X_i − X̄_d)² / (n − d)² is smallest, d in the first half of the n blocks; a minimum at
+the half means the series has not settled) of the block means of the band's peak ν, its width and E, each on
+its own (``mser``: the block index per quantity, and ``t_mser``, the latest of them, None if any has not
+settled).
 """
 
 from __future__ import annotations
@@ -35,6 +42,61 @@ def cut_inputs(inputs: dict, t_cut: float) -> dict:
             "profiles": prof.select(w) if hasattr(prof, "select") else prof}
 
 
+#: the quantities whose block means the MSER candidate truncates (window order parameters, and E from the samples)
+MSER_QUANTITIES = ("band_nu_peak", "band_width", "E")
+
+
+def mser_index(y) -> int | None:
+    """The MSER truncation d (blocks) of the series ``y``: the d ≤ n/2 minimising Σ_{i≥d} (y_i − ȳ_d)²/(n − d)²
+    (NaNs left out); None when the minimum lies at n/2, the series has not settled."""
+    y = np.asarray(y, float)
+    n = y.size
+    best, d_best = np.inf, None
+    for d in range(n // 2 + 1):
+        z = y[d:][np.isfinite(y[d:])]
+        if z.size < 2:
+            break
+        v = float(np.sum((z - z.mean()) ** 2)) / z.size ** 2
+        if v < best:
+            best, d_best = v, d
+    return None if d_best is None or d_best >= n // 2 else d_best
+
+
+def mser_onset(inputs: dict, block: float) -> dict:
+    """Block means (``block`` time units from the first window's start) of :data:`MSER_QUANTITIES` and their
+    MSER truncations; ``t_mser`` is the latest truncation time, None if any quantity has not settled."""
+    ws, we = np.asarray(inputs["window_start"]), np.asarray(inputs["window_end"])
+    nb = int((we[-1] - ws[0]) // block + 1e-9)
+    edges = ws[0] + block * np.arange(nb + 1)
+    tw = 0.5 * (ws + we)
+    out = {}
+    for name in MSER_QUANTITIES:
+        t, x = (inputs["t"], inputs["E"]) if name == "E" else (tw, np.asarray(inputs["order"][name], float))
+        i = np.searchsorted(t, edges)
+        means = np.array([np.nanmean(x[a:b]) if b > a and np.isfinite(x[a:b]).any() else np.nan
+                          for a, b in zip(i[:-1], i[1:])])
+        out[name] = mser_index(means)
+    done = all(d is not None for d in out.values())
+    return {"mser": out, "t_mser": float(edges[max(out.values())]) if done else None}
+
+
+def _moves(rows: list[dict], key: str, block: float) -> list[dict]:
+    """How far ``key`` moves from each cut T to the longest cut up to 1.5 T."""
+    moves = []
+    for r in rows:
+        later = [q for q in rows if r["t_cut"] < q["t_cut"] <= 1.5 * r["t_cut"] + 1e-9]
+        if not later or r[key] is None:
+            continue
+        q = later[-1]
+        d = None if q[key] is None else q[key] - r[key]
+        moves.append({"from": r["t_cut"], "to": q["t_cut"], "move": d, "blocks": None if d is None else d / block})
+    return moves
+
+
+def _largest(moves: list[dict]):
+    return max((abs(m["blocks"]) for m in moves if m["blocks"] is not None), default=None)
+
+
 def judge(path: Path, cuts: list[float]) -> dict:
     folder = RunFolder(path)
     scene = folder.scene()
@@ -44,21 +106,13 @@ def judge(path: Path, cuts: list[float]) -> dict:
     rows = []
     for c in cuts:
         t_cut = round(c * t_last / scene.measure.window) * scene.measure.window
-        st = steadiness.tracker_for(scene).update(**cut_inputs(inputs, t_cut))
-        rows.append({"cut": c, "t_cut": t_cut, "t_steady": st.t_steady})
-    moves = []
-    for r in rows:
-        later = [q for q in rows if r["t_cut"] < q["t_cut"] <= 1.5 * r["t_cut"] + 1e-9]
-        if not later or r["t_steady"] is None:
-            continue
-        q = later[-1]
-        if q["t_steady"] is None:
-            moves.append({"from": r["t_cut"], "to": q["t_cut"], "move": None, "blocks": None})
-            continue
-        d = q["t_steady"] - r["t_steady"]
-        moves.append({"from": r["t_cut"], "to": q["t_cut"], "move": d, "blocks": d / block})
+        cut = cut_inputs(inputs, t_cut)
+        st = steadiness.tracker_for(scene).update(**cut)
+        rows.append({"cut": c, "t_cut": t_cut, "t_steady": st.t_steady, **mser_onset(cut, block)})
+    moves, moves_mser = _moves(rows, "t_steady", block), _moves(rows, "t_mser", block)
     return {"run": str(path), "scene": scene.name, "t_last": t_last, "block": block, "rows": rows, "moves": moves,
-            "max_abs_move_blocks": max((abs(m["blocks"]) for m in moves if m["blocks"] is not None), default=None)}
+            "max_abs_move_blocks": _largest(moves), "moves_mser": moves_mser,
+            "max_abs_move_blocks_mser": _largest(moves_mser)}
 
 
 def main(argv=None) -> int:
@@ -75,8 +129,10 @@ def main(argv=None) -> int:
     for r in res["runs"]:
         print(f"{r['run']} ({r['scene']}, data to t = {r['t_last']:g}, block {r['block']:g}):")
         for row in r["rows"]:
-            print(f"  judged on t <= {row['t_cut']:7.0f}: t_steady = {row['t_steady']}")
-        print(f"  largest move with half as much data again: {r['max_abs_move_blocks']} blocks")
+            print(f"  judged on t <= {row['t_cut']:7.0f}: t_steady = {row['t_steady']}, MSER {row['t_mser']} "
+                  f"(blocks {row['mser']})")
+        print(f"  largest move with half as much data again: {r['max_abs_move_blocks']} blocks "
+              f"(MSER: {r['max_abs_move_blocks_mser']})")
     a.out.write_text(json.dumps(res, indent=1) + "\n")
     return 0
 
