@@ -18,7 +18,9 @@ paper scene (N = 5000):
   band-frame stress too) at each cadence, against the same deck with no stress, A B A B, best of ``--repeats``,
   LAMMPS alone (no Python in the loop: the measurement's Python side is per sample, not per evaluation).
 
-Writes ``analysis/benchmarks/full/dem/stress_cadence_<case>.{json,md}``.
+Writes ``analysis/benchmarks/full/dem/stress_cadence_<case>.{json,md}`` (``-compiled`` with ``--compiled``: the cost
+of the stress summed by the compiled plugin, ``measure.compiled``; the error part does not depend on how the sums
+are made, they are the same numbers).
 
     python analysis/benchmarks/stress_cadence.py --restart RUN/restart.STEP --case nonrotational \\
         [--time 200] [--window 10] [--every 0,50,100,250] [--cost-steps 20000] [--repeats 3]
@@ -140,14 +142,18 @@ def bare_time(deck: str, steps: int) -> float:
         lmp.close()
 
 
-def costs(scene, restart: Path, steps: list[int], run_steps: int, repeats: int, band: bool) -> dict:
-    """Best-of-``repeats`` seconds (A B A B) of the deck with no stress and with the stress at each cadence."""
+def costs(scene, restart: Path, steps: list[int], run_steps: int, repeats: int, band: bool,
+          compiled: bool = False) -> dict:
+    """Best-of-``repeats`` seconds (A B A B) of the deck with no stress and with the stress at each cadence
+    (summed by the compiled plugin with ``compiled``, else by LAMMPS variables)."""
     sc = scene  # the deck's lines do not depend on the run's length
     variants = {"none": {}}
+    how = {"measure.compiled": True} if compiled else {}
     for E in steps:
-        variants[f"stress {E}"] = {"measure.stress": True, "measure.stress_every": E}
+        variants[f"stress {E}"] = {"measure.stress": True, "measure.stress_every": E, **how}
         if band:
-            variants[f"stress+band {E}"] = {"measure.stress": True, "measure.band": True, "measure.stress_every": E}
+            variants[f"stress+band {E}"] = {"measure.stress": True, "measure.band": True, "measure.stress_every": E,
+                                            **how}
     decks = {k: branch_setup(sc.with_values(v) if v else sc, str(restart), dump_path=os.devnull)
              for k, v in variants.items()}
     times = {k: [] for k in decks}
@@ -163,7 +169,8 @@ def markdown(res: dict) -> str:
              f"δt = {res['dt']:g} (2σ/U), contact duration t_c = {res['contact_steps']:.1f} steps.  Error: one "
              f"trajectory of {res['time']:g} time units, {res['windows']} windows of {res['window']:g}, every cadence "
              f"on the same steps.  Cost: {res['cost_steps']} steps, LAMMPS alone, best of {res['repeats']}, A B A B; "
-             f"load before {res['load_before'][0]:.2f}, after {res['load_after'][0]:.2f}.", "",
+             f"load before {res['load_before'][0]:.2f}, after {res['load_after'][0]:.2f}; the stress summed by "
+             + ("shearstudy's compiled plugin (measure.compiled)." if res.get("compiled") else "LAMMPS variables."), "",
              "`added` = std over windows of (window mean at this cadence − at the densest) / std over windows of the "
              "densest cadence's window means; median over slabs.  A window's error grows by √(1 + added²).", ""]
     regions = [k for k in res["added"][0] if k != "every"]
@@ -191,6 +198,9 @@ def main(argv=None) -> int:
     ap.add_argument("--cost-steps", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--no-band", action="store_true", help="leave the band-frame stress out of the cost table")
+    ap.add_argument("--compiled", action="store_true",
+                    help="cost of the stress summed by the compiled plugin (measure.compiled); writes "
+                         "stress_cadence_<case>-compiled.{json,md}")
     ap.add_argument("--out", type=Path, default=OUT)
     a = ap.parse_args(argv)
     factor = a.dt_factor or (2.0 if a.case == "nonrotational" else 1.0)
@@ -201,15 +211,17 @@ def main(argv=None) -> int:
     res = {"case": a.case, "restart": str(a.restart), "dt": scene.time.dt, "time": a.time, "window": a.window,
            "windows": traj["windows"], "contact_steps": scene.contact_time / scene.dt_lammps,
            "every": steps, "added": added_noise(traj, steps),
-           "cost_s": costs(scene, a.restart.resolve(), steps, a.cost_steps, a.repeats, not a.no_band),
+           "cost_s": costs(scene, a.restart.resolve(), steps, a.cost_steps, a.repeats, not a.no_band, a.compiled),
+           "compiled": a.compiled,
            "cost_steps": a.cost_steps, "repeats": a.repeats, "load_before": load_before,
            "load_after": os.getloadavg(), "cores": os.cpu_count()}
     res["made_by"] = {"command": " ".join(["python", "analysis/benchmarks/stress_cadence.py",
                                            *(argv if argv is not None else sys.argv[1:])]),
                       "version": shearstudy.__version__}
     a.out.mkdir(parents=True, exist_ok=True)
-    (a.out / f"stress_cadence_{a.case}.json").write_text(json.dumps(res, indent=1) + "\n")
-    (a.out / f"stress_cadence_{a.case}.md").write_text(markdown(res) + "\n")
+    name = f"stress_cadence_{a.case}" + ("-compiled" if a.compiled else "")
+    (a.out / f"{name}.json").write_text(json.dumps(res, indent=1) + "\n")
+    (a.out / f"{name}.md").write_text(markdown(res) + "\n")
     print(markdown(res))
     return 0
 
