@@ -584,8 +584,10 @@ def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
     ct = local.constitutive_test(band_runs, closures=kinetic.CLOSURES,
                                  closure_params=friction_params(mu))
     res = {"seeds": [s for r in band_runs for s in r.seeds], "sources": sources,
-           "momentum_balance": _clean({k: getattr(mb, k) for k in ("pxy_rms_over_err", "pyy_rms_over_err", "tau_wall",
-                                                                    "tau_wall_err", "p_wall", "p_wall_err", "t0", "t1")}),
+           "momentum_balance": _clean({k: getattr(mb, k) for k in (
+               "pxy_rms_over_err", "pyy_rms_over_err", "pxy_storage_rms", "pyy_storage_rms", "pxy_steady_rms_over_err",
+               "pyy_steady_rms_over_err", "pxy_residual_rms", "pyy_residual_rms", "tau_wall", "tau_wall_err", "p_wall",
+               "p_wall_err", "t0", "t1")}),
            "constitutive": _region_stats(ct, ("all", "dense", "dilute")),
            "constitutive_table": ct.table(), "contact_henderson": _henderson_stats(ct)}
     return {"results": res, "mb": mb, "ct": ct, "steady": local.combine_runs(band_runs)}

@@ -128,6 +128,14 @@ def test_the_band_frame_momentum_balance_closes_across_the_moving_curves(tmp_pat
     run_scene(s, tmp_path / "run", progress=False)
     line = np.load(tmp_path / "run" / "band_line.npz", allow_pickle=False)
     assert np.all(line["has_band"][1:] > 0)  # a band in every sample after the first window
-    mb = local.momentum_balance([local.steady_run(tmp_path / "run", 1.0, frame="band")])
+    sr = local.steady_run(tmp_path / "run", 1.0, frame="band")
+    mb = local.momentum_balance([sr])
     assert mb.pxy_rms_over_err < 2.0 and mb.pyy_rms_over_err < 2.0, (mb.pxy_rms_over_err, mb.pyy_rms_over_err)
     assert mb.pxy_storage_rms > 2 * mb.pxy_residual_rms  # the content between the curves moved: S matters
+    # the balance stands on the curves inside the channel in every window, and on all of them
+    st = np.load(tmp_path / "run" / "stress-band.npz")
+    w = st["t_start"] >= 1.0 - 1e-9
+    inside = np.all(np.isfinite(st["Fxy_curve"][w]) & np.isfinite(st["Mx_split"][w]), axis=0)
+    k = np.searchsorted(st["y_edges"], 0.5 * (sr.y_edges[:-1] + sr.y_edges[1:])) - 1
+    assert np.array_equal(np.isfinite(sr.Fxy + sr.Sxy), inside[k])
+    assert inside[k].sum() >= 10 and not inside.all()  # some curves leave the channel in some window

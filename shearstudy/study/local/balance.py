@@ -32,8 +32,9 @@ class MomentumBalance:
     steady balance, S = 0); ``pxy_residual_rms``, ``pyy_residual_rms`` [ρ_pU²/4] the RMS over the slabs of the
     residual F + S − P_wall itself (the errors of F are batch errors of a moving state and generous: at full size
     the residual is far below them).  In the band frame F is the flux across the moving curves ỹ = const and S
-    their content's change (``steady_run``); in files written before that measurement both are NaN and the pulls
-    are the steady ones.
+    their content's change (``steady_run``), on the curves that stay inside the channel in every window (a curve
+    that leaves it in some window has neither there); in files written before that measurement both are NaN and
+    the pulls are the steady ones.
     ``walls_z``, ``walls_steady_z``: the walls' difference τ_top − τ_bot + dM_x/dt over its error, with and without
     the channel's x-momentum gain (the two walls differ by exactly that gain; NaN in the band frame), and
     ``p_walls_z`` the same for p with dM_y/dt.  ``seeds``, ``t0``, ``t1``, ``label``:
@@ -110,9 +111,12 @@ def momentum_balance(runs, t0: float | None = None, t1: float | None = None, *,
     _, ry_steady = _rms_pull(r.Pyy, r.Pyy_err, p, p_err)
     # with the storage term wherever it is measured: on (nearly) every slab that has a stress (a slab empty in
     # some window has no content there and is left out of the pulls, as a slab without stress is)
+    # (in the band frame only the curves ỹ = const inside the channel throughout carry a balance, steady_run: the
+    # balance is tested on those)
     def covered(flux, storage, stress) -> bool:
         n_stress = np.isfinite(stress).sum()
-        return n_stress > 0 and np.isfinite(flux + storage).sum() >= STORAGE_COVERAGE * n_stress
+        n = np.isfinite(flux + storage).sum()
+        return n_stress > 0 and (n > 0 if r.frame == "band" else n >= STORAGE_COVERAGE * n_stress)
 
     with_storage = covered(r.Fxy, r.Sxy, r.Pxy) and covered(r.Fyy, r.Syy, r.Pyy)
     if with_storage:  # the whole momentum flux (the stress + the mean flow's) and what the state stores

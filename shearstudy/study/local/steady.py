@@ -311,6 +311,18 @@ def steady_run(run, t0: float, t1: float | None = None, *, label: str | None = N
             out[name], out[name + "_err"] = split_storage(st[f"M{a[1]}_split"][is_], span)
         else:  # files before the curve balance: the curves move with the band and do not reach the walls
             out[name], out[name + "_err"] = nan_slabs, nan_slabs.copy()
+    if frame == "band" and "Fxy_curve" in st:
+        # the balance across a curve ỹ = const holds over an interval the curve spends inside the channel: its
+        # flux averaged over every window and its content at both ends.  A curve that leaves the channel in some
+        # window cuts the wall disks, and its flux and content are not measured there (NaN): window_average
+        # would average its flux over the other windows only, so such slabs hold no balance (docs/physics.md §8)
+        throughout = np.all(np.isfinite(st["Fxy_curve"][is_]) & np.isfinite(st["Fyy_curve"][is_]), axis=0)
+        for a in ("x", "y"):
+            if f"M{a}_split" in st:
+                throughout &= np.all(np.isfinite(st[f"M{a}_split"][is_]), axis=0)
+        for name in ("Fxy", "Fyy", "Sxy", "Syy"):
+            for key in (name, name + "_err"):
+                out[key] = np.where(throughout, out[key], np.nan)
     if frame == "x-averaged" and "e" in st:
         energy = st["e"][is_]
         out["Se"], out["Se_err"] = momentum_storage(energy, np.ones_like(energy), h, span)
