@@ -102,3 +102,17 @@ def test_no_compiler_is_one_line_naming_the_field(monkeypatch):
         monkeypatch.undo()
         native.plugin_path.cache_clear()
     assert native.plugin_path().exists()
+
+
+def test_an_unwritable_cache_is_one_line_naming_the_folder(monkeypatch, tmp_path):
+    blocked = tmp_path / "a-file"  # a file where the cache folder should be: no one can create folders in it
+    blocked.write_text("")
+    monkeypatch.setenv("SHEARSTUDY_CACHE", str(blocked))
+    native.plugin_path.cache_clear()
+    try:
+        with pytest.raises(native.NativeUnavailable) as err:
+            native.plugin_path()
+        assert "SHEARSTUDY_CACHE" in str(err.value) and "\n" not in str(err.value)
+    finally:
+        monkeypatch.undo()
+        native.plugin_path.cache_clear()

@@ -98,15 +98,19 @@ def plugin_path() -> Path:
     path = cache_dir() / f"stress_bins-{key.hexdigest()[:16]}.so"
     if path.exists():
         return path
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
-        built = Path(tmp) / path.name
-        proc = subprocess.run(_command(cxx, lmp, mpi, built), capture_output=True, text=True)
-        if proc.returncode != 0 or not built.exists():
-            first = next((ln for ln in proc.stderr.splitlines() if "error" in ln), proc.stderr.strip()[:200])
-            raise NativeUnavailable(f"measure.compiled = true: building the stress plugin failed ({first}); "
-                                    "set measure.compiled = false")
-        os.replace(built, path)  # atomic: a concurrent build of the same key writes the same file
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
+            built = Path(tmp) / path.name
+            proc = subprocess.run(_command(cxx, lmp, mpi, built), capture_output=True, text=True)
+            if proc.returncode != 0 or not built.exists():
+                first = next((ln for ln in proc.stderr.splitlines() if "error" in ln), proc.stderr.strip()[:200])
+                raise NativeUnavailable(f"measure.compiled = true: building the stress plugin failed ({first}); "
+                                        "set measure.compiled = false")
+            os.replace(built, path)  # atomic: a concurrent build of the same key writes the same file
+    except OSError as exc:
+        raise NativeUnavailable(f"measure.compiled = true: cannot write the plugin to {path.parent} ({exc.strerror}); "
+                                "set SHEARSTUDY_CACHE to a writable folder, or measure.compiled = false") from exc
     return path
 
 
