@@ -1,6 +1,7 @@
 """Small LAMMPS systems built by hand for the measurement tests: a few disks at chosen places, with the shear
 decks' own measurement lines, so the numbers tested are the ones a run computes."""
 
+import numpy as np
 import pytest
 
 from shearstudy.dem import deck, native
@@ -33,3 +34,57 @@ def disks(s, xy, v=None, pair=None, extra=()):
     lmp = new_lammps()
     lmp.commands_string("\n".join(rows))
     return lmp
+
+
+def _global_array(lmp, fix, rows, cols):
+    return np.array([[lmp.extract_fix(fix, 0, 2, r, c) for c in range(cols)] for r in range(rows)])
+
+
+def compiled_beside_variables(intervals: int = 4, seed: int = 11) -> dict:
+    """The quick scene (stress and band on) with its deck's stress sums by LAMMPS variables and, beside them in
+    the same instance and trajectory, the compiled plugin's (:mod:`shearstudy.dem.native`).  Before each of
+    ``intervals`` intervals of 20 samples every atom gets a band frame of its own (height, slope, 1/√(1 + slope²)
+    and its unwrapped x, as ``StressBand._set_frame`` stores them).  Returns, per interval, whether both arrays
+    are equal bit for bit (``equal``), whether every disk fell in a ỹ bin and the f·y, f·ỹ sums were loaded, the
+    disks of this rank that crossed x = L, and the number of MPI ranks."""
+    import os
+
+    from shearstudy import scene as scene_mod
+
+    s = scene_mod.shipped("quick").with_values({"measure.stress": True, "measure.band": True, "time.t_end": 2.0,
+                                                "measure.window": 1.0})
+    E, S = deck.stress_every(s), s.measure.sample_every
+    g, gb = deck.stress_bins(s), deck.band_stress_bins(s)
+    every = f"{E} {S // E} {S} stsa"
+    compiled = [f"plugin load {native.plugin_path()}",
+                f"fix cstress all {native.FIX_STYLE} {every} channel {g['y0']!r} {g['h']!r} {g['bins']}",
+                f"fix cband all {native.FIX_STYLE} {every} band {gb['y0']!r} {gb['h']!r} {gb['bins']}"]
+    setup = deck.shear_deck(s, dump_path=os.devnull).setup.splitlines()
+    last = next(i for i, line in enumerate(setup) if line.startswith("fix             2d"))
+    lmp = new_lammps()
+    out = {"equal": [], "every_disk_binned": True, "loaded": True}
+    try:
+        lmp.commands_string("\n".join(setup[:last] + compiled + setup[last:]))
+        lmp.command("run 0 post no")
+        rank = lmp.extract_setting("world_rank")
+        rng = np.random.default_rng(seed + rank)
+        for _ in range(intervals):
+            n = lmp.extract_global("nlocal")
+            slope = rng.uniform(-0.4, 0.4, n)
+            frame = {"d_sbyc": rng.uniform(-3.0, 3.0, n), "d_sbsl": slope, "d_sbis": 1.0 / np.sqrt(1.0 + slope**2),
+                     "d_sbx0": np.array(lmp.numpy.extract_compute("sbxu", 1, 1)[:n])}
+            for name, values in frame.items():
+                lmp.numpy.extract_atom(name)[:n] = values
+            lmp.command(f"run {20 * S} pre no post no")  # 2 time units between frames: some disks cross x = L
+            channel, band = _global_array(lmp, "stress", g["bins"], 10), _global_array(lmp, "stressband", gb["bins"], 9)
+            out["equal"].append(bool(np.array_equal(_global_array(lmp, "cstress", g["bins"], 10), channel)
+                                     and np.array_equal(_global_array(lmp, "cband", gb["bins"], 9), band)))
+            out["every_disk_binned"] &= bool(abs(band[:, 0].sum() - lmp.get_natoms()) < 1e-9)
+            out["loaded"] &= bool(np.abs(band[:, 3]).max() > 0 and np.abs(channel[:, 4]).max() > 0)
+        n = lmp.extract_global("nlocal")
+        x = np.array(lmp.numpy.extract_atom("x")[:n, 0])
+        out["crossed"] = int(np.sum(np.abs(np.array(lmp.numpy.extract_compute("sbxu", 1, 1)[:n]) - x) > 1.0))
+        out["ranks"] = int(lmp.extract_setting("world_size"))
+    finally:
+        lmp.close()
+    return out

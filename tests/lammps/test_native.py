@@ -8,17 +8,20 @@ bit for bit.  A real run with ``measure.compiled = true`` writes the same stress
 hand-computed configurations of ``test_stress.py`` run both ways too.
 """
 
+import json
 import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from shearstudy import scene as scene_mod
-from shearstudy.dem import deck, native
-from shearstudy.dem.engine import new_lammps
+from shearstudy.dem import native
 from shearstudy.dem.run import run_scene
 from shearstudy.runfolder import STRESS_BAND_PROFILES, STRESS_PROFILES
-from small_systems import needs_plugin
+from small_systems import compiled_beside_variables, needs_plugin
 
 pytestmark = needs_plugin
 
@@ -27,45 +30,27 @@ def _quick(**values):
     return scene_mod.shipped("quick").with_values({"measure.stress": True, "measure.band": True, **values})
 
 
-def _array(lmp, fix, rows, cols):
-    return np.array([[lmp.extract_fix(fix, 0, 2, r, c) for c in range(cols)] for r in range(rows)])
-
-
 def test_compiled_sums_equal_the_variables_bit_for_bit_on_one_trajectory():
-    s = _quick(**{"time.t_end": 2.0, "measure.window": 1.0})
-    E, S = deck.stress_every(s), s.measure.sample_every
-    g, gb = deck.stress_bins(s), deck.band_stress_bins(s)
-    every = f"{E} {S // E} {S} stsa"
-    compiled = [f"plugin load {native.plugin_path()}",
-                f"fix cstress all {native.FIX_STYLE} {every} channel {g['y0']!r} {g['h']!r} {g['bins']}",
-                f"fix cband all {native.FIX_STYLE} {every} band {gb['y0']!r} {gb['h']!r} {gb['bins']}"]
-    setup = deck.shear_deck(s, dump_path=os.devnull).setup.splitlines()
-    last = next(i for i, line in enumerate(setup) if line.startswith("fix             2d"))
-    lmp = new_lammps()
-    rng = np.random.default_rng(11)
-    try:
-        lmp.commands_string("\n".join(setup[:last] + compiled + setup[last:]))
-        lmp.command("run 0 post no")
-        n = lmp.extract_global("nlocal")
-        for interval in range(4):
-            # a frame per atom, as StressBand._set_frame stores it: height, slope, 1/sqrt(1 + slope²), unwrapped x
-            slope = rng.uniform(-0.4, 0.4, n)
-            frame = {"d_sbyc": rng.uniform(-3.0, 3.0, n), "d_sbsl": slope, "d_sbis": 1.0 / np.sqrt(1.0 + slope**2),
-                     "d_sbx0": np.array(lmp.numpy.extract_compute("sbxu", 1, 1)[:n])}
-            for name, values in frame.items():
-                lmp.numpy.extract_atom(name)[:n] = values
-            lmp.command(f"run {20 * S} pre no post no")  # 2 time units between frames: some disks cross x = L
-            channel = _array(lmp, "stress", g["bins"], 10)
-            band = _array(lmp, "stressband", gb["bins"], 9)
-            assert np.array_equal(_array(lmp, "cstress", g["bins"], 10), channel)
-            assert np.array_equal(_array(lmp, "cband", gb["bins"], 9), band)
-            assert band[:, 0].sum() == pytest.approx(lmp.get_natoms())  # every disk in a ỹ bin, walls included
-            assert np.abs(band[:, 3]).max() > 0 and np.abs(channel[:, 4]).max() > 0  # f·ỹ, f·y sums loaded
-        x = np.array(lmp.numpy.extract_atom("x")[:n, 0])
-        crossed = np.sum(np.abs(np.array(lmp.numpy.extract_compute("sbxu", 1, 1)[:n]) - x) > 1.0)
-    finally:
-        lmp.close()
-    assert crossed > 0  # some disks crossed x = L between frames: the unwrapped x is exercised
+    res = compiled_beside_variables()
+    assert res["equal"] == [True] * 4  # four intervals, each with new per-atom frames
+    assert res["every_disk_binned"] and res["loaded"]  # every disk in a ỹ bin, walls included; f·y, f·ỹ sums loaded
+    assert res["crossed"] > 0  # some disks crossed x = L between frames: the unwrapped x is exercised
+
+
+@pytest.mark.full  # two MPI ranks: the plugin sums each rank's atoms and reduces them as fix ave/chunk does
+def test_compiled_sums_equal_the_variables_on_two_mpi_ranks():
+    mpiexec = Path(sys.executable).with_name("mpiexec")
+    if not mpiexec.exists():
+        pytest.skip("no mpiexec beside this Python (the mpich wheel installs one)")
+    code = "import json, small_systems; print('RESULT', json.dumps(small_systems.compiled_beside_variables()), flush=True)"
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1]), "OMP_NUM_THREADS": "1"}
+    out = subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-c", code], capture_output=True, text=True,
+                         env=env, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    results = [json.loads(line.split(" ", 1)[1]) for line in out.stdout.splitlines() if line.startswith("RESULT")]
+    assert len(results) == 2 and all(r["ranks"] == 2 for r in results)
+    for r in results:
+        assert r["equal"] == [True] * 4 and r["every_disk_binned"] and r["loaded"]
 
 
 def test_a_run_with_compiled_sums_writes_the_same_stress_files(tmp_path):
