@@ -14,7 +14,10 @@ truncation point (the marginal standard error rule of simulation output analysis
 dropped where Σ_{i≥d} (X_i − X̄_d)² / (n − d)² is smallest, d in the first half of the n blocks; a minimum at
 the half means the series has not settled) of the block means of the band's peak ν, its width and E, each on
 its own (``mser``: the block index per quantity, and ``t_mser``, the latest of them, None if any has not
-settled).
+settled).  A third candidate, ``t_relax``, ends the transient where the band has formed and the energy balances
+from then on: the later of the MSER truncation of the peak ν alone and the start of the run's last stretch of
+blocks that each pass the criterion's energy test (a); the band's slower modes (width, undulation, position) are
+left to the seed-to-seed errors.
 """
 
 from __future__ import annotations
@@ -80,6 +83,21 @@ def mser_onset(inputs: dict, block: float) -> dict:
     return {"mser": out, "t_mser": float(edges[max(out.values())]) if done else None}
 
 
+def relax_onset(inputs: dict, block: float, mser: dict, judged) -> float | None:
+    """``t_relax``: the later of the peak ν's MSER truncation (``mser``, from :func:`mser_onset`) and the start of
+    the last stretch of blocks that each balance energy (``judged``, the criterion's result on the same data)."""
+    d = mser["mser"]["band_nu_peak"]
+    if d is None:
+        return None
+    ok = [b.energy_ok for b in judged.blocks]
+    k = len(ok)
+    while k > 0 and ok[k - 1]:
+        k -= 1
+    if k >= len(ok) - 1:  # fewer than two balanced blocks at the end
+        return None
+    return float(max(np.asarray(inputs["window_start"])[0] + d * block, judged.blocks[k].t0))
+
+
 def _moves(rows: list[dict], key: str, block: float) -> list[dict]:
     """How far ``key`` moves from each cut T to the longest cut up to 1.5 T."""
     moves = []
@@ -108,11 +126,13 @@ def judge(path: Path, cuts: list[float]) -> dict:
         t_cut = round(c * t_last / scene.measure.window) * scene.measure.window
         cut = cut_inputs(inputs, t_cut)
         st = steadiness.tracker_for(scene).update(**cut)
-        rows.append({"cut": c, "t_cut": t_cut, "t_steady": st.t_steady, **mser_onset(cut, block)})
-    moves, moves_mser = _moves(rows, "t_steady", block), _moves(rows, "t_mser", block)
-    return {"run": str(path), "scene": scene.name, "t_last": t_last, "block": block, "rows": rows, "moves": moves,
-            "max_abs_move_blocks": _largest(moves), "moves_mser": moves_mser,
-            "max_abs_move_blocks_mser": _largest(moves_mser)}
+        m = mser_onset(cut, block)
+        rows.append({"cut": c, "t_cut": t_cut, "t_steady": st.t_steady, **m, "t_relax": relax_onset(cut, block, m, st)})
+    moves = {key: _moves(rows, key, block) for key in ("t_steady", "t_mser", "t_relax")}
+    return {"run": str(path), "scene": scene.name, "t_last": t_last, "block": block, "rows": rows,
+            "moves": moves["t_steady"], "max_abs_move_blocks": _largest(moves["t_steady"]),
+            "moves_mser": moves["t_mser"], "max_abs_move_blocks_mser": _largest(moves["t_mser"]),
+            "moves_relax": moves["t_relax"], "max_abs_move_blocks_relax": _largest(moves["t_relax"])}
 
 
 def main(argv=None) -> int:
@@ -130,9 +150,9 @@ def main(argv=None) -> int:
         print(f"{r['run']} ({r['scene']}, data to t = {r['t_last']:g}, block {r['block']:g}):")
         for row in r["rows"]:
             print(f"  judged on t <= {row['t_cut']:7.0f}: t_steady = {row['t_steady']}, MSER {row['t_mser']} "
-                  f"(blocks {row['mser']})")
+                  f"(blocks {row['mser']}), t_relax {row['t_relax']}")
         print(f"  largest move with half as much data again: {r['max_abs_move_blocks']} blocks "
-              f"(MSER: {r['max_abs_move_blocks_mser']})")
+              f"(MSER: {r['max_abs_move_blocks_mser']}, t_relax: {r['max_abs_move_blocks_relax']})")
     a.out.write_text(json.dumps(res, indent=1) + "\n")
     return 0
 
