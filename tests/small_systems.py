@@ -57,8 +57,9 @@ def compiled_beside_variables(intervals: int = 4, seed: int = 11) -> dict:
     g, gb = deck.stress_bins(s), deck.band_stress_bins(s)
     every = f"{E} {S // E} {S} stsa"
     compiled = [f"plugin load {native.plugin_path()}",
-                f"fix cstress all {native.FIX_STYLE} {every} channel {g['y0']!r} {g['h']!r} {g['bins']}",
-                f"fix cband all {native.FIX_STYLE} {every} band {gb['y0']!r} {gb['h']!r} {gb['bins']}"]
+                f"fix cstress all {native.FIX_STYLE} {every} channel {g['y0']!r} {g['h']!r} {g['bins']} "
+                f"band {gb['y0']!r} {gb['h']!r} {gb['bins']}",
+                f"fix cband all {native.BAND_STYLE} cstress"]
     setup = deck.shear_deck(s, dump_path=os.devnull).setup.splitlines()
     last = next(i for i, line in enumerate(setup) if line.startswith("fix             2d"))
     lmp = new_lammps()

@@ -369,11 +369,15 @@ def _stress_lines(s: Scene) -> list[str]:
     if s.measure.compiled:
         from shearstudy.dem import native
 
+        band = ""
+        if s.measure.band:  # the band frame's ỹ bins, summed in the same pass (read by _stress_band_lines' fix)
+            gb = band_stress_bins(s)
+            band = f" band {_f(gb['y0'])} {_f(gb['h'])} {gb['bins']}"
         return rows + [
             f"# (measure.compiled: summed in one pass by shearstudy's plugin, {native.SOURCE.name})",
             f"plugin          load {native.plugin_path()}",
             "compute         stsa all stress/atom NULL virial",
-            f"fix             stress all {native.FIX_STYLE} {E} {S // E} {S} stsa channel {y0} {h} {g['bins']}",
+            f"fix             stress all {native.FIX_STYLE} {E} {S // E} {S} stsa channel {y0} {h} {g['bins']}{band}",
         ] + _stress_columns("stress", "stcol", first_column=3)
     rows += [
         f"compute         stbin all chunk/atom bin/1d y {y0} {h} bound y {y0} {_f(g['y1'])} units box",
@@ -451,7 +455,7 @@ def _stress_band_lines(s: Scene) -> list[str]:
     ``measure.compiled`` the plugin's fix (:mod:`shearstudy.dem.native`) computes ỹ, its bin and the sums in one
     pass, from the same stored centreline."""
     g = band_stress_bins(s)
-    E, S = stress_every(s), s.measure.sample_every
+    E = stress_every(s)
     rows = [
         "# the same sums in the band's frame (measure.stress with measure.band): binned by the distance from the",
         "# band centreline, which shearstudy stores in every atom at every sample (height, slope, 1/sqrt(1+slope^2),",
@@ -462,8 +466,9 @@ def _stress_band_lines(s: Scene) -> list[str]:
     if s.measure.compiled:
         from shearstudy.dem import native
 
-        return rows + [f"fix             stressband all {native.FIX_STYLE} {E} {S // E} {S} stsa band "
-                       f"{_f(g['y0'])} {_f(g['h'])} {g['bins']}"] + _stress_columns("stressband", "sbcol", 2)
+        # the channel's fix sums the ỹ bins in the same pass (_stress_lines); this fix shows them
+        return rows + [f"fix             stressband all {native.BAND_STYLE} stress"] + _stress_columns("stressband",
+                                                                                                   "sbcol", 2)
     rows += [
         "variable        sbytv atom (y-d_sbyc-d_sbsl*(c_sbxu-d_sbx0))*d_sbis",
         f"fix             sbyt all store/state {E} v_sbytv",

@@ -2,7 +2,8 @@
 
 With ``measure.compiled = true`` the deck sums the stress per slab with ``fix shearstudy/stress/bins``
 (:data:`SOURCE`) instead of LAMMPS atom-style variables and ``fix ave/chunk``: one pass over the atoms per
-evaluation instead of one per column, each variable parsed atom by atom.  The numbers are the same to the
+evaluation, for the channel's bins and the band frame's together, instead of one per column and frame, each
+variable parsed atom by atom.  The numbers are the same to the
 last bit (``tests/lammps/test_native.py`` runs both side by side); what it buys is in
 ``analysis/benchmarks/full/dem/worker_overhead.md``.
 
@@ -29,8 +30,10 @@ from shearstudy.errors import ShearstudyError
 
 #: the plugin's C++ source (shipped with the package)
 SOURCE = Path(__file__).with_name("stress_bins.cpp")
-#: the fix style the plugin registers
+#: the fix styles the plugin registers: the per-slab sums (channel, and with a band frame its ỹ bins in the same
+#: pass), and the band frame's sums shown as a global array of their own
 FIX_STYLE = "shearstudy/stress/bins"
+BAND_STYLE = "shearstudy/stress/band"
 
 
 class NativeUnavailable(ShearstudyError, RuntimeError):
