@@ -27,6 +27,7 @@ from pathlib import Path
 
 from shearstudy import __version__
 from shearstudy.contact import LammpsParams
+from shearstudy.dem import native
 from shearstudy.runfolder import INITIAL
 from shearstudy.scene import Scene
 
@@ -358,7 +359,10 @@ STRESS_COLUMNS = ("fx", "fy", "fxy", "fyy", "sxx", "syy", "sxy", "qc")
 
 
 def _stress_lines(s: Scene) -> list[str]:
-    """Per-bin sums of f, f·y, the per-atom virial and its energy flux, averaged between samples (measure.stress)."""
+    """Per-bin sums of f, f·y, the per-atom virial and its energy flux, averaged between samples (measure.stress):
+    by LAMMPS atom-style variables and ``fix ave/chunk``, or with ``measure.compiled`` by the plugin's fix
+    (:mod:`shearstudy.dem.native`), which also sums the band frame's ỹ bins in the same pass when the band is
+    measured.  Either way the deck's ``stcol*`` vector variables hold the sums (:data:`STRESS_COLUMNS`)."""
     g = stress_bins(s)
     y0, h, S, E = _f(g["y0"]), _f(g["h"]), s.measure.sample_every, stress_every(s)
     rows = [
@@ -367,8 +371,6 @@ def _stress_lines(s: Scene) -> list[str]:
         f"# between samples; bins of {h} sigma spanning the whole box, wall disks included",
     ]
     if s.measure.compiled:
-        from shearstudy.dem import native
-
         band = ""
         if s.measure.band:  # the band frame's ỹ bins, summed in the same pass (read by _stress_band_lines' fix)
             gb = band_stress_bins(s)
@@ -452,8 +454,9 @@ def _stress_band_lines(s: Scene) -> list[str]:
     the atom moves a fraction of σ in x between samples (docs/physics.md §8).  ỹ is evaluated once per stress
     evaluation (``fix store/state``) and shared by the bin index and the f·ỹ sums; evaluating the Fourier
     series itself in an atom-style variable made the run seven times slower (measured).  With
-    ``measure.compiled`` the plugin's fix (:mod:`shearstudy.dem.native`) computes ỹ, its bin and the sums in one
-    pass, from the same stored centreline."""
+    ``measure.compiled`` the channel's plugin fix (:func:`_stress_lines`, :mod:`shearstudy.dem.native`) computes
+    ỹ, its bin and the sums in its own pass, from the same stored centreline, and ``fix stressband`` here shows
+    them as an array of their own."""
     g = band_stress_bins(s)
     E = stress_every(s)
     rows = [
@@ -464,8 +467,6 @@ def _stress_band_lines(s: Scene) -> list[str]:
         "compute         sbxu all property/atom xu",
     ]
     if s.measure.compiled:
-        from shearstudy.dem import native
-
         # the channel's fix sums the ỹ bins in the same pass (_stress_lines); this fix shows them
         return rows + [f"fix             stressband all {native.BAND_STYLE} stress"] + _stress_columns("stressband",
                                                                                                    "sbcol", 2)
