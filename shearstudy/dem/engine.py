@@ -28,16 +28,22 @@ REQUIRED_STYLES = [("pair", "gran/hooke/history"), ("pair", "gran/hooke"), ("fix
 MPI_SONAME = "libmpi.so.12"
 
 
-def _mpi_candidates() -> list[Path]:
+def mpich_files(name: str, fallback: str) -> list[Path]:
+    """Where the ``mpich`` wheel put the file ``name`` (from its distribution's file list), then
+    ``sys.prefix/fallback/name``: the candidates, in that order (they need not exist)."""
     out = []
     try:
         for f in importlib.metadata.files("mpich") or []:
-            if Path(str(f)).name == MPI_SONAME:
+            if Path(str(f)).name == name:
                 out.append(Path(f.locate()).resolve())
     except importlib.metadata.PackageNotFoundError:
         pass
-    out.append(Path(sys.prefix) / "lib" / MPI_SONAME)
+    out.append(Path(sys.prefix) / fallback / name)
     return out
+
+
+def _mpi_candidates() -> list[Path]:
+    return mpich_files(MPI_SONAME, "lib")
 
 
 @lru_cache(maxsize=1)

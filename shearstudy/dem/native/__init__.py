@@ -17,11 +17,9 @@ and linked to the wheel's ``liblammps.so``.  It is kept in ``$SHEARSTUDY_CACHE``
 from __future__ import annotations
 
 import hashlib
-import importlib.metadata
 import os
 import shutil
 import subprocess
-import sys
 import tempfile
 from functools import lru_cache
 from pathlib import Path
@@ -48,8 +46,9 @@ def cache_dir() -> Path:
 
 def _compiler() -> str:
     for name in (os.environ.get("CXX"), "c++", "g++", "clang++"):
-        if name and shutil.which(name):
-            return shutil.which(name)
+        found = shutil.which(name) if name else None
+        if found:
+            return found
     raise NativeUnavailable("measure.compiled = true needs a C++ compiler (set CXX, or install g++), "
                             "or set measure.compiled = false")
 
@@ -67,15 +66,11 @@ def _lammps_dir() -> Path:
 
 def _mpi_include() -> Path:
     """The directory holding the ``mpi.h`` that ``liblammps.so`` was built against (the ``mpich`` wheel's)."""
-    try:
-        for f in importlib.metadata.files("mpich") or []:
-            if Path(str(f)).name == "mpi.h":
-                return Path(f.locate()).resolve().parent
-    except importlib.metadata.PackageNotFoundError:
-        pass
-    here = Path(sys.prefix) / "include"
-    if (here / "mpi.h").exists():
-        return here
+    from shearstudy.dem.engine import mpich_files
+
+    for header in mpich_files("mpi.h", "include"):
+        if header.exists():
+            return header.parent
     raise NativeUnavailable("measure.compiled = true needs mpi.h of the mpich wheel (pip install mpich), "
                             "or set measure.compiled = false")
 
