@@ -444,6 +444,12 @@ def _theory_entries(comps: dict, pdir: Path, case: str, suffix: str = "") -> dic
     return out
 
 
+#: what results.json keeps of a momentum balance in either frame (the x-averaged one adds each wall's values)
+BALANCE_KEYS = ("pxy_rms_over_err", "pyy_rms_over_err", "pxy_storage_rms", "pyy_storage_rms", "pxy_steady_rms_over_err",
+                "pyy_steady_rms_over_err", "pxy_residual_rms", "pyy_residual_rms", "tau_wall", "tau_wall_err", "p_wall",
+                "p_wall_err", "t0", "t1")
+
+
 def _local_analysis(case: str, runs: list, steady, e: float, out: Path, walls: dict, log) -> dict:
     """Momentum balance, local constitutive test, wall laws and heat flux of a case's steady seeds (runs that
     measured the stresses); adds the DEM-measured wall law to ``walls``.  ``e`` the case's theory restitution
@@ -461,11 +467,9 @@ def _local_analysis(case: str, runs: list, steady, e: float, out: Path, walls: d
         return {"momentum_balance": None, "constitutive": None, "wall_law": None, "heat_flux": None}
     out_local = {}
     mb = local.momentum_balance(steady_runs)
-    out_local["momentum_balance"] = _clean({k: getattr(mb, k) for k in (
-        "pxy_rms_over_err", "pyy_rms_over_err", "pxy_storage_rms", "pyy_storage_rms", "pxy_steady_rms_over_err",
-        "pyy_steady_rms_over_err", "pxy_residual_rms", "pyy_residual_rms", "walls_z", "walls_steady_z", "p_walls_z",
-        "tau_wall", "tau_wall_err", "p_wall", "p_wall_err", "tau_top",
-        "tau_top_err", "tau_bot", "tau_bot_err", "p_top", "p_top_err", "p_bot", "p_bot_err", "seeds", "t0", "t1")})
+    out_local["momentum_balance"] = _clean({k: getattr(mb, k) for k in BALANCE_KEYS + (
+        "walls_z", "walls_steady_z", "p_walls_z", "tau_top", "tau_top_err", "tau_bot", "tau_bot_err", "p_top",
+        "p_top_err", "p_bot", "p_bot_err", "seeds")})
     mu = 0.0 if case == "nonrotational" else paper.CONTACT["mu"]
     ct = local.constitutive_test(steady_runs, closures=kinetic.CLOSURES, closure_params=friction_params(mu))
     out_local["constitutive"] = _region_stats(ct, ("all", "dense", "dilute", "wall"))
@@ -584,10 +588,7 @@ def _local_band(case: str, runs: list, steady, mu: float, log) -> dict | None:
     ct = local.constitutive_test(band_runs, closures=kinetic.CLOSURES,
                                  closure_params=friction_params(mu))
     res = {"seeds": [s for r in band_runs for s in r.seeds], "sources": sources,
-           "momentum_balance": _clean({k: getattr(mb, k) for k in (
-               "pxy_rms_over_err", "pyy_rms_over_err", "pxy_storage_rms", "pyy_storage_rms", "pxy_steady_rms_over_err",
-               "pyy_steady_rms_over_err", "pxy_residual_rms", "pyy_residual_rms", "tau_wall", "tau_wall_err", "p_wall",
-               "p_wall_err", "t0", "t1")}),
+           "momentum_balance": _clean({k: getattr(mb, k) for k in BALANCE_KEYS}),
            "constitutive": _region_stats(ct, ("all", "dense", "dilute")),
            "constitutive_table": ct.table(), "contact_henderson": _henderson_stats(ct)}
     return {"results": res, "mb": mb, "ct": ct, "steady": local.combine_runs(band_runs)}
