@@ -1,6 +1,8 @@
 """Small LAMMPS systems built by hand for the measurement tests: a few disks at chosen places, with the shear
 decks' own measurement lines, so the numbers tested are the ones a run computes."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -9,8 +11,10 @@ from shearstudy.dem.engine import new_lammps
 
 KN = 3000.0  # normal stiffness of the hand-built Hooke contacts, (U/σ)²
 
-#: tests of measure.compiled: they need the plugin built with this machine's C++ compiler
-needs_plugin = pytest.mark.skipif(native.unavailable() is not None, reason=str(native.unavailable()))
+#: tests of measure.compiled: they need the plugin built with this machine's C++ compiler.  CI has one (Debian's
+#: g++), so there they run and fail rather than skip when it does not build
+needs_plugin = pytest.mark.skipif(native.unavailable() is not None and not os.environ.get("CI"),
+                                  reason=str(native.unavailable()))
 
 
 def disks(s, xy, v=None, pair=None, extra=()):
@@ -47,8 +51,6 @@ def compiled_beside_variables(intervals: int = 4, seed: int = 11) -> dict:
     and its unwrapped x, as ``StressBand._set_frame`` stores them).  Returns, per interval, whether both arrays
     are equal bit for bit (``equal``), whether every disk fell in a ỹ bin and the f·y, f·ỹ sums were loaded, the
     disks of this rank that crossed x = L, and the number of MPI ranks."""
-    import os
-
     from shearstudy import scene as scene_mod
 
     s = scene_mod.shipped("quick").with_values({"measure.stress": True, "measure.band": True, "time.t_end": 2.0,

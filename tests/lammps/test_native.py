@@ -40,8 +40,7 @@ def test_compiled_sums_equal_the_variables_bit_for_bit_on_one_trajectory():
 @pytest.mark.full  # two MPI ranks: the plugin sums each rank's atoms and reduces them as fix ave/chunk does
 def test_compiled_sums_equal_the_variables_on_two_mpi_ranks():
     mpiexec = Path(sys.executable).with_name("mpiexec")
-    if not mpiexec.exists():
-        pytest.skip("no mpiexec beside this Python (the mpich wheel installs one)")
+    assert mpiexec.exists(), "no mpiexec beside this Python: the mpich wheel (a dependency of lammps[mpi]) installs one"
     code = "import json, small_systems; print('RESULT', json.dumps(small_systems.compiled_beside_variables()), flush=True)"
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1]), "OMP_NUM_THREADS": "1"}
     out = subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-c", code], capture_output=True, text=True,
