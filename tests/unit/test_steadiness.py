@@ -429,3 +429,39 @@ def test_a_band_still_bending_is_not_steady_until_its_undulation_stops_growing(r
     flat = dict(ops, band_amplitude=(lambda t: 3.7 + 0 * t, 0.3))
     run = synthetic_run(rng, 3200, order=flat)
     assert st.steadiness(*run[:4], order=run[4]).t_steady <= 400.0
+
+
+def test_a_start_in_its_own_steady_state_is_judged_by_energy_and_profiles_only(rng):
+    """``initial.steady``: a run that starts from a steady configuration of its own physics inherits the band's
+    slow modes.  A width and an undulation that drift slowly over the whole run (a slow mode, not a transient)
+    keep the full criterion from calling it steady before late; the warm rule reports them and is steady from the
+    first block.  A transient in the energy (the velocities handed out anew, relaxing with a time of 300 units) is
+    still judged: the warm onset comes after most of it."""
+    from shearstudy import scene as scene_mod
+
+    slow = {"band_nu_peak": (lambda t: 0.70 + 0 * t, 0.01), "band_width": (lambda t: 21.0 + t / 1000.0, 0.3),
+            "band_amplitude": (lambda t: 2.0 + t / 1500.0, 0.3)}
+    base = scene_mod.shipped("paper-rotational-fast").with_values({"time.steady_block": BLOCK,
+                                                                   "measure.window": WINDOW, "time.t_end": 3000.0})
+    warm = base.with_values({"initial.state": "paper-rotational-seed1", "initial.steady": True})
+    run = synthetic_run(rng, 3000.0, order=slow)
+    cold_rule = st.tracker_for(base).update(*run[:4], order=run[4])
+    warm_rule = st.tracker_for(warm).update(*run[:4], order=run[4])
+    assert cold_rule.t_steady is None or cold_rule.t_steady >= 1500.0
+    assert warm_rule.t_steady == 0.0
+    change, err = warm_rule.blocks[0].trend["band_width"]
+    assert abs(change) > 2 * err  # the slow drift is there, reported
+    assert "reported, not judged" in st.tracker_for(warm).criterion(list(run[4]))
+    assert "reported, not judged" not in st.tracker_for(base).criterion(list(run[4]))
+    relaxing = synthetic_run(rng, 3000.0, E=lambda t: 100.0 + 200.0 * np.exp(-t / 300.0), order=slow)
+    late = st.tracker_for(warm).update(*relaxing[:4], order=relaxing[4])
+    assert late.t_steady is not None and late.t_steady >= 300.0
+
+
+def test_initial_steady_needs_a_steady_configuration():
+    """``initial.steady`` without ``initial.state`` is refused with one line naming both fields."""
+    from shearstudy import scene as scene_mod
+    from shearstudy.errors import SceneError
+
+    with pytest.raises(SceneError, match=r"initial\.steady = true.*initial\.state"):
+        scene_mod.shipped("quick").with_values({"initial.steady": True})
