@@ -18,6 +18,10 @@ settled).  A third candidate, ``t_relax``, ends the transient where the band has
 from then on: the later of the MSER truncation of the peak ν alone and the start of the run's last stretch of
 blocks that each pass the criterion's energy test (a); the band's slower modes (width, undulation, position) are
 left to the seed-to-seed errors.
+
+A run that started from a steady configuration (``initial.state``) also gets ``t_warm``: its onset by the rule
+for a start in its own steady state (``initial.steady``, docs/physics.md §9: the energy balance and the profiles
+judged, every order parameter reported), whether or not the run was made with that field; None for other runs.
 """
 
 from __future__ import annotations
@@ -121,18 +125,23 @@ def judge(path: Path, cuts: list[float]) -> dict:
     inputs = steadiness.run_inputs(folder, scene)
     t_last = float(np.asarray(inputs["window_end"])[-1])
     block = scene.time.steady_block
+    # a start from a steady configuration is also judged by the rule for a start in its own steady state
+    warm = scene.with_values({"initial.steady": True}) if scene.initial.state else None
     rows = []
     for c in cuts:
         t_cut = round(c * t_last / scene.measure.window) * scene.measure.window
         cut = cut_inputs(inputs, t_cut)
         st = steadiness.tracker_for(scene).update(**cut)
         m = mser_onset(cut, block)
-        rows.append({"cut": c, "t_cut": t_cut, "t_steady": st.t_steady, **m, "t_relax": relax_onset(cut, block, m, st)})
-    moves = {key: _moves(rows, key, block) for key in ("t_steady", "t_mser", "t_relax")}
+        t_warm = steadiness.tracker_for(warm).update(**cut).t_steady if warm is not None else None
+        rows.append({"cut": c, "t_cut": t_cut, "t_steady": st.t_steady, **m, "t_relax": relax_onset(cut, block, m, st),
+                     "t_warm": t_warm})
+    moves = {key: _moves(rows, key, block) for key in ("t_steady", "t_mser", "t_relax", "t_warm")}
     return {"run": str(path), "scene": scene.name, "t_last": t_last, "block": block, "rows": rows,
             "moves": moves["t_steady"], "max_abs_move_blocks": _largest(moves["t_steady"]),
             "moves_mser": moves["t_mser"], "max_abs_move_blocks_mser": _largest(moves["t_mser"]),
-            "moves_relax": moves["t_relax"], "max_abs_move_blocks_relax": _largest(moves["t_relax"])}
+            "moves_relax": moves["t_relax"], "max_abs_move_blocks_relax": _largest(moves["t_relax"]),
+            "moves_warm": moves["t_warm"], "max_abs_move_blocks_warm": _largest(moves["t_warm"])}
 
 
 def main(argv=None) -> int:
@@ -150,9 +159,10 @@ def main(argv=None) -> int:
         print(f"{r['run']} ({r['scene']}, data to t = {r['t_last']:g}, block {r['block']:g}):")
         for row in r["rows"]:
             print(f"  judged on t <= {row['t_cut']:7.0f}: t_steady = {row['t_steady']}, MSER {row['t_mser']} "
-                  f"(blocks {row['mser']}), t_relax {row['t_relax']}")
+                  f"(blocks {row['mser']}), t_relax {row['t_relax']}, t_warm {row['t_warm']}")
         print(f"  largest move with half as much data again: {r['max_abs_move_blocks']} blocks "
-              f"(MSER: {r['max_abs_move_blocks_mser']}, t_relax: {r['max_abs_move_blocks_relax']})")
+              f"(MSER: {r['max_abs_move_blocks_mser']}, t_relax: {r['max_abs_move_blocks_relax']}, "
+              f"t_warm: {r['max_abs_move_blocks_warm']})")
     a.out.write_text(json.dumps(res, indent=1) + "\n")
     return 0
 
