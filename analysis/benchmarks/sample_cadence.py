@@ -1,0 +1,212 @@
+"""How often the worker must sample: the error a sparser sampling adds against what it saves, on a steady restart.
+
+``measure.sample_every`` sets the steps between two samples: at each the worker gathers the disks and bins their
+kinetic moments (profiles, kinetic stress and heat flux, in the channel and in the band's frame), refits the band
+centreline, reads every contact (loss, elastic energy, the stress by the contacts) and reads the collisional sums
+LAMMPS averaged since the last sample.  Its Python side costs per sample, so sampling half as often halves it.
+The collisional sums are averaged inside LAMMPS at every ``measure.stress_every`` steps whatever the sampling, so
+they do not change.  This script measures both sides on the real steady state of a paper scene (N = 5000), with
+every measurement the preset study runs:
+
+* **error**: one branch from ``--restart`` per sampling interval of ``--every`` (2σ/U), each ``--time`` long.  The
+  dynamics do not depend on what is measured, so every branch follows the same trajectory; the script checks this
+  on the energy series at the samples the branches share.  Each window (``--window``) gives each interval's
+  profiles; the difference between an interval's window mean and the densest interval's is the noise the sparser
+  sampling adds.  It is set against the spread of the densest interval's window means, the fluctuation any
+  measurement of the state has: ``added`` = std_w(mean_s − mean_s0) / std_w(mean_s0), the median over the slabs
+  of the dense band (ν > 0.4) and of its edges (0.15 < ν < 0.4), per field.  A window's error grows by
+  √(1 + added²).
+* **cost**: the worker with every measurement on (``worker_overhead.EVERYTHING``, compiled sums) at each
+  interval against the bare LAMMPS loop of the same deck, ``--cost-steps`` steps, A B A B, best of
+  ``--repeats``.  Run it on a quiet machine; the error part is not a timing and may share the machine.
+
+Writes ``analysis/benchmarks/full/dem/sample_cadence_<case>.{json,md}``; ``--only error`` or ``--only cost`` runs one
+part and keeps the other part of an existing file.
+
+    python analysis/benchmarks/sample_cadence.py --restart RUN/restart.STEP --case nonrotational \\
+        [--time 200] [--window 10] [--every 0.2,0.4,0.8] [--dt-factor 2] [--cost-steps 25000] [--repeats 3] \\
+        [--only error|cost]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+import shearstudy
+from shearstudy import paper
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from worker_overhead import EVERYTHING, OUT, bare, bench_scene, worker  # noqa: E402  (the same steady branch)
+
+#: the fields compared per file a branch writes: the x-averaged profiles and local fields, and the band frame's
+FIELDS = {"profiles.npz": ("nu", "ux", "theta"), "stress.npz": ("Pxy", "Pyy", "qy"), "dissipation.npz": ("D",),
+          "band.npz": ("nu", "ux", "theta"), "stress-band.npz": ("Pxy", "Pyy", "qy")}
+REGIONS = {"band (nu > 0.4)": (0.4, np.inf), "edges (0.15 < nu < 0.4)": (0.15, 0.4)}
+
+
+def scene_at(case: str, steps: int, dt_factor: float, every: float, window: float):
+    """The steady branch of ``case`` with every preset measurement on, sampling every ``every`` (2σ/U)."""
+    sc = bench_scene(case, steps, dt_factor, every).with_values({**EVERYTHING, "measure.compiled": True})
+    return sc.with_values({"measure.window": window})
+
+
+def _windows(folder: Path, name: str) -> dict:
+    d = np.load(folder / name, allow_pickle=False)
+    return {k: d[k] for k in d.files if k != "meta"}
+
+
+def _on_common_slabs(a: dict, b: dict) -> tuple[dict, dict]:
+    """Both branches' window arrays on the slabs they share (the band frame's ỹ range can differ)."""
+    ea, eb = np.round(a["y_edges"], 6), np.round(b["y_edges"], 6)
+    common = np.intersect1d(ea, eb)
+    ia, ib = np.searchsorted(ea, common[:-1]), np.searchsorted(eb, common[:-1])
+    n = min(a["t_end"].size, b["t_end"].size)
+    pick = lambda d, i: {k: v[:n, i] for k, v in d.items() if v.ndim == 2 and v.shape[1] == d["y_edges"].size - 1}  # noqa: E731
+    return pick(a, ia), pick(b, ib)
+
+
+def added_noise(folders: dict[float, Path]) -> dict:
+    """Per interval, file and field: the median over the band's and its edges' slabs of the added noise."""
+    ref_every = min(folders)
+    out = {}
+    for every, folder in sorted(folders.items()):
+        row = {}
+        for name, fields in FIELDS.items():
+            if not (folder / name).exists():
+                continue
+            ref, got = _on_common_slabs(_windows(folders[ref_every], name), _windows(folder, name))
+            nu = np.nanmean(ref["nu"], axis=0) if "nu" in ref else \
+                np.nanmean(_on_common_slabs(_windows(folders[ref_every], "profiles.npz"),
+                                            _windows(folder, "profiles.npz"))[0]["nu"], axis=0)
+            for f in fields:
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    r = np.nanstd(got[f] - ref[f], axis=0, ddof=1) / np.nanstd(ref[f], axis=0, ddof=1)
+                for region, (lo, hi) in REGIONS.items():
+                    m = (nu > lo) & (nu < hi) & np.isfinite(r)
+                    row[f"{name[:-4]} {f} {region}"] = float(np.median(r[m])) if m.any() else float("nan")
+        out[every] = row
+    return out
+
+
+def same_trajectory(folders: dict[float, Path]) -> float:
+    """The largest relative difference of E between branches at the sample times they share."""
+    series = {}
+    for every, folder in folders.items():
+        t, E = np.loadtxt(folder / "timeseries.csv", delimiter=",", skiprows=1, usecols=(1, 2), unpack=True)
+        series[every] = dict(zip(np.round(t, 6), E))
+    ref = series[min(series)]
+    worst = 0.0
+    for every, s in series.items():
+        shared = [k for k in s if k in ref]
+        worst = max(worst, max(abs(s[k] - ref[k]) / abs(ref[k]) for k in shared))
+    return worst
+
+
+def error_part(case: str, restart: Path, everies: list[float], t: float, window: float, dt_factor: float,
+               keep: Path | None) -> dict:
+    with tempfile.TemporaryDirectory(prefix="shearstudy-sampling-") as tmp:
+        root = keep or Path(tmp)
+        folders = {}
+        for every in everies:
+            dt = dt_factor * paper.DT
+            sc = scene_at(case, round(t / dt), dt_factor, every, window)
+            folders[every] = root / f"every-{every:g}"
+            worker(sc, restart, folders[every])
+            print(f"branch sampling every {every:g} done", flush=True)
+        return {"time": t, "window": window, "windows": int(round(t / window)),
+                "max_rel_dE_between_branches": same_trajectory(folders),
+                "added": {f"{k:g}": v for k, v in added_noise(folders).items()}}
+
+
+def cost_part(case: str, restart: Path, everies: list[float], steps: int, dt_factor: float, repeats: int) -> dict:
+    load_before = os.getloadavg()
+    scenes = {f"{e:g}": scene_at(case, steps, dt_factor, e, steps * dt_factor * paper.DT) for e in everies}
+    times = {"bare": [], **{k: [] for k in scenes}}
+    with tempfile.TemporaryDirectory(prefix="shearstudy-sampling-cost-") as tmp:
+        for r in range(repeats):  # A B A B
+            times["bare"].append(bare(scenes[f"{everies[0]:g}"], restart))
+            for k, sc in scenes.items():
+                times[k].append(worker(sc, restart, Path(tmp) / f"{r}-{k}"))
+            print(f"round {r + 1}: " + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in times.items()), flush=True)
+    best = {k: min(v) for k, v in times.items()}
+    return {"steps": steps, "repeats": repeats, "best_s": best, "all_s": times,
+            "ratio_to_bare": {k: best["bare"] / best[k] for k in scenes},
+            "load_before": load_before, "load_after": os.getloadavg()}
+
+
+def markdown(res: dict) -> str:
+    lines = ["# Worker sampling interval: added error against cost (generated by sample_cadence.py)", "",
+             f"Case {res['case']}, N = 5000, branched from the steady restart {Path(res['restart']).name}; "
+             f"δt = {res['dt']:g} (2σ/U); every measurement the preset study runs (compiled sums).", ""]
+    err = res.get("error")
+    if err:
+        lines += [f"Error: one branch per interval, {err['time']:g} time units each, {err['windows']} windows of "
+                  f"{err['window']:g}; largest relative difference of E between branches at shared samples "
+                  f"{err['max_rel_dE_between_branches']:.1e} (the same trajectory).  `added` = std_w(window mean − "
+                  "densest interval's) / std_w(densest interval's window means), median over slabs; a window's "
+                  "error grows by √(1 + added²).", ""]
+        keys = list(next(iter(err["added"].values())).keys())
+        lines += ["| field | " + " | ".join(f"every {e}" for e in err["added"]) + " |",
+                  "|---|" + "---|" * len(err["added"])]
+        for k in keys:
+            lines.append(f"| {k} | " + " | ".join(f"{row[k]:.3f}" for row in err["added"].values()) + " |")
+        lines.append("")
+    cost = res.get("cost")
+    if cost:
+        lines += [f"Cost: {cost['steps']} steps, best of {cost['repeats']}, A B A B; load before "
+                  f"{cost['load_before'][0]:.2f}, after {cost['load_after'][0]:.2f}.", "",
+                  "| sample every (2σ/U) | best s | bare / worker |", "|---|---|---|",
+                  f"| bare loop | {cost['best_s']['bare']:.2f} | 100.0% |"]
+        for k, r in cost["ratio_to_bare"].items():
+            lines.append(f"| {k} | {cost['best_s'][k]:.2f} | {r:.1%} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python analysis/benchmarks/sample_cadence.py")
+    ap.add_argument("--restart", required=True, type=Path, help="a steady restart of the paper scene (N = 5000)")
+    ap.add_argument("--case", choices=("rotational", "nonrotational"), default="nonrotational")
+    ap.add_argument("--time", type=float, default=200.0, help="length of each error branch (2σ/U)")
+    ap.add_argument("--window", type=float, default=10.0, help="profile window (2σ/U)")
+    ap.add_argument("--every", default="0.2,0.4,0.8", help="sampling intervals (2σ/U), densest first")
+    ap.add_argument("--dt-factor", type=float, default=2.0, help="δt in units of the paper's 4e-4 (the presets': 2)")
+    ap.add_argument("--cost-steps", type=int, default=25000)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--only", choices=("error", "cost"), default=None)
+    ap.add_argument("--keep", type=Path, default=None, help="keep the error branches' run folders here")
+    ap.add_argument("--out", type=Path, default=OUT)
+    a = ap.parse_args(argv)
+    everies = sorted(float(x) for x in a.every.split(","))
+    dt = a.dt_factor * paper.DT
+    bad = [e for e in everies if round(a.window / dt) % round(e / dt)]
+    if bad:
+        raise SystemExit(f"--every {a.every}: each interval's {', '.join(f'{round(e / dt)}' for e in bad)} steps must "
+                         f"divide the window's {round(a.window / dt)} (--window {a.window:g} at δt = {dt:g})")
+    path = a.out / f"sample_cadence_{a.case}"
+    res = json.loads(path.with_suffix(".json").read_text()) if a.only and path.with_suffix(".json").exists() else {}
+    res.update({"case": a.case, "restart": str(a.restart.resolve()), "dt": a.dt_factor * paper.DT})
+    if a.only in (None, "error"):
+        res["error"] = error_part(a.case, a.restart.resolve(), everies, a.time, a.window, a.dt_factor, a.keep)
+    if a.only in (None, "cost"):
+        res["cost"] = cost_part(a.case, a.restart.resolve(), everies, a.cost_steps, a.dt_factor, a.repeats)
+    made_by = {"command": " ".join(["python", "analysis/benchmarks/sample_cadence.py",
+                                    *(argv if argv is not None else sys.argv[1:])]), "version": shearstudy.__version__}
+    for part in ("error", "cost"):  # each part records the command that made it
+        if a.only in (None, part):
+            res[part]["made_by"] = made_by
+    a.out.mkdir(parents=True, exist_ok=True)
+    path.with_suffix(".json").write_text(json.dumps(res, indent=1) + "\n")
+    path.with_suffix(".md").write_text(markdown(res) + "\n")
+    print(markdown(res))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,36 @@
+"""The added-noise measure of analysis/benchmarks/sample_cadence.py on window files whose answer is known."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "analysis" / "benchmarks"))
+from sample_cadence import added_noise, same_trajectory  # noqa: E402
+
+
+def _write(folder: Path, nu: np.ndarray, theta: np.ndarray, edges: np.ndarray, t: np.ndarray, E: np.ndarray):
+    folder.mkdir()
+    n = nu.shape[0]
+    np.savez(folder / "profiles.npz", y_edges=edges, t_start=np.arange(n) * 10.0, t_end=np.arange(1, n + 1) * 10.0,
+             meta=np.array("{}"), nu=nu, ux=np.zeros_like(nu), theta=theta)
+    rows = "\n".join(f"{k},{tk},{Ek}" for k, (tk, Ek) in enumerate(zip(t, E)))
+    (folder / "timeseries.csv").write_text("step,t,E\n" + rows + "\n")
+
+
+def test_added_noise_is_the_spread_of_the_difference_over_the_spread_of_the_reference(tmp_path):
+    rng = np.random.default_rng(7)
+    n, slabs = 400, 6
+    edges = np.arange(slabs + 1.0)
+    nu = np.r_[0.5, 0.5, 0.5, 0.2, 0.2, 0.05] + 0.01 * rng.standard_normal((n, slabs))  # band, edges, gas
+    theta = 1.0 + 0.02 * rng.standard_normal((n, slabs))
+    extra = 0.5 * 0.02 * rng.standard_normal((n, slabs))  # the sparser sampling adds half θ's window spread
+    t = np.arange(10) * 0.2
+    _write(tmp_path / "a", nu, theta, edges, t, 1.0 + t)
+    _write(tmp_path / "b", nu, theta + extra, edges, t[::2], 1.0 + t[::2])
+    res = added_noise({0.2: tmp_path / "a", 0.4: tmp_path / "b"})
+    assert res[0.2]["profiles theta band (nu > 0.4)"] == 0.0
+    assert abs(res[0.4]["profiles theta band (nu > 0.4)"] - 0.5) < 0.06  # 400 windows: ±3.5 % per slab
+    assert abs(res[0.4]["profiles theta edges (0.15 < nu < 0.4)"] - 0.5) < 0.06
+    assert res[0.4]["profiles nu band (nu > 0.4)"] == 0.0  # ν was sampled alike
+    assert same_trajectory({0.2: tmp_path / "a", 0.4: tmp_path / "b"}) == 0.0
