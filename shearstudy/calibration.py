@@ -158,6 +158,11 @@ class RatioFit:
 
         return PchipInterpolator(self.nu, self.r, extrapolate=False)
 
+    @functools.cached_property
+    def _slope(self):
+        """dr/dν as its own piecewise polynomial, built once (the closure asks for it at every quadrature point)."""
+        return self._spline.derivative()
+
     def __call__(self, nu):
         import numpy as np
 
@@ -168,7 +173,7 @@ class RatioFit:
         import numpy as np
 
         nu = np.asarray(nu, float)
-        d = self._spline.derivative()(np.clip(nu, 0.0, self.nu_max))
+        d = self._slope(np.clip(nu, 0.0, self.nu_max))
         return np.where((nu > self.nu_max) | (nu < 0.0), 0.0, d)
 
     def error(self, nu):
