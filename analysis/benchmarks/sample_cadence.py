@@ -35,6 +35,7 @@ import json
 import os
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -76,6 +77,7 @@ def added_noise(folders: dict[float, Path]) -> dict:
     """Per interval, file and field: the median over the band's and its edges' slabs of the added noise."""
     ref_every = min(folders)
     out = {}
+    warnings.simplefilter("ignore", RuntimeWarning)  # band-frame slabs no window reached are NaN, and left out
     for every, folder in sorted(folders.items()):
         row = {}
         for name, fields in FIELDS.items():
