@@ -693,7 +693,7 @@ def analyse_case(cfg: Config, case: str, runs: list, out: Path, log=print) -> di
         early = {t: c.profiles[f"t={t:g}"] for t in cfg.times}
         mu = 0.0 if case == "nonrotational" else paper.CONTACT["mu"]
         rows = agreement.agreement_rows(case, e, frames, early, {"tau": st["tau"], "p": st["p"]}, walls,
-                                        mu=mu, hydro_h=cfg.agreement_h, log=log)
+                                        mu=mu, hydro_h=cfg.agreement_h, log=log, jobs=1 if cfg.quick else cfg.jobs)
         res["agreement"] = _clean(rows)
         res["best_fit_free"] = _clean({f: agreement.best(rows, "bvp", f) for f in frames if frames[f] is not None})
         res["agreement_s"] = time.perf_counter() - t0
