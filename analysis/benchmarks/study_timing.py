@@ -79,12 +79,20 @@ def run(args) -> int:
     if args.reference:  # does it say what the reference study says (every steady verdict, every ratio)?
         from shearstudy.study import verdicts
 
-        m = verdicts.match(res, json.loads((Path(args.reference) / "results.json").read_text()))
+        ref = json.loads((Path(args.reference) / "results.json").read_text())
+        m = verdicts.match(res, ref)
         timing["verdicts_match"] = m["verdicts_match"]
+        if args.warm != "none":  # the onsets the warm seeds spared: the reference's cold seeds'
+            timing["t_steady_cold"] = {c: (ref["cases"].get(c, {}).get("steady") or {}).get("t_steady_seeds")
+                                       for c in scenes}
         timing["verdicts_reference"] = str(args.reference)
         (OUT / "verdicts.json").write_text(json.dumps(m, indent=1) + "\n")
         (OUT / "verdicts.md").write_text("# This study against the reference (made by study_timing.py run)\n\n"
                                          + verdicts.markdown(m, "this study", "reference"))
+    overhead = OUT.parent / "dem" / "worker_overhead.json"  # the worker with every preset measurement on
+    if overhead.exists():
+        timing["worker_all_on_ratio"] = json.loads(overhead.read_text()).get("ratio_all_on")
+        timing["worker_all_on_ratio_from"] = str(overhead.relative_to(HERE.parents[1]))
     (OUT / "timing.json").write_text(json.dumps(timing, indent=1) + "\n")
     print(json.dumps(timing, indent=1))
     return 0
