@@ -18,8 +18,8 @@ from pathlib import Path
 SNAPSHOTS = "snapshots.npz"
 
 #: steady configurations shipped for warm starts (``initial.state``), ``shearstudy/data/states/<name>.npz``: the
-#: last frame of a steady run of the paper scenes, written by ``analysis/warm/ship_states.py`` (none yet: the
-#: committed study's cold seeds are to give them)
+#: last frame of a steady run of the paper scenes, written by ``analysis/warm/ship_states.py``: the final frames of
+#: the committed study's four cold seeds per case
 SHIPPED_STATES: tuple[str, ...] = tuple(sorted(
     p.stem for p in Path(__file__).resolve().parent.joinpath("data", "states").glob("*.npz")))
 
