@@ -105,17 +105,19 @@ def plot_momentum_balance(mb: "local.MomentumBalance", ax=None):
         P, P_err = getattr(mb, name), getattr(mb, name + "_err")
         a.errorbar(mb.y, P, yerr=P_err, color="C0", marker="o", label="slab, kinetic + collisional", **_ERR)
         S, F = getattr(mb, "S" + name[1:]), getattr(mb, "F" + name[1:])
-        storage = S is not None and F is not None and np.all(np.isfinite(S)) and np.all(np.isfinite(F))
+        # in the band frame the storage is measured on the curves inside the channel in every window only
+        storage = S is not None and F is not None and bool(np.any(np.isfinite(F + S)))
         if storage:
             err = np.hypot(getattr(mb, "F" + name[1:] + "_err"), getattr(mb, "S" + name[1:] + "_err"))
-            a.errorbar(mb.y, F + S, yerr=err, color="C3", marker="s",
+            ok = np.isfinite(F + S)
+            a.errorbar(mb.y[ok], (F + S)[ok], yerr=err[ok], color="C3", marker="s",
                        label="slab + mean-flow flux + storage (all momentum moved)", **_ERR)
         band = mb.frame == "band"
         a.set_xlabel(LABEL["ytilde" if band else "y"])
         a.set_ylabel(LABEL[name])
         sym = r"$P_{xy}$" if name == "Pxy" else r"$P_{yy}$"
-        pulls = (f"RMS pull vs walls {rms:.2f} with storage, {steady_rms:.2f} without" if storage
-                 else f"RMS pull against the walls {rms:.2f} (storage not measured)")
+        pulls = (f"pull vs walls: {rms:.2f} with storage, {steady_rms:.2f} without" if storage
+                 else f"pull vs walls {rms:.2f} (storage not measured)")
         a.set_title(f"{sym} across the {'band (per unit x-length)' if band else 'channel'}\n{pulls}", fontsize=9)
     if ax is None:
         fig.suptitle(f"Momentum balance, {mb.label} ({mb.frame} frame): seeds {', '.join(map(str, mb.seeds))}, "

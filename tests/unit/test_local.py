@@ -494,3 +494,28 @@ def test_momentum_storage_by_hand():
     assert np.all(np.isnan(momentum_storage(nu[:1], u[:1], np.array([2.0, 2.0]), 2.0)[0]))
     # a steady state stores nothing
     assert momentum_storage(np.full((4, 3), 0.2), np.ones((4, 3)), np.ones(3), 8.0)[0] == pytest.approx(np.zeros(3))
+
+
+def test_the_band_frame_balance_draws_the_storage_on_the_curves_that_have_it(plt):
+    """In the band frame the storage is measured only on the curves inside the channel in every window (NaN on
+    the others): the figure draws F + S on those slabs and gives both pulls, not "storage not measured"."""
+    import dataclasses
+
+    from shearstudy.study import figures_local as fl
+
+    run, _ = _closure_state("paper")
+    run = local.SteadyRun(**{**run.__dict__, "tau_top": -0.01, "tau_top_err": 1e-4, "tau_bot": -0.01,
+                             "tau_bot_err": 1e-4, "p_top": 0.03, "p_top_err": 1e-4, "p_bot": 0.03, "p_bot_err": 1e-4})
+    mb = local.momentum_balance(run)
+    n = mb.y.size
+    inside = np.zeros(n, bool)
+    inside[3:n - 3] = True
+    part = lambda v: np.where(inside, v, np.nan)  # noqa: E731
+    mb = dataclasses.replace(mb, frame="band", Fxy=part(np.full(n, -0.01)), Fxy_err=np.full(n, 1e-4),
+                             Sxy=part(np.zeros(n)), Sxy_err=np.full(n, 1e-5), Fyy=part(np.full(n, 0.03)),
+                             Fyy_err=np.full(n, 1e-4), Syy=part(np.zeros(n)), Syy_err=np.full(n, 1e-5))
+    fig = fl.plot_momentum_balance(mb)
+    for a in fig.axes[:2]:
+        assert "with storage" in a.get_title() and "not measured" not in a.get_title()
+        drawn = [c for c in a.containers if "storage" in (c.get_label() or "")]
+        assert len(drawn) == 1 and drawn[0].lines[0].get_xdata().size == inside.sum()
