@@ -700,14 +700,24 @@ def tracker_for(scene) -> SteadinessTracker:
 
     A run that starts from a steady configuration of its own physics (``initial.steady``) begins with the band
     its source formed; only the velocities it was handed anew must relax.  Its order parameters are all reported
-    and none judged, so (a) and (c) decide: the band's slow modes, which it inherits, no longer read as a
-    transient (docs/physics.md §9)."""
+    and none judged, so (a) and (c) decide, (c) on the band-frame profiles (:func:`judged_profiles`): the band's
+    slow modes, which it inherits, no longer read as a transient (docs/physics.md §9)."""
     if scene.initial.steady:
         reported = STATE_NAMES
     else:
         reported = POSITION_NAMES + ((MOMENTUM_NAME,) if scene.measure.band else ())
     return SteadinessTracker(windows_per_block=max(2, round(scene.time.steady_block / scene.measure.window)),
                              reported=reported)
+
+
+def judged_profiles(scene, xavg: Profiles, band: Profiles | None) -> Profiles:
+    """The profiles test (c) compares block by block: the x-averaged ones; for a start in its own steady state
+    (``initial.steady``) with the band measured on every window, the band frame's.  The x-averaged profiles move
+    with the band's position, one of the slow modes such a start inherits and the criterion reports without
+    judging (:func:`tracker_for`); in its own frame the band's structure is what (c) then compares."""
+    if scene.initial.steady and band is not None and band.n_windows == xavg.n_windows:
+        return band
+    return xavg
 
 
 #: the frames a run's steadiness is judged in (:func:`of_run`)
@@ -757,6 +767,7 @@ def run_inputs(folder, scene=None, frame: str = "channel") -> dict:
         order, profiles = structure_order(band[0]), band[1]
     else:
         order = {**order, **momentum_order(prof)}
+        profiles = judged_profiles(scene, prof, band[1] if band is not None else None)
     return {"t": ts["t"][:n], "E": E[:n], "P": wall_power(ts, scene)[:n], "window_end": prof.t_end,
             "window_start": prof.t_start, "order": order, "profiles": profiles}
 

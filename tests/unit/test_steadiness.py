@@ -465,3 +465,23 @@ def test_initial_steady_needs_a_steady_configuration():
 
     with pytest.raises(SceneError, match=r"initial\.steady = true.*initial\.state"):
         scene_mod.shipped("quick").with_values({"initial.steady": True})
+
+
+def test_a_start_in_its_own_steady_state_compares_band_frame_profiles():
+    """Test (c) of a start in its own steady state compares the band-frame profiles where the band is measured on
+    every window (the x-averaged ones move with the band's position, which it reports); other runs, and runs whose
+    band profiles do not cover every window, compare the x-averaged ones."""
+    from shearstudy import scene as scene_mod
+
+    def prof(n, slabs):
+        edges = np.linspace(-90, 90, slabs + 1)
+        z = np.zeros((n, slabs))
+        return Profiles(y_edges=edges, t_start=np.arange(n) * 10.0, t_end=np.arange(1, n + 1) * 10.0, nu=z + 0.1,
+                        theta=z + 1.0, ux=z, uy=z, meta={})
+
+    cold = scene_mod.shipped("paper-rotational-fast")
+    warm = cold.with_values({"initial.state": "paper-rotational-seed1", "initial.steady": True})
+    xavg, band, short = prof(6, 180), prof(6, 300), prof(5, 300)
+    assert st.judged_profiles(warm, xavg, band) is band
+    assert st.judged_profiles(warm, xavg, short) is xavg and st.judged_profiles(warm, xavg, None) is xavg
+    assert st.judged_profiles(cold, xavg, band) is xavg

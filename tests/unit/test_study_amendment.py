@@ -1,6 +1,7 @@
-"""The dem-calibrated agreement rows added to the committed study (``analysis/closure/predict.py --into-study``)
-are what the study's own ``agreement_rows`` computes from the committed data: the measured-stress rows here (one
-steady quadrature per case, about a second), every row (BVP and FiPy hydrodynamics) under ``-m full``."""
+"""The dem-calibrated agreement rows of the committed study (made by the study itself since it was regenerated;
+``analysis/closure/predict.py`` makes the same rows from the committed data) are what ``agreement_rows`` computes
+from the committed data: the measured-stress rows here (one steady quadrature per case, about a second), every
+row (BVP and FiPy hydrodynamics) under ``-m full``."""
 
 import importlib.util
 import json
@@ -53,15 +54,17 @@ def test_measured_rows_equal_agreement_rows(case):
     _same(rows, stored)
 
 
-def test_amendment_is_recorded():
-    """Both cases carry dem-calibrated rows in both frames, and the provenance names the command that added them."""
+def test_the_study_made_its_dem_calibrated_rows():
+    """Both cases carry dem-calibrated rows in both frames; any that were added afterwards are named in the
+    provenance with the command that added them (``predict.py --into-study``)."""
     data = json.loads(RESULTS.read_text())
     for case in CASES:
         frames = {r["frame"] for r in _stored(case) if "error" not in r and r["method"] == "bvp"}
         assert frames == {"xavg", "band"}
-    entry = [a for a in data["provenance"]["amendments"] if "dem-calibrated" in a["what"]]
-    assert len(entry) == 1 and "--into-study" in entry[0]["command"]
-    assert entry[0]["rows_added"] == {c: len(_stored(c)) for c in CASES}
+    for entry in (data["provenance"].get("amendments") or []):
+        if "dem-calibrated" in entry["what"]:
+            assert "--into-study" in entry["command"]
+            assert entry["rows_added"] == {c: len(_stored(c)) for c in CASES}
 
 
 @pytest.mark.parametrize("case", CASES)
