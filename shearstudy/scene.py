@@ -144,12 +144,6 @@ class Initial:
                               "by time.seed), so every seed is a new microstate of the same state (a shipped "
                               "name, see shearstudy.profiles.SHIPPED_STATES; a snapshots .npz, its last frame; "
                               "a run folder, its last snapshot; '': no)")
-    steady: bool = spec(False, doc="with initial.state: that configuration is a steady state of this scene's own "
-                                   "physics (the shipped paper-<case>-seed<k> for the paper-<case> scenes, or a run "
-                                   "of the same physics judged steady), so its band needs no time to form: the "
-                                   "steadiness criterion judges the energy balance and the profiles and reports, "
-                                   "without judging, the band's order parameters (docs/physics.md §9); false: the "
-                                   "full criterion, as for a cold start")
 
     @property
     def warm(self) -> bool:
@@ -450,9 +444,6 @@ def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
     if s.initial.profile and s.initial.state:
         problems.append(f"initial.profile = {s.initial.profile!r} and initial.state = {s.initial.state!r}: a warm "
                         "start takes one source; give one of them and leave the other ''")
-    if s.initial.steady and not s.initial.state:
-        problems.append("initial.steady = true: only a start from a steady configuration (initial.state) begins "
-                        "in the steady state; give initial.state, or set initial.steady = false")
     if s.walls.spacing - s.walls.diameter >= d:
         problems.append(f"walls.spacing = {s.walls.spacing}: the gap between wall disks must be smaller than "
                         f"a disk, i.e. spacing < walls.diameter + particles.diameter = {s.walls.diameter + d}")

@@ -19,9 +19,10 @@ from then on: the later of the MSER truncation of the peak ν alone and the star
 blocks that each pass the criterion's energy test (a); the band's slower modes (width, undulation, position) are
 left to the seed-to-seed errors.
 
-A run that started from a steady configuration (``initial.state``) also gets ``t_warm``: its onset by the rule
-for a start in its own steady state (``initial.steady``, docs/physics.md §9: the energy balance and the profiles
-judged, every order parameter reported), whether or not the run was made with that field; None for other runs.
+A run that started from a steady configuration (``initial.state``) also gets ``t_warm``: the onset of a candidate
+rule for such starts that judges only the energy balance (a) and the profiles (c) and reports every order
+parameter (``SteadinessTracker(reported=...)``); None for other runs.  It was tried and not adopted: the fresh
+velocity fluctuations of such a start perturb the band's structure, which then relaxes (docs/physics.md §9).
 """
 
 from __future__ import annotations
@@ -125,15 +126,19 @@ def judge(path: Path, cuts: list[float]) -> dict:
     inputs = steadiness.run_inputs(folder, scene)
     t_last = float(np.asarray(inputs["window_end"])[-1])
     block = scene.time.steady_block
-    # a start from a steady configuration is also judged by the rule for a start in its own steady state
-    warm = scene.with_values({"initial.steady": True}) if scene.initial.state else None
+    # a start from a steady configuration is also judged by the candidate that reports every order parameter
+    every = tuple(dict.fromkeys(steadiness.ORDER_NAMES + steadiness.BAND_ORDER_NAMES + (steadiness.MOMENTUM_NAME,)))
+
+    def warm():
+        return steadiness.SteadinessTracker(windows_per_block=steadiness.tracker_for(scene).windows_per_block,
+                                            reported=every)
     rows = []
     for c in cuts:
         t_cut = round(c * t_last / scene.measure.window) * scene.measure.window
         cut = cut_inputs(inputs, t_cut)
         st = steadiness.tracker_for(scene).update(**cut)
         m = mser_onset(cut, block)
-        t_warm = steadiness.tracker_for(warm).update(**cut).t_steady if warm is not None else None
+        t_warm = warm().update(**cut).t_steady if scene.initial.state else None
         rows.append({"cut": c, "t_cut": t_cut, "t_steady": st.t_steady, **m, "t_relax": relax_onset(cut, block, m, st),
                      "t_warm": t_warm})
     moves = {key: _moves(rows, key, block) for key in ("t_steady", "t_mser", "t_relax", "t_warm")}

@@ -551,20 +551,15 @@ class SteadinessTracker:
         if records:
             span = f" ({records[0].t1 - records[0].t0:g} time units 2σ/U each)"
         ops = ", ".join(names) if names else "none given"
-        judged = [n for n in names if n not in self.reported]
-        b = (f"no order parameter ({ops}) trends over the stretch: the straight line through the block means "
-             "(errors from the within-block scatter pooled over the stretch, scaled by √(χ²/dof) when > 1) changes "
-             f"by at most {self.n_sigma:g} errors")
-        if names and not judged:
-            b = (f"the order parameters ({ops}) are reported, not judged: the run starts from a steady "
-                 "configuration of its own physics (initial.steady), whose band needs no time to form")
         c = ("reduced χ² of the ν, θ profile difference of consecutive blocks ≤ "
              f"{self.chi2_max:g}" if with_profiles else "profile χ² test not applied (no profiles given)")
         return (f"Blocks of {self.windows_per_block} profile windows{span} from t = {self.t_min:g}. "
                 f"The run is steady from the start t_steady of the earliest stretch of ≥ 2 blocks lasting to the "
                 f"end in which (a) every block balances energy: loss = ⟨P⟩ − dE/dt > 0 and "
                 f"|dE/dt| − {self.n_sigma:g}·err ≤ {self.energy_tol:g}·loss (dE/dt from a linear fit of E over the "
-                f"block, errors from batch means); (b) {b}; (c) {c}."
+                f"block, errors from batch means); (b) no order parameter ({ops}) trends over the stretch: the "
+                f"straight line through the block means (errors from the within-block scatter pooled over the "
+                f"stretch, scaled by √(χ²/dof) when > 1) changes by at most {self.n_sigma:g} errors; (c) {c}."
                 + (" Every error is scaled for correlated samples and windows by √(2τ_int/batch), τ_int "
                    "measured on the later half of the run." if self.correlated else ""))
 
@@ -686,38 +681,15 @@ def wall_power(ts: Mapping[str, np.ndarray], scene) -> np.ndarray:
     return -(np.asarray(ts["fx_top"]) * vt + np.asarray(ts["fx_bot"]) * vb) / scene.units.power
 
 
-#: every order parameter the criterion can watch: what a run that starts in its own steady state reports and
-#: does not judge (``initial.steady``, :func:`tracker_for`)
-STATE_NAMES = tuple(dict.fromkeys(ORDER_NAMES + BAND_ORDER_NAMES + (MOMENTUM_NAME,)))
-
-
 def tracker_for(scene) -> SteadinessTracker:
     """The criterion with the scene's block length (``time.steady_block``, whole profile windows).
 
     With a band tracked (``measure.band``) the x-momentum content is reported, not judged, like the band's
     position: in the paper's band it drifts as the band wanders (docs/physics.md §9), and the momentum balance
-    carries that storage explicitly (§8).  Without a band its drift is a state still changing, and is judged.
-
-    A run that starts from a steady configuration of its own physics (``initial.steady``) begins with the band
-    its source formed; only the velocities it was handed anew must relax.  Its order parameters are all reported
-    and none judged, so (a) and (c) decide, (c) on the band-frame profiles (:func:`judged_profiles`): the band's
-    slow modes, which it inherits, no longer read as a transient (docs/physics.md §9)."""
-    if scene.initial.steady:
-        reported = STATE_NAMES
-    else:
-        reported = POSITION_NAMES + ((MOMENTUM_NAME,) if scene.measure.band else ())
+    carries that storage explicitly (§8).  Without a band its drift is a state still changing, and is judged."""
+    reported = POSITION_NAMES + ((MOMENTUM_NAME,) if scene.measure.band else ())
     return SteadinessTracker(windows_per_block=max(2, round(scene.time.steady_block / scene.measure.window)),
                              reported=reported)
-
-
-def judged_profiles(scene, xavg: Profiles, band: Profiles | None) -> Profiles:
-    """The profiles test (c) compares block by block: the x-averaged ones; for a start in its own steady state
-    (``initial.steady``) with the band measured on every window, the band frame's.  The x-averaged profiles move
-    with the band's position, one of the slow modes such a start inherits and the criterion reports without
-    judging (:func:`tracker_for`); in its own frame the band's structure is what (c) then compares."""
-    if scene.initial.steady and band is not None and band.n_windows == xavg.n_windows:
-        return band
-    return xavg
 
 
 #: the frames a run's steadiness is judged in (:func:`of_run`)
@@ -767,7 +739,6 @@ def run_inputs(folder, scene=None, frame: str = "channel") -> dict:
         order, profiles = structure_order(band[0]), band[1]
     else:
         order = {**order, **momentum_order(prof)}
-        profiles = judged_profiles(scene, prof, band[1] if band is not None else None)
     return {"t": ts["t"][:n], "E": E[:n], "P": wall_power(ts, scene)[:n], "window_end": prof.t_end,
             "window_start": prof.t_start, "order": order, "profiles": profiles}
 

@@ -138,15 +138,11 @@ class StopAtSteady:
         if band is not None:  # the band's own peak, width and height: undulation decay is not the band changing
             order = band
         order = {**order, **self.mod.momentum_order(prof)}  # the momentum the state still moves
-        judged = self.mod.judged_profiles(self.scene, prof,
-                                          band_measure.current_profiles() if band_measure is not None else None)
-        source = (frozenset(order), judged is prof, judged.y_edges.size)
-        # switched to the band's parameters or profiles, or the band frame's lattice grew: judge afresh
-        if source != getattr(self, "_source", source):
+        if set(order) != getattr(self, "_names", set(order)):  # switched to the band's parameters: start afresh
             self.tracker = self.mod.tracker_for(self.scene)
-        self._source = source
+        self._names = set(order)
         self.verdict = self.tracker.update(a[:, 0], a[:, 1], a[:, 2], window_end=prof.t_end, order=order,
-                                           profiles=judged, window_start=prof.t_start)
+                                           profiles=prof, window_start=prof.t_start)
         self.seconds += time.perf_counter() - t0
         self.t_steady = self.verdict.t_steady
         return self.t_steady is not None and t - self.t_steady >= self.scene.time.average - 1e-9

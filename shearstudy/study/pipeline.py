@@ -90,8 +90,7 @@ class Config:
         """The dotted scene values of ``case``'s runs; with ``seed`` also that seed's own start (``warm``)."""
         from shearstudy.states import study_state
 
-        start = ({"initial.state": study_state(case, seed), "initial.steady": True}
-                 if self.warm == "states" and seed is not None else {})
+        start = {"initial.state": study_state(case, seed)} if self.warm == "states" and seed is not None else {}
         return {**self.overrides, **self.case_overrides.get(case, {}), **start}
 
 
@@ -284,7 +283,7 @@ def _same_start(scene, folder: Path) -> None:
     reusing or resuming it would pass another experiment off as this one."""
     if not (folder / "scene.toml").exists():
         return
-    starts = [d for d in _scene_differences(scene, folder) if d.startswith(("initial.state", "initial.profile", "initial.steady"))]
+    starts = [d for d in _scene_differences(scene, folder) if d.startswith(("initial.state", "initial.profile"))]
     if starts:
         raise ShearstudyError(f"{folder} started otherwise than this study plans ({'; '.join(starts)}): give the "
                               "study another --runs folder, or remove that run")

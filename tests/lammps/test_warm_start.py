@@ -209,29 +209,3 @@ def test_a_shipped_configuration_is_the_runs_last_frame(steady_small, tmp_path):
     # a scene of the run's own N and channel starts from it
     scene = scene_mod.shipped("quick").with_values({**values, "initial.state": str(path)})
     assert scene.initial.state == str(path)
-
-
-@pytest.mark.full  # two runs (about 10 s)
-def test_a_run_from_its_own_steady_state_stops_on_its_energy_and_profiles(tmp_path):
-    """``initial.steady``: a run started from the steady configuration of a dilute, nearly elastic channel (no
-    band: its steady state comes within tens of time units) stops once it has been steady for ``time.average``
-    by the rule that judges only the energy balance and the profiles.  The study's verdict on the folder is the
-    run's own, and the full criterion on the same data cannot call it steady earlier."""
-    from shearstudy.dem import steadiness
-
-    values = {"particles.n": 200, "box.height": 24.0, "box.nubar": 0.08, "contact.target_e": 0.95,
-              "contact.tangential": False, "time.t_end": 60.0, "measure.window": 2.0, "measure.sample_every": 50,
-              "measure.snapshots": "30"}
-    run_scene(scene_mod.shipped("quick").with_values(values), tmp_path / "source", progress=False)
-    scene = scene_mod.shipped("quick").with_values({
-        **values, "initial.state": str(tmp_path / "source"), "initial.steady": True, "time.seed": 9,
-        "measure.snapshots": "", "time.stop": "steady", "time.average": 10.0, "time.steady_block": 4.0})
-    summary = run_scene(scene, tmp_path / "warm", progress=False)
-    rf = RunFolder(tmp_path / "warm")
-    verdict = steadiness.of_run(rf)
-    assert summary["status"] == "finished" and verdict.t_steady is not None
-    assert summary["t_steady"] == verdict.t_steady  # one function, one verdict
-    assert verdict.t_steady + 10.0 - 1e-9 <= summary["t_end"] < 60.0  # stopped once the average had passed
-    assert "reported, not judged" in summary["steadiness"]["criterion"]
-    full = steadiness.of_run(rf, scene.with_values({"initial.steady": False}))
-    assert full.t_steady is None or full.t_steady >= verdict.t_steady

@@ -117,7 +117,6 @@ def test_a_warm_study_needs_a_preset_and_a_shipped_configuration_for_every_seed(
     cfg = pipeline.config(False, "fast", 1, warm="states")
     for case in paper.CASES:  # each seed starts from its own case's configuration of the same number
         assert cfg.overrides_of(case, 1)["initial.state"] == f"paper-{case}-seed1"
-        assert cfg.overrides_of(case, 1)["initial.steady"] is True  # judged as a start in its own steady state
         assert "initial.state" not in cfg.overrides_of(case)  # what every seed of the case shares: no start
     assert "initial.state" not in pipeline.config(False, "fast", 1).overrides_of("rotational", 1)
 

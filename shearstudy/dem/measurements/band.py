@@ -94,10 +94,6 @@ class BandFrame(Measurement):
         self.line.append((frame.t, cl.mean, cl.amplitude, cl.wavelength, float(cl.has_band)))
         return {}
 
-    def current_profiles(self) -> Profiles | None:
-        """The band-frame profiles of every window closed so far, on one ỹ lattice (None before the first band)."""
-        return getattr(self, "_current", None)
-
     def current_order(self) -> dict | None:
         """Band-frame order parameters of every closed window so far (:func:`shearstudy.dem.steadiness.band_order`)."""
         prof = getattr(self, "_current", None)
