@@ -144,6 +144,12 @@ class Initial:
                               "by time.seed), so every seed is a new microstate of the same state (a shipped "
                               "name, see shearstudy.profiles.SHIPPED_STATES; a snapshots .npz, its last frame; "
                               "a run folder, its last snapshot; '': no)")
+    velocities: str = spec("fresh", choices=("fresh", "kept"),
+                           doc="with initial.state: 'fresh' hands each 1σ slab's velocity and spin fluctuations out "
+                               "anew (a new microstate; the band relaxes from it, docs/physics.md §9); 'kept' "
+                               "starts every disk with the velocity and spin the configuration stored, continuing "
+                               "its trajectory (to the file's float32 precision; contacts start without their "
+                               "tangential history)")
 
     @property
     def warm(self) -> bool:
@@ -441,6 +447,9 @@ def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
         from shearstudy.lees_edwards import scene_problems
 
         problems.extend(scene_problems(s, raw))
+    if s.initial.velocities == "kept" and not s.initial.state:
+        problems.append("initial.velocities = 'kept': only a start from a configuration (initial.state) has "
+                        "velocities to keep; give initial.state, or leave initial.velocities = 'fresh'")
     if s.initial.profile and s.initial.state:
         problems.append(f"initial.profile = {s.initial.profile!r} and initial.state = {s.initial.state!r}: a warm "
                         "start takes one source; give one of them and leave the other ''")

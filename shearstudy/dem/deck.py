@@ -175,8 +175,10 @@ def _mobile_disks(s: Scene, inner: float, initial_path: str) -> list[str]:
     ``initial_path``."""
     p, L = s.particles, s.length
     if s.initial.warm:
+        kept = s.initial.velocities == "kept"
         said = (f"placed and moving as the steady profile {s.initial.profile!r} says" if s.initial.profile else
-                f"where the steady configuration {s.initial.state!r} has them, with fresh velocity fluctuations")
+                f"where the steady configuration {s.initial.state!r} has them, "
+                + ("each with its stored velocity" if kept else "with fresh velocity fluctuations"))
         return [f"# mobile disks of a warm start: {said}",
                 f"read_data       {initial_path} add append   # positions, velocities, spins (shearstudy.dem.initial)"]
     return ["# mobile disks at random non-overlapping positions (Sec. II C)",

@@ -159,12 +159,16 @@ def state_start(scene, state: dict, rng: np.random.Generator) -> tuple[np.ndarra
     from shearstudy.dem.refresh import SLAB, permute_fluctuations
 
     xy = np.column_stack([state["x"] % scene.length, state["y"]])
+    fresh = scene.initial.velocities == "fresh"  # 'kept': every disk moves on as the configuration stored it
     v = np.column_stack([state["ux"], state["uy"]]) * scene.walls.U / 2
-    v = permute_fluctuations(xy[:, 1], v, SLAB, rng)
+    if fresh:
+        v = permute_fluctuations(xy[:, 1], v, SLAB, rng)
     omega = np.zeros(xy.shape[0])
     if scene.contact.tangential:
         ratio = scene.walls.U / state["U"] if np.isfinite(state.get("U", math.nan)) else 1.0
-        omega = permute_fluctuations(xy[:, 1], state["omega"] * ratio, SLAB, rng)[:, 0]
+        omega = np.asarray(state["omega"], float) * ratio
+        if fresh:
+            omega = permute_fluctuations(xy[:, 1], omega, SLAB, rng)[:, 0]
     return xy, v, omega
 
 
@@ -178,7 +182,9 @@ def write_data(path: Path, scene) -> Path:
         from shearstudy.states import load_state
 
         xy, v, omega = state_start(s, load_state(s.initial.state), rng)
-        what = f"the steady configuration {s.initial.state!r}, with fresh velocity fluctuations"
+        what = (f"the steady configuration {s.initial.state!r}, with fresh velocity fluctuations"
+                if s.initial.velocities == "fresh" else
+                f"the steady configuration {s.initial.state!r}, every disk with its stored velocity")
     else:
         profile = profile_for(s.initial.profile)
         xy = place(s, profile, rng)

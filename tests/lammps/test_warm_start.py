@@ -209,3 +209,21 @@ def test_a_shipped_configuration_is_the_runs_last_frame(steady_small, tmp_path):
     # a scene of the run's own N and channel starts from it
     scene = scene_mod.shipped("quick").with_values({**values, "initial.state": str(path)})
     assert scene.initial.state == str(path)
+
+
+def test_kept_velocities_continue_the_configuration(steady_small):
+    """``initial.velocities = "kept"``: every disk starts with the velocity and spin the configuration stored (its
+    trajectory continued, to the file's precision); without a configuration the field is refused."""
+    from shearstudy.dem.initial import state_start
+    from shearstudy.states import load_state
+
+    folder, values = steady_small
+    scene = scene_mod.shipped("quick").with_values({**values, "initial.state": str(folder),
+                                                    "initial.velocities": "kept"})
+    st = load_state(str(folder))
+    xy, v, w = state_start(scene, st, np.random.default_rng(9))
+    assert np.array_equal(v, np.column_stack([st["ux"], st["uy"]]) * scene.walls.U / 2)
+    assert np.array_equal(w, st["omega"] * scene.walls.U / st["U"])
+    assert "each with its stored velocity" in shear_deck(scene).text
+    with pytest.raises(SceneError, match="initial.velocities = 'kept'.*initial.state"):
+        scene_mod.shipped("quick").with_values({"initial.velocities": "kept"})
