@@ -75,9 +75,14 @@ def _on_common_slabs(a: dict, b: dict) -> tuple[dict, dict]:
 
 def added_noise(folders: dict[float, Path]) -> dict:
     """Per interval, file and field: the median over the band's and its edges' slabs of the added noise."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # band-frame slabs no window reached are NaN, left out
+        return _added_noise(folders)
+
+
+def _added_noise(folders: dict[float, Path]) -> dict:
     ref_every = min(folders)
     out = {}
-    warnings.simplefilter("ignore", RuntimeWarning)  # band-frame slabs no window reached are NaN, and left out
     for every, folder in sorted(folders.items()):
         row = {}
         for name, fields in FIELDS.items():
