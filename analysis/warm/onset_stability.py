@@ -21,8 +21,9 @@ left to the seed-to-seed errors.
 
 A run that started from a steady configuration (``initial.state``) also gets ``t_warm``: the onset of a candidate
 rule for such starts that judges only the energy balance (a) and the profiles (c) and reports every order
-parameter (``SteadinessTracker(reported=...)``); None for other runs.  It was tried and not adopted: the fresh
-velocity fluctuations of such a start perturb the band's structure, which then relaxes (docs/physics.md §9).
+parameter (``SteadinessTracker(reported=...)``); None for other runs.  It was tried and not adopted: the band's
+structure goes on changing beyond its errors over such a start's first stretches, with fresh velocities or with
+the stored ones (docs/physics.md §9).
 """
 
 from __future__ import annotations
