@@ -31,7 +31,8 @@ def stretches(path: Path, blocks: int) -> dict:
     for b in v.blocks[:blocks]:
         rows.append({"t0": b.t0, "t1": b.t1, "energy_ok": bool(b.energy_ok), "chi2": b.chi2,
                      "trend": {k: {"change": c, "err": e} for k, (c, e) in (b.trend or {}).items()}})
-    return {"run": str(path), "scene": scene.name, "start": scene.initial.state, "t_end": v.t_end,
+    return {"run": str(path), "scene": scene.name, "start": scene.initial.state,
+            "velocities": scene.initial.velocities, "t_end": v.t_end,
             "t_steady": v.t_steady, "stretches": rows}
 
 
@@ -39,7 +40,9 @@ def markdown(res: dict) -> str:
     lines = ["# Trends after a start from a steady configuration (made by relaxation.py)", ""]
     for r in res["runs"]:
         names = sorted({k for s in r["stretches"] for k in s["trend"]})
-        lines += [f"## {Path(r['run']).name} (from {r['start']}; data to t = {r['t_end']:g}, t_steady = {r['t_steady']})",
+        run = Path(r["run"])
+        lines += [f"## {run.parent.name}/{run.name}: from {r['start']}, {r.get('velocities', 'fresh')} velocities "
+                  f"(data to t = {r['t_end']:g}, t_steady = {r['t_steady']})",
                   "", "Change over the stretch from each block to the end of the data ± its error "
                   "(the criterion's test (b)), the block's energy test and its profile χ² with the next block.", "",
                   "| stretch from t | energy | χ² | " + " | ".join(names) + " |",
