@@ -41,12 +41,16 @@ def test_compiled_sums_equal_the_variables_bit_for_bit_on_one_trajectory():
 def test_compiled_sums_equal_the_variables_on_two_mpi_ranks():
     mpiexec = Path(sys.executable).with_name("mpiexec")
     assert mpiexec.exists(), "no mpiexec beside this Python: the mpich wheel (a dependency of lammps[mpi]) installs one"
-    code = "import json, small_systems; print('RESULT', json.dumps(small_systems.compiled_beside_variables()), flush=True)"
+    # one write per rank ("RESULT {...}" as one string), so the two ranks' results cannot be cut into each other
+    code = ("import json, sys, small_systems; "
+            "sys.stdout.write('RESULT ' + json.dumps(small_systems.compiled_beside_variables()) + '\\n'); sys.stdout.flush()")
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1]), "OMP_NUM_THREADS": "1"}
     out = subprocess.run([str(mpiexec), "-n", "2", sys.executable, "-c", code], capture_output=True, text=True,
                          env=env, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
-    results = [json.loads(line.split(" ", 1)[1]) for line in out.stdout.splitlines() if line.startswith("RESULT")]
+    # the two ranks share one pipe: a result may follow another rank's output on the same line, so find each one
+    decoder = json.JSONDecoder()
+    results = [decoder.raw_decode(chunk)[0] for chunk in out.stdout.split("RESULT ")[1:]]
     assert len(results) == 2 and all(r["ranks"] == 2 for r in results)
     for r in results:
         assert r["equal"] == [True] * 4 and r["every_disk_binned"] and r["loaded"]
