@@ -40,8 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-import shearstudy
-from shearstudy import paper
+from shearstudy import paper, results
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from worker_overhead import EVERYTHING, OUT, bare, bench_scene, worker  # noqa: E402  (the same steady branch)
@@ -203,15 +202,11 @@ def main(argv=None) -> int:
         res["error"] = error_part(a.case, a.restart.resolve(), everies, a.time, a.window, a.dt_factor, a.keep)
     if a.only in (None, "cost"):
         res["cost"] = cost_part(a.case, a.restart.resolve(), everies, a.cost_steps, a.dt_factor, a.repeats)
-    made_by = {"command": " ".join(["python", "analysis/benchmarks/sample_cadence.py",
-                                    *(argv if argv is not None else sys.argv[1:])]), "version": shearstudy.__version__}
+    made_by = results.made_by("analysis/benchmarks/sample_cadence.py", argv)
     for part in ("error", "cost"):  # each part records the command that made it
         if a.only in (None, part):
             res[part]["made_by"] = made_by
-    a.out.mkdir(parents=True, exist_ok=True)
-    path.with_suffix(".json").write_text(json.dumps(res, indent=1) + "\n")
-    path.with_suffix(".md").write_text(markdown(res) + "\n")
-    print(markdown(res))
+    print(results.write(path, res, markdown(res)))
     return 0
 
 

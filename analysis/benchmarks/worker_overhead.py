@@ -22,15 +22,13 @@ worker_overhead.{json,md}``, recording the machine's load before and after.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-import shearstudy
-from shearstudy import paper, scene as scene_mod
+from shearstudy import paper, results, scene as scene_mod
 from shearstudy.dem.deck import branch_setup, stress_every
 from shearstudy.dem.engine import new_lammps
 from shearstudy.dem.run import prepare
@@ -147,12 +145,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=OUT)
     a = ap.parse_args(argv)
     res = measure(a.case, a.restart.resolve(), a.steps, a.repeats, a.dt_factor, a.sample_time)
-    res["made_by"] = {"command": " ".join(["python", "analysis/benchmarks/worker_overhead.py", *(argv or sys.argv[1:])]),
-                      "version": shearstudy.__version__}
-    a.out.mkdir(parents=True, exist_ok=True)
-    (a.out / "worker_overhead.json").write_text(json.dumps(res, indent=1) + "\n")
-    (a.out / "worker_overhead.md").write_text(markdown(res) + "\n")
-    print(markdown(res))
+    res["made_by"] = results.made_by("analysis/benchmarks/worker_overhead.py", argv)
+    print(results.write(a.out / "worker_overhead", res, markdown(res)))
     return 0
 
 

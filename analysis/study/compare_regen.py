@@ -26,7 +26,7 @@ import math
 import sys
 from pathlib import Path
 
-import shearstudy
+from shearstudy import results
 
 HERE = Path(__file__).resolve().parent
 REGIONS = ("all", "dense", "dilute")
@@ -170,12 +170,8 @@ def main(argv=None) -> int:
     if a.runs is not None:
         for case, row in sag(a.runs, list(res["cases"])).items():
             res["cases"][case]["sag"] = row
-    res["made_by"] = {"command": " ".join(["python", "analysis/study/compare_regen.py",
-                                           *(argv if argv is not None else sys.argv[1:])]),
-                      "version": shearstudy.__version__}
-    (a.out / "before_after.json").write_text(json.dumps(res, indent=1) + "\n")
-    (a.out / "before_after.md").write_text(markdown(res) + "\n")
-    print(markdown(res))
+    res["made_by"] = results.made_by("analysis/study/compare_regen.py", argv)
+    print(results.write(a.out / "before_after", res, markdown(res)))
     return 0
 
 

@@ -14,11 +14,10 @@ Writes ``OUT.json`` (every number, the command and the package version) and ``OU
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-import shearstudy
+from shearstudy import results
 from shearstudy.dem import steadiness
 from shearstudy.runfolder import RunFolder
 
@@ -65,12 +64,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "relaxation")
     a = ap.parse_args(argv)
     res = {"runs": [stretches(p.resolve(), a.blocks) for p in a.runs],
-           "made_by": {"command": " ".join(["python", "analysis/warm/relaxation.py",
-                                            *(argv if argv is not None else sys.argv[1:])]),
-                       "version": shearstudy.__version__}}
-    a.out.with_suffix(".json").write_text(json.dumps(res, indent=1, default=float) + "\n")
-    a.out.with_suffix(".md").write_text(markdown(res) + "\n")
-    print(markdown(res))
+           "made_by": results.made_by("analysis/warm/relaxation.py", argv)}
+    print(results.write(a.out, res, markdown(res), default=float))
     return 0
 
 
