@@ -176,7 +176,8 @@ class Measure:
                               "after it; a string because scene values are scalars; empty: none)")
     dissipation: bool = spec(False, doc="measure at every sample the power lost by every contact: normal "
                                         "dashpot and, with friction, the tangential loss (dissipation.csv; "
-                                        "per-slab profile in dissipation.npz)")
+                                        "per-slab profile in dissipation.npz); with compiled, in the channel, "
+                                        "evaluated every stress_every steps and averaged between samples")
     stress: bool = spec(False, doc="measure the pressure tensor and heat flux per slab, kinetic and "
                                    "collisional parts, the collisional ones summed inside LAMMPS (stress.npz; "
                                    "with band also in the band's frame, stress-band.npz)")
@@ -185,8 +186,10 @@ class Measure:
                                  "duration, so each contact is seen about twice); a divisor of sample_every")
     compiled: bool = spec(False, doc="sum measure.stress per slab with shearstudy's compiled LAMMPS plugin, one "
                                      "pass over the atoms per evaluation, instead of atom-style variables: the "
-                                     "same numbers, faster; built on first use with the machine's C++ compiler "
-                                     "(shearstudy.dem.native); needs measure.stress")
+                                     "same numbers, faster; with measure.dissipation the plugin also sums the "
+                                     "contacts' losses every stress_every steps, so they are averaged between "
+                                     "samples instead of read at them; built on first use with the machine's C++ "
+                                     "compiler (shearstudy.dem.native); needs measure.stress")
     stress_pairs: bool = spec(False, doc="check measure.stress by a second route: at every sample, every contact's "
                                          "force and branch vector from LAMMPS's pair list, shared among the slabs "
                                          "its branch crosses (collisional P_xy, P_yx, P_yy, P_xx and the energy flux "

@@ -4,18 +4,22 @@
 kinetic moments (profiles, kinetic stress and heat flux, in the channel and in the band's frame), refits the band
 centreline, reads every contact (loss, elastic energy, the stress by the contacts) and reads the collisional sums
 LAMMPS averaged since the last sample.  Its Python side costs per sample, so sampling half as often halves it.
-The collisional sums are averaged inside LAMMPS at every ``measure.stress_every`` steps whatever the sampling, so
-they do not change.  This script measures both sides on the real steady state of a paper scene (N = 5000), with
-every measurement the preset study runs:
+The collisional sums, and with the compiled sums the contacts' losses, are averaged inside LAMMPS at every
+``measure.stress_every`` steps whatever the sampling, so they do not change with it; evaluating them less often
+is a saving of its own.  A design is ``S`` (sample every S, 2σ/U) or ``S/E`` (and evaluate the sums every E
+steps instead of the default half contact).  This script measures both sides on the real steady state of a
+paper scene (N = 5000), with every measurement the preset study runs:
 
-* **error**: one branch from ``--restart`` per sampling interval of ``--every`` (2σ/U), each ``--time`` long.  The
+* **error**: one branch from ``--restart`` per design of ``--every``, each ``--time`` long.  The
   dynamics do not depend on what is measured, so every branch follows the same trajectory; the script checks this
-  on the energy series at the samples the branches share.  Each window (``--window``) gives each interval's
-  profiles; the difference between an interval's window mean and the densest interval's is the noise the sparser
-  sampling adds.  It is set against the spread of the densest interval's window means, the fluctuation any
+  on the energy series at the samples the branches share.  Each window (``--window``) gives each design's
+  profiles; the difference between a design's window mean and the first (densest) design's is the noise the
+  sparser design adds.  It is set against the spread of the densest design's window means, the fluctuation any
   measurement of the state has: ``added`` = std_w(mean_s − mean_s0) / std_w(mean_s0), the median over the slabs
   of the dense band (ν > 0.4) and of its edges (0.15 < ν < 0.4), per field.  A window's error grows by
-  √(1 + added²).
+  √(1 + added²).  A design could also shift the average itself (the band frame is continued along its tangent
+  for longer between samples): ``shift`` = |mean_w(mean_s − mean_s0)| / (std_w(mean_s0)/√n_w), the shift of the
+  whole branch's average in units of that average's error, median over the same slabs.
 * **cost**: the worker with every measurement on (``worker_overhead.EVERYTHING``, compiled sums) at each
   interval against the bare LAMMPS loop of the same deck, ``--cost-steps`` steps, A B A B, best of
   ``--repeats``.  Run it on a quiet machine; the error part is not a timing and may share the machine.
@@ -24,7 +28,7 @@ Writes ``analysis/benchmarks/full/dem/sample_cadence_<case>.{json,md}``; ``--onl
 part and keeps the other part of an existing file.
 
     python analysis/benchmarks/sample_cadence.py --restart RUN/restart.STEP --case nonrotational \\
-        [--time 200] [--window 10] [--every 0.2,0.4,0.8] [--dt-factor 2] [--cost-steps 25000] [--repeats 3] \\
+        [--time 200] [--window 10] [--every 0.2,0.4,1,1/20] [--dt-factor 2] [--cost-steps 25000] [--repeats 3] \\
         [--only error|cost]
 """
 
@@ -43,6 +47,7 @@ import numpy as np
 from shearstudy import paper, results
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from shearstudy.dem.deck import stress_every  # noqa: E402
 from worker_overhead import EVERYTHING, OUT, bare, bench_scene, worker  # noqa: E402  (the same steady branch)
 
 #: the fields compared per file a branch writes: the x-averaged profiles and local fields, and the band frame's
@@ -51,9 +56,17 @@ FIELDS = {"profiles.npz": ("nu", "ux", "theta"), "stress.npz": ("Pxy", "Pyy", "q
 REGIONS = {"band (nu > 0.4)": (0.4, np.inf), "edges (0.15 < nu < 0.4)": (0.15, 0.4)}
 
 
-def scene_at(case: str, steps: int, dt_factor: float, every: float, window: float):
-    """The steady branch of ``case`` with every preset measurement on, sampling every ``every`` (2σ/U)."""
-    sc = bench_scene(case, steps, dt_factor, every).with_values({**EVERYTHING, "measure.compiled": True})
+def design(text: str) -> tuple[float, int]:
+    """``"S"`` or ``"S/E"``: sample every S (2σ/U), evaluate the sums every E steps (0: the default)."""
+    s, _, e = text.partition("/")
+    return float(s), int(e or 0)
+
+
+def scene_at(case: str, steps: int, dt_factor: float, every: str, window: float):
+    """The steady branch of ``case`` with every preset measurement on, at the design ``every`` (:func:`design`)."""
+    sample, stress = design(every)
+    sc = bench_scene(case, steps, dt_factor, sample).with_values({**EVERYTHING, "measure.compiled": True,
+                                                                  "measure.stress_every": stress})
     return sc.with_values({"measure.window": window})
 
 
@@ -72,18 +85,18 @@ def _on_common_slabs(a: dict, b: dict) -> tuple[dict, dict]:
     return pick(a, ia), pick(b, ib)
 
 
-def added_noise(folders: dict[float, Path]) -> dict:
+def added_noise(folders: dict[str, Path]) -> dict:
     """Per interval, file and field: the median over the band's and its edges' slabs of the added noise."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # band-frame slabs no window reached are NaN, left out
         return _added_noise(folders)
 
 
-def _added_noise(folders: dict[float, Path]) -> dict:
-    ref_every = min(folders)
-    out = {}
-    for every, folder in sorted(folders.items()):
-        row = {}
+def _added_noise(folders: dict[str, Path]) -> dict:
+    ref_every = next(iter(folders))  # the densest design comes first
+    out, shifts = {}, {}
+    for every, folder in folders.items():
+        row, shift = {}, {}
         for name, fields in FIELDS.items():
             if not (folder / name).exists():
                 continue
@@ -92,22 +105,28 @@ def _added_noise(folders: dict[float, Path]) -> dict:
                 np.nanmean(_on_common_slabs(_windows(folders[ref_every], "profiles.npz"),
                                             _windows(folder, "profiles.npz"))[0]["nu"], axis=0)
             for f in fields:
+                diff = got[f] - ref[f]
+                n_w = np.sum(np.isfinite(diff), axis=0)
                 with np.errstate(invalid="ignore", divide="ignore"):
-                    r = np.nanstd(got[f] - ref[f], axis=0, ddof=1) / np.nanstd(ref[f], axis=0, ddof=1)
+                    spread = np.nanstd(ref[f], axis=0, ddof=1)
+                    r = np.nanstd(diff, axis=0, ddof=1) / spread
+                    z = np.abs(np.nanmean(diff, axis=0)) / (spread / np.sqrt(n_w))
                 for region, (lo, hi) in REGIONS.items():
                     m = (nu > lo) & (nu < hi) & np.isfinite(r)
-                    row[f"{name[:-4]} {f} {region}"] = float(np.median(r[m])) if m.any() else float("nan")
-        out[every] = row
-    return out
+                    key = f"{name[:-4]} {f} {region}"
+                    row[key] = float(np.median(r[m])) if m.any() else float("nan")
+                    shift[key] = float(np.median(z[m & np.isfinite(z)])) if (m & np.isfinite(z)).any() else float("nan")
+        out[every], shifts[every] = row, shift
+    return {"added": out, "shift": shifts}
 
 
-def same_trajectory(folders: dict[float, Path]) -> float:
+def same_trajectory(folders: dict[str, Path]) -> float:
     """The largest relative difference of E between branches at the sample times they share."""
     series = {}
     for every, folder in folders.items():
         t, E = np.loadtxt(folder / "timeseries.csv", delimiter=",", skiprows=1, usecols=(1, 2), unpack=True)
         series[every] = dict(zip(np.round(t, 6), E))
-    ref = series[min(series)]
+    ref = series[next(iter(series))]
     worst = 0.0
     for every, s in series.items():
         shared = [k for k in s if k in ref]
@@ -115,7 +134,7 @@ def same_trajectory(folders: dict[float, Path]) -> float:
     return worst
 
 
-def error_part(case: str, restart: Path, everies: list[float], t: float, window: float, dt_factor: float,
+def error_part(case: str, restart: Path, everies: list[str], t: float, window: float, dt_factor: float,
                keep: Path | None) -> dict:
     with tempfile.TemporaryDirectory(prefix="shearstudy-sampling-") as tmp:
         root = keep or Path(tmp)
@@ -123,23 +142,25 @@ def error_part(case: str, restart: Path, everies: list[float], t: float, window:
         for every in everies:
             dt = dt_factor * paper.DT
             sc = scene_at(case, round(t / dt), dt_factor, every, window)
-            folders[every] = root / f"every-{every:g}"
+            folders[every] = root / f"every-{every.replace('/', '-')}"
             worker(sc, restart, folders[every])
-            print(f"branch sampling every {every:g} done", flush=True)
+            print(f"branch {every} done", flush=True)
+        noise = added_noise(folders)
         return {"time": t, "window": window, "windows": int(round(t / window)),
-                "max_rel_dE_between_branches": same_trajectory(folders),
-                "added": {f"{k:g}": v for k, v in added_noise(folders).items()}}
+                "max_rel_dE_between_branches": same_trajectory(folders), **noise,
+                "stress_steps": {k: stress_every(scene_at(case, round(window / (dt_factor * paper.DT)), dt_factor, k, window))
+                                 for k in everies}}
 
 
-def cost_part(case: str, restart: Path, everies: list[float], steps: int, dt_factor: float, repeats: int) -> dict:
+def cost_part(case: str, restart: Path, everies: list[str], steps: int, dt_factor: float, repeats: int) -> dict:
     load_before = os.getloadavg()
-    scenes = {f"{e:g}": scene_at(case, steps, dt_factor, e, steps * dt_factor * paper.DT) for e in everies}
+    scenes = {e: scene_at(case, steps, dt_factor, e, steps * dt_factor * paper.DT) for e in everies}
     times = {"bare": [], **{k: [] for k in scenes}}
     with tempfile.TemporaryDirectory(prefix="shearstudy-sampling-cost-") as tmp:
         for r in range(repeats):  # A B A B
-            times["bare"].append(bare(scenes[f"{everies[0]:g}"], restart))
+            times["bare"].append(bare(scenes[everies[0]], restart))
             for k, sc in scenes.items():
-                times[k].append(worker(sc, restart, Path(tmp) / f"{r}-{k}"))
+                times[k].append(worker(sc, restart, Path(tmp) / f"{r}-{k.replace('/', '-')}"))
             print(f"round {r + 1}: " + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in times.items()), flush=True)
     best = {k: min(v) for k, v in times.items()}
     return {"steps": steps, "repeats": repeats, "best_s": best, "all_s": times,
@@ -156,19 +177,28 @@ def markdown(res: dict) -> str:
         lines += [f"Error: one branch per interval, {err['time']:g} time units each, {err['windows']} windows of "
                   f"{err['window']:g}; largest relative difference of E between branches at shared samples "
                   f"{err['max_rel_dE_between_branches']:.1e} (the same trajectory).  `added` = std_w(window mean − "
-                  "densest interval's) / std_w(densest interval's window means), median over slabs; a window's "
-                  "error grows by √(1 + added²).", ""]
-        keys = list(next(iter(err["added"].values())).keys())
-        lines += ["| field | " + " | ".join(f"every {e}" for e in err["added"]) + " |",
-                  "|---|" + "---|" * len(err["added"])]
+                  "densest design's) / std_w(densest design's window means), median over slabs; a window's "
+                  "error grows by √(1 + added²).  `shift` = |mean_w(window mean − densest design's)| / "
+                  "(std_w(densest design's window means)/√n_w): the shift of the branch's whole average in units "
+                  "of its error, median over slabs.  A design `S/E` samples every S (2σ/U) and evaluates the "
+                  "collisional sums and the contacts' losses every E steps; `S` alone evaluates them every "
+                  f"{next(iter(err.get('stress_steps', {}).values()), '?')} steps (half a contact).", ""]
+        designs = list(err["added"])
+        keys = list(err["added"][designs[0]].keys())
+        lines += ["| field | " + " | ".join(f"added, {e}" for e in designs[1:])
+                  + (" | " + " | ".join(f"shift, {e}" for e in designs[1:]) if "shift" in err else "") + " |",
+                  "|---|" + "---|" * (len(designs[1:]) * (2 if "shift" in err else 1))]
         for k in keys:
-            lines.append(f"| {k} | " + " | ".join(f"{row[k]:.3f}" for row in err["added"].values()) + " |")
+            cells = [f"{err['added'][e][k]:.3f}" for e in designs[1:]]
+            if "shift" in err:
+                cells += [f"{err['shift'][e][k]:.2f}" for e in designs[1:]]
+            lines.append(f"| {k} | " + " | ".join(cells) + " |")
         lines.append("")
     cost = res.get("cost")
     if cost:
         lines += [f"Cost: {cost['steps']} steps, best of {cost['repeats']}, A B A B; load before "
                   f"{cost['load_before'][0]:.2f}, after {cost['load_after'][0]:.2f}.", "",
-                  "| sample every (2σ/U) | best s | bare / worker |", "|---|---|---|",
+                  "| design (sample every, 2σ/U [/ sums every, steps]) | best s | bare / worker |", "|---|---|---|",
                   f"| bare loop | {cost['best_s']['bare']:.2f} | 100.0% |"]
         for k, r in cost["ratio_to_bare"].items():
             lines.append(f"| {k} | {cost['best_s'][k]:.2f} | {r:.1%} |")
@@ -181,7 +211,8 @@ def main(argv=None) -> int:
     ap.add_argument("--case", choices=("rotational", "nonrotational"), default="nonrotational")
     ap.add_argument("--time", type=float, default=200.0, help="length of each error branch (2σ/U)")
     ap.add_argument("--window", type=float, default=10.0, help="profile window (2σ/U)")
-    ap.add_argument("--every", default="0.2,0.4,0.8", help="sampling intervals (2σ/U), densest first")
+    ap.add_argument("--every", default="0.2,0.4,1,1/20",
+                    help="designs S or S/E (sample every S, 2σ/U; sums every E steps), densest first")
     ap.add_argument("--dt-factor", type=float, default=2.0, help="δt in units of the paper's 4e-4 (the presets': 2)")
     ap.add_argument("--cost-steps", type=int, default=25000)
     ap.add_argument("--repeats", type=int, default=3)
@@ -189,11 +220,11 @@ def main(argv=None) -> int:
     ap.add_argument("--keep", type=Path, default=None, help="keep the error branches' run folders here")
     ap.add_argument("--out", type=Path, default=OUT)
     a = ap.parse_args(argv)
-    everies = sorted(float(x) for x in a.every.split(","))
+    everies = [x.strip() for x in a.every.split(",")]
     dt = a.dt_factor * paper.DT
-    bad = [e for e in everies if round(a.window / dt) % round(e / dt)]
+    bad = [e for e in everies if round(a.window / dt) % round(design(e)[0] / dt)]
     if bad:
-        raise SystemExit(f"--every {a.every}: each interval's {', '.join(f'{round(e / dt)}' for e in bad)} steps must "
+        raise SystemExit(f"--every {a.every}: each interval's steps ({', '.join(bad)}) must "
                          f"divide the window's {round(a.window / dt)} (--window {a.window:g} at δt = {dt:g})")
     path = a.out / f"sample_cadence_{a.case}"
     res = json.loads(path.with_suffix(".json").read_text()) if a.only and path.with_suffix(".json").exists() else {}

@@ -291,12 +291,14 @@ def _fixes(s: Scene, dump_path: str, append_dump: bool = False,
                  f"fix             wallforce all ave/time {k} {S // k} {S} c_ftop[1] c_ftop[2] c_fbot[1] c_fbot[2]"]
     if s.measure.contacts:
         rows += [""] + contact_lines()
-    if s.measure.dissipation:
+    if s.measure.dissipation and not compiled_dissipation(s):
         rows += [""] + dissipation_lines(s)
     if s.measure.stress:
         rows += [""] + _stress_lines(s)
         if s.measure.band:
             rows += [""] + _stress_band_lines(s)
+    if compiled_dissipation(s):
+        rows += [""] + _dissipation_sums_lines(s)
     if s.measure.stress_pairs:
         rows += [""] + stress_pairs_lines(s)
     if s.measure.dump_every:
@@ -417,6 +419,46 @@ def dissipation_lines(s: Scene) -> list[str]:
             "sliding velocity (p8 p9) of gran/hooke/history" if s.contact.tangential else "") + ", and their atom IDs",
             f"compute         dispair all pair/local dist{tangential} cutoff radius",
             "compute         disids all property/local patom1 patom2 cutoff radius"]
+
+
+def compiled_dissipation(s: Scene) -> bool:
+    """Whether the channel's dissipation is summed inside LAMMPS by the plugin (``measure.dissipation`` with
+    ``measure.compiled``): every contact's losses every :func:`stress_every` steps, averaged between samples,
+    instead of read by Python at the sample instants (:func:`dissipation_lines`)."""
+    return s.measure.dissipation and s.measure.compiled and s.box.kind == "channel"
+
+
+#: the plugin fix of the compiled dissipation measurement (:func:`_dissipation_sums_lines`)
+DISSIPATION_FIX = "dissip"
+
+
+def dissipation_band_bins(s: Scene) -> dict:
+    """ỹ bins of the band-frame dissipation (units σ): the band profiles' slabs, ``measure.bin`` wide on whole
+    multiples of it over ±1.2 Δ (:class:`shearstudy.dem.band.BandFrameAccumulator`)."""
+    h = s.measure.bin
+    n = int(math.ceil(1.2 * s.box.height / h - 1e-9))
+    return {"y0": -n * h, "h": h, "bins": 2 * n}
+
+
+def _dissipation_sums_lines(s: Scene) -> list[str]:
+    """The plugin's fix summing every contact's losses per slab (and with the band, per ỹ slab of the band frame
+    the stress stores in the atoms), every :func:`stress_every` steps and averaged between samples; the deck's
+    ``ds*`` vector variables hold its two columns (bulk power, its tangential part; channel slabs, then band
+    slabs).  It follows the stress measurement's lines, which load the plugin."""
+    E, S = stress_every(s), s.measure.sample_every
+    lc = lammps_contact(s)
+    H = s.box.height
+    band = ""
+    if s.measure.band:
+        gb = dissipation_band_bins(s)
+        band = f" band {_f(gb['y0'])} {_f(gb['h'])} {gb['bins']}"
+    return ["# every contact's losses (measure.dissipation, measure.compiled): the normal dashpot and, with friction,",
+            f"# the tangential loss, every {E} steps and averaged over the {S} steps between samples, per slab of the",
+            "# pair midpoint (channel, then the band frame's slabs), mobile-mobile pairs; totals with the wall pairs",
+            f"fix             {DISSIPATION_FIX} mobile {native.DISSIPATION_STYLE} {E} {S // E} {S} {lc.gamma_n!r} "
+            f"{lc.Kn!r} {int(s.contact.tangential)} channel {_f(-H / 2)} {_f(H / s.n_bins)} {s.n_bins}{band}",
+            f"variable        dsD vector f_{DISSIPATION_FIX}[1]",
+            f"variable        dsDt vector f_{DISSIPATION_FIX}[2]"]
 
 
 def stress_pairs_lines(s: Scene) -> list[str]:

@@ -13,17 +13,19 @@ import numpy as np
 import pytest
 
 from shearstudy import scene as scene_mod
+from shearstudy.dem.deck import stress_every
 from shearstudy.dem.run import run_scene
 from shearstudy.study import local
+from small_systems import needs_plugin
 
 T0 = 10.0
 WALL_LAYER = 2.0  # a 10σ channel: the slabs within 2σ of a wall crest are the wall layer
 
 
-def _run(folder, seed, frictional):
+def _run(folder, seed, frictional, **more):
     values = {"particles.n": 100, "box.height": 10.0, "box.nubar": 0.2, "contact.target_e": 0.8,
               "initial.theta": 0.3, "time.t_end": 60.0, "measure.window": 5.0, "measure.stress": True,
-              "measure.dissipation": True, "time.seed": seed}
+              "measure.dissipation": True, "time.seed": seed, **more}
     if not frictional:
         values["contact.tangential"] = False
     run_scene(scene_mod.shipped("quick").with_values(values), folder, progress=False)
@@ -198,3 +200,20 @@ def test_the_energy_balance_slab_by_slab_with_its_storage_term(from_rest, fricti
     for runs in (frictionless, frictional):  # steady: the per-atom route (these runs did not measure contacts)
         steady = local.energy_balance_local(runs)
         assert steady.route == "per-atom" and steady.rms_over_err < 2.0
+
+
+
+@needs_plugin
+def test_the_loss_summed_inside_lammps_closes_the_energy_balance(tmp_path, frictional):
+    """measure.compiled: every contact's loss evaluated every stress_every steps inside LAMMPS and averaged between
+    samples (shearstudy.dem.measurements.dissipation).  The same seed follows the same trajectory as the frictional
+    steady run, whose loss is read at the sample instants; with the loss summed inside LAMMPS the energy balance
+    still closes slab by slab, and the balance's error is no larger."""
+    s = scene_mod.shipped("quick")
+    assert stress_every(s) < s.measure.sample_every  # the compiled loss is a mean over several evaluations
+    compiled = local.energy_balance_local([_run(tmp_path / "compiled", 3, True, **{"measure.compiled": True})])
+    instants = local.energy_balance_local(frictional)
+    assert compiled.route == instants.route == "per-atom"
+    assert compiled.rms_over_err < 2.0, compiled.rms_over_err
+    assert np.median(compiled.J_int_err) <= 1.02 * np.median(instants.J_int_err)
+    np.testing.assert_allclose(compiled.J, instants.J, rtol=1e-9)  # the same trajectory and the same flux

@@ -1,4 +1,4 @@
-"""The added-noise measure of analysis/benchmarks/sample_cadence.py on window files whose answer is known."""
+"""The added-noise and shift measures of analysis/benchmarks/sample_cadence.py on window files whose answer is known."""
 
 import sys
 from pathlib import Path
@@ -27,10 +27,14 @@ def test_added_noise_is_the_spread_of_the_difference_over_the_spread_of_the_refe
     extra = 0.5 * 0.02 * rng.standard_normal((n, slabs))  # the sparser sampling adds half θ's window spread
     t = np.arange(10) * 0.2
     _write(tmp_path / "a", nu, theta, edges, t, 1.0 + t)
-    _write(tmp_path / "b", nu, theta + extra, edges, t[::2], 1.0 + t[::2])
-    res = added_noise({0.2: tmp_path / "a", 0.4: tmp_path / "b"})
-    assert res[0.2]["profiles theta band (nu > 0.4)"] == 0.0
-    assert abs(res[0.4]["profiles theta band (nu > 0.4)"] - 0.5) < 0.06  # 400 windows: ±3.5 % per slab
-    assert abs(res[0.4]["profiles theta edges (0.15 < nu < 0.4)"] - 0.5) < 0.06
-    assert res[0.4]["profiles nu band (nu > 0.4)"] == 0.0  # ν was sampled alike
-    assert same_trajectory({0.2: tmp_path / "a", 0.4: tmp_path / "b"}) == 0.0
+    shift = 3 * 0.01 / np.sqrt(n)  # ν of the sparser design shifted by three errors of its n-window average
+    _write(tmp_path / "b", nu + shift, theta + extra, edges, t[::2], 1.0 + t[::2])
+    res = added_noise({"0.2": tmp_path / "a", "0.4": tmp_path / "b"})
+    added, shifted = res["added"], res["shift"]
+    assert added["0.2"]["profiles theta band (nu > 0.4)"] == 0.0
+    assert abs(added["0.4"]["profiles theta band (nu > 0.4)"] - 0.5) < 0.06  # 400 windows: ±3.5 % per slab
+    assert abs(added["0.4"]["profiles theta edges (0.15 < nu < 0.4)"] - 0.5) < 0.06
+    assert added["0.4"]["profiles nu band (nu > 0.4)"] < 1e-9  # ν was sampled alike, only shifted
+    assert abs(shifted["0.4"]["profiles nu band (nu > 0.4)"] - 3.0) < 0.3  # the spread of ν's windows: ±5 %
+    assert shifted["0.4"]["profiles theta band (nu > 0.4)"] < 2.0  # θ's noise, not a shift: |z| ~ 0.7 ± 0.6
+    assert same_trajectory({"0.2": tmp_path / "a", "0.4": tmp_path / "b"}) == 0.0

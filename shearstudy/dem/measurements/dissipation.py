@@ -24,6 +24,18 @@ band are left out of it.  Power is in units (mU²/2)/(2σ/U), the unit of dE/dt 
 the ``E`` column.  Velocities are those at the end of the step and the power is sampled at sample
 instants: an unbiased estimate of its time average, not an integral.  The pair data are those of one
 process: the measurement needs ``--np 1``.
+
+With ``measure.compiled`` (the channel only) the plugin's ``fix shearstudy/dissipation/bins``
+(:mod:`shearstudy.dem.native`, :func:`shearstudy.dem.deck.compiled_dissipation`) evaluates the same losses of
+the same contacts inside LAMMPS every ``measure.stress_every`` steps and averages them between samples: the
+powers of a sample's row and of its slabs are then the mean over the interval that the sample closes, not an
+instant, and sampling less often no longer costs the loss its error (``analysis/benchmarks/full/dem/
+sample_cadence_<case>.md``).  ``E_el`` and the contact counts stay those of the sample instant, as they enter the
+energy E of the stop rule with the kinetic energy of the same instant.  The band frame's slabs are then those of
+the centreline stored in the atoms at the sample that opens the interval, continued along its tangent (the
+band-frame stress's frame, docs/physics.md §8), and their ``area`` that centreline's; an interval opened
+before any band is left out.  With ``measure.stress_every`` = ``measure.sample_every`` the compiled sums are the
+instantaneous ones (``tests/lammps/test_native.py``).
 """
 
 from __future__ import annotations
@@ -32,7 +44,7 @@ import math
 
 import numpy as np
 
-from shearstudy.dem.deck import lammps_contact
+from shearstudy.dem.deck import DISSIPATION_FIX, compiled_dissipation, dissipation_band_bins, lammps_contact
 from shearstudy.dem.measurements.protocol import Frame, Measurement
 from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.dem.sampling import TimeSeries, gather
@@ -41,6 +53,9 @@ from shearstudy.runfolder import DISSIPATION_BAND_PROFILES, DISSIPATION_PROFILES
 
 COLUMNS = ["step", "t", "D_pp", "D_pw", "E_el", "n_pp", "n_pw", "Dt_pp", "Dt_pw"]
 LMP_STYLE_LOCAL, LMP_TYPE_ARRAY = 2, 2
+LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR = 0, 1
+#: the compiled fix's global vector: D_pp D_pw Dt_pp Dt_pw (interval means), E_el n_pp n_pw (at the sample)
+FIX_TOTALS = 7
 
 
 class Dissipation(Measurement):
@@ -50,6 +65,7 @@ class Dissipation(Measurement):
         self.mass = gather(ctx.lmp, "rmass", 1, 1)
         self.ids = np.arange(1, self.radius.size + 1)
         self.tangential = s.contact.tangential
+        self.compiled = compiled_dissipation(s)
         if ctx.lmp.extract_setting("world_size") > 1:
             raise RunAborted("measure.dissipation reads LAMMPS's pair list of one process: run it with --np 1")
         if not ctx.root:
@@ -85,6 +101,10 @@ class Dissipation(Measurement):
                                           static={"y_edges": self.band.y_edges})
             self.band_store.resume(None if resume_step is None else resume_step * s.time.dt)
             self.band_frames: list[np.ndarray] = []
+            self.active = None  # compiled: the centreline the running interval is binned in
+            if self.compiled:
+                gb = dissipation_band_bins(s)
+                assert np.allclose(self.band.y_edges, gb["y0"] + gb["h"] * np.arange(gb["bins"] + 1))
 
     # -- one sample ------------------------------------------------------------------------------------
     def _pairs(self) -> tuple[np.ndarray, ...]:
@@ -111,6 +131,8 @@ class Dissipation(Measurement):
     def sample(self, frame: Frame) -> dict:
         if not self.ctx.root:
             return {}
+        if self.compiled:
+            return self._sample_compiled(frame)
         mob = frame.mobile
         s, x, v = self.scene, frame.x, frame.v
         to_paper = 1.0 / s.units.power  # LAMMPS power -> (m U²/2)/(2σ/U)
@@ -143,6 +165,34 @@ class Dissipation(Measurement):
                 self.band_frames.append(np.stack([self._bin(yt, (power + tang)[bulk], edges),
                                                   self._bin(yt, tang[bulk], edges), self.band.accessible_area(cl)]))
         return sampled
+
+    def _sample_compiled(self, frame: Frame) -> dict:
+        """One sample from the plugin's fix: the interval's mean powers per slab and in total, the instant's
+        elastic energy and contact counts (the module docstring says what differs from :meth:`sample`)."""
+        s, lmp = self.scene, self.ctx.lmp
+        to_paper = 1.0 / s.units.power
+        tot = [lmp.extract_fix(DISSIPATION_FIX, LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, k) for k in range(FIX_TOTALS)]
+        n_band = dissipation_band_bins(s)["bins"] if self.band is not None else 0
+        rows = s.n_bins + n_band
+        D, Dt = (np.ctypeslib.as_array(lmp.extract_variable(name, None, 2), shape=(rows,)) * to_paper
+                 for name in ("dsD", "dsDt"))
+        nan = float("nan")
+        row = {"step": frame.step, "t": frame.t, "D_pp": tot[0] * to_paper, "D_pw": tot[1] * to_paper,
+               "E_el": tot[4] / s.units.energy, "n_pp": int(round(tot[5])), "n_pw": int(round(tot[6])),
+               "Dt_pp": tot[2] * to_paper if self.tangential else nan,
+               "Dt_pw": tot[3] * to_paper if self.tangential else nan}
+        self.series.write(row)
+        n = s.n_bins
+        self.frames.append(np.stack([D[:n], Dt[:n]]))
+        if self.band is not None:
+            from shearstudy.dem.measurements.band import frame_centreline
+
+            # the same smoothing of the same frames as the band-frame stress, which stores it in the atoms
+            cl = self.smoother.update(frame.t, frame_centreline(frame, s))
+            if self.active is not None:
+                self.band_frames.append(np.stack([D[n:], Dt[n:], self.band.accessible_area(self.active)]))
+            self.active = cl
+        return {"E_el": row["E_el"]}
 
     def _bin(self, y, w, edges=None) -> np.ndarray:
         edges = self.edges if edges is None else edges

@@ -32,6 +32,8 @@ SOURCE = Path(__file__).with_name("stress_bins.cpp")
 #: pass), and the band frame's sums shown as a global array of their own
 FIX_STYLE = "shearstudy/stress/bins"
 BAND_STYLE = "shearstudy/stress/band"
+#: the dissipation measurement's fix: every contact's losses per slab, evaluated between samples
+DISSIPATION_STYLE = "shearstudy/dissipation/bins"
 
 
 class NativeUnavailable(ShearstudyError, RuntimeError):

@@ -1,4 +1,5 @@
-// shearstudy: the per-slab sums of the local stress measurement (measure.stress), compiled.
+// shearstudy: the per-slab sums of the local stress (measure.stress) and dissipation (measure.dissipation)
+// measurements, compiled.
 //
 // The deck's stress measurement (shearstudy/dem/deck.py) sums, per slab and between two samples, the force
 // f, its moments f*y, the per-atom virial and its energy flux; in the band's frame the same with y replaced
@@ -22,15 +23,39 @@
 //   atom when shearstudy last wrote them), summed in the same pass; `fix shearstudy/stress/band ID` shows them
 //   as its global array of 9 columns, as `fix ave/chunk` of a chunk/atom without coordinates:
 //   count, f_x, f_y, f_x ytilde, f_y ytilde, s_xx, s_yy, s_xy, -(s_xy v_x + s_yy v_y)
+//
+// The dissipation measurement's Python side reads every contact at the sample instants only.  This fix
+// evaluates the same losses at every evaluation (Nevery, Nrepeat, Nfreq as above) from the pair style's own
+// neighbour list, so their time average between samples is not an instantaneous value:
+//
+//   fix ID MOBILE shearstudy/dissipation/bins Nevery Nrepeat Nfreq GAMMA_N K_N TANGENTIAL channel Y0 H NBINS
+//       [band Y0 H NBINS]
+//
+// For every pair in contact (r < r_i + r_j) it takes the normal dashpot m_eff GAMMA_N v_n^2 of Eq. (3)
+// (v_n = (v_i - v_j).(x_i - x_j)/r, m_eff = m_i m_j/(m_i + m_j)) and with TANGENTIAL = 1 the tangential loss
+// -F_t.v_t of the pair style's own tangential force and sliding velocity (its single(): p1 p2 and p8 p9 of
+// `compute pair/local`); velocities and positions are those of the owned atoms at the end of the step, the
+// separation on the nearest periodic image.  Pairs with both atoms in MOBILE are the bulk; the others are the
+// wall pairs.  The global array has NBINS (+ band NBINS) rows and 2 columns: the bulk power (normal + tangential)
+// and its tangential part per bin of the pair midpoint's y (then of its ytilde, from atom i's stored centreline
+// continued along its tangent to the midpoint; bins as above, but a midpoint outside them counts in the first
+// or last bin), mean over the Nrepeat evaluations.  The global vector holds the bulk and wall powers
+// D_pp, D_pw, Dt_pp, Dt_pw (means over the evaluations), and at the last evaluation (the sample step) the
+// elastic energy sum 1/2 K_N delta^2 and the numbers of bulk and wall contacts.  LAMMPS units throughout.
+// One process only (the owned copies of a pair's atoms must both be on it).
 
 #include "atom.h"
+#include "comm.h"
 #include "compute.h"
 #include "domain.h"
 #include "error.h"
 #include "fix.h"
+#include "force.h"
 #include "lammps.h"
 #include "memory.h"
 #include "modify.h"
+#include "neigh_list.h"
+#include "pair.h"
 #include "update.h"
 #include "utils.h"
 
@@ -50,22 +75,23 @@ constexpr int NSUM = 9;    // count and the eight sums
 // and of the last output ([bin][column])
 struct Bins {
   double y0 = 0.0, h = 1.0, invh = 1.0;
-  int n = 0;
+  int n = 0, cols = NSUM;
   bool divide = false;    // the bin as the deck's variables find it: chunk/atom bin/1d multiplies by 1/H,
                           // the band variable divides by H (the two can differ in the last bit at an edge)
   double **one = nullptr, **sum = nullptr, **many = nullptr, **out = nullptr;
 
-  void create(Memory *memory, double lo, double width, int bins, bool div)
+  void create(Memory *memory, double lo, double width, int bins, bool div, int columns = NSUM)
   {
+    cols = columns;
     y0 = lo;
     h = width;
     invh = 1.0 / width;
     n = bins;
     divide = div;
-    memory->create(one, n, NSUM, "shearstudy/stress/bins:one");
-    memory->create(sum, n, NSUM, "shearstudy/stress/bins:sum");
-    memory->create(many, n, NSUM, "shearstudy/stress/bins:many");
-    memory->create(out, n, NSUM, "shearstudy/stress/bins:out");
+    memory->create(one, n, cols, "shearstudy/bins:one");
+    memory->create(sum, n, cols, "shearstudy/bins:sum");
+    memory->create(many, n, cols, "shearstudy/bins:many");
+    memory->create(out, n, cols, "shearstudy/bins:out");
     zero(many);
     zero(out);
   }
@@ -79,7 +105,7 @@ struct Bins {
   void zero(double **a)
   {
     for (int m = 0; m < n; m++)
-      for (int k = 0; k < NSUM; k++) a[m][k] = 0.0;
+      for (int k = 0; k < cols; k++) a[m][k] = 0.0;
   }
   // the bin of coordinate y, or -1 outside
   int bin(double y) const
@@ -87,16 +113,22 @@ struct Bins {
     const double b = std::floor(divide ? (y - y0) / h : (y - y0) * invh);
     return (b >= 0.0 && b < n) ? (int) b : -1;
   }
+  // the bin of coordinate y, the first or last one outside them
+  int clipped(double y) const
+  {
+    const double b = std::floor(divide ? (y - y0) / h : (y - y0) * invh);
+    return b < 0.0 ? 0 : (b >= n ? n - 1 : (int) b);
+  }
   void reduce(MPI_Comm world)
   {
-    MPI_Allreduce(&one[0][0], &sum[0][0], n * NSUM, MPI_DOUBLE, MPI_SUM, world);
+    MPI_Allreduce(&one[0][0], &sum[0][0], n * cols, MPI_DOUBLE, MPI_SUM, world);
     for (int m = 0; m < n; m++)
-      for (int k = 0; k < NSUM; k++) many[m][k] += sum[m][k];
+      for (int k = 0; k < cols; k++) many[m][k] += sum[m][k];
   }
   void finish(int nrepeat)
   {
     for (int m = 0; m < n; m++)
-      for (int k = 0; k < NSUM; k++) out[m][k] = many[m][k] / nrepeat;
+      for (int k = 0; k < cols; k++) out[m][k] = many[m][k] / nrepeat;
   }
 };
 
@@ -113,57 +145,29 @@ inline void add(double *r, const double *f, const double *v, const double *s, do
   r[8] += -(s[3] * v[0] + s[1] * v[1]);
 }
 
-class FixStressBins : public Fix {
+// the schedule both fixes share, as `fix ave/chunk`'s Nevery Nrepeat Nfreq (arguments 3-5): evaluate() every
+// Nevery steps, Nrepeat times before each multiple of Nfreq, with start() before the first and finish() after
+// the last of each output
+class Averaged : public Fix {
  public:
-  FixStressBins(LAMMPS *lmp, int narg, char **arg) : Fix(lmp, narg, arg)
+  Averaged(LAMMPS *lmp, int narg, char **arg, const char *style) : Fix(lmp, narg, arg)
   {
-    if (narg != 11 && narg != 15)
-      error->all(FLERR, "fix shearstudy/stress/bins: ID group shearstudy/stress/bins Nevery Nrepeat Nfreq "
-                        "STRESS_ATOM_ID channel Y0 H NBINS [band Y0 H NBINS]");
+    if (narg < 6) error->all(FLERR, "fix {}: Nevery Nrepeat Nfreq expected", style);
     nevery = utils::inumeric(FLERR, arg[3], false, lmp);
     nrepeat = utils::inumeric(FLERR, arg[4], false, lmp);
     nfreq = utils::inumeric(FLERR, arg[5], false, lmp);
     if (nevery <= 0 || nrepeat <= 0 || nfreq <= 0 || nfreq % nevery || (bigint) nrepeat * nevery > nfreq)
-      error->all(FLERR, "fix shearstudy/stress/bins: Nevery, Nrepeat, Nfreq as for fix ave/chunk");
-    stress_id = arg[6];
-    if (strcmp(arg[7], "channel") != 0) error->all(FLERR, "fix shearstudy/stress/bins: expected 'channel Y0 H NBINS'");
-    frame_bins(channel, arg + 8, false);
-    has_band = (narg == 15);
-    if (has_band) {
-      if (strcmp(arg[11], "band") != 0) error->all(FLERR, "fix shearstudy/stress/bins: expected 'band Y0 H NBINS'");
-      frame_bins(band, arg + 12, true);
-    }
-    array_flag = 1;
-    size_array_rows = channel.n;
-    size_array_cols = NSUM + 1;
-    extarray = 0;
+      error->all(FLERR, "fix {}: Nevery, Nrepeat, Nfreq as for fix ave/chunk", style);
     global_freq = nfreq;
     irepeat = 0;
     nvalid = nextvalid();
     modify->addstep_compute_all(nvalid);
   }
 
-  ~FixStressBins() override
-  {
-    channel.destroy(memory);
-    if (has_band) band.destroy(memory);
-  }
-
   int setmask() override { return END_OF_STEP; }
 
   void init() override
   {
-    stress = modify->get_compute_by_id(stress_id);
-    if (!stress || !stress->peratom_flag || stress->size_peratom_cols < 4)
-      error->all(FLERR, "fix shearstudy/stress/bins: {} is not a compute stress/atom", stress_id);
-    if (has_band) {
-      for (int k = 0; k < 4; k++) {
-        int flag, cols;
-        frame[k] = atom->find_custom(FRAME[k], flag, cols);
-        if (frame[k] < 0 || flag != 1 || cols != 0)
-          error->all(FLERR, "fix shearstudy/stress/bins: band needs fix property/atom d_{}", FRAME[k]);
-      }
-    }
     // a run that starts past the next evaluation (a restart, a reset timestep) evaluates from the next one
     if (nvalid < update->ntimestep) {
       irepeat = 0;
@@ -179,11 +183,8 @@ class FixStressBins : public Fix {
     const bigint ntimestep = update->ntimestep;
     if (ntimestep != nvalid) return;
     modify->clearstep_compute();
-    if (irepeat == 0) {
-      channel.zero(channel.many);
-      if (has_band) band.zero(band.many);
-    }
-    accumulate();
+    if (irepeat == 0) start();
+    evaluate(irepeat == nrepeat - 1);
     irepeat++;
     if (irepeat < nrepeat) {
       nvalid += nevery;
@@ -191,10 +192,87 @@ class FixStressBins : public Fix {
       return;
     }
     irepeat = 0;
-    channel.finish(nrepeat);
-    if (has_band) band.finish(nrepeat);
+    finish(nrepeat);
     nvalid = ntimestep + nfreq - ((bigint) nrepeat - 1) * nevery;
     modify->addstep_compute(nvalid);
+  }
+
+  int frequency() const { return nfreq; }
+
+ protected:
+  virtual void start() = 0;
+  virtual void evaluate(bool last) = 0;
+  virtual void finish(int nrepeat) = 0;
+
+ private:
+  int nrepeat = 1, nfreq = 1, irepeat = 0;
+  bigint nvalid = 0;
+
+  bigint nextvalid()
+  {
+    bigint nv = (update->ntimestep / nfreq) * nfreq + nfreq;
+    if (nv - nfreq == update->ntimestep && nrepeat == 1) nv = update->ntimestep;
+    else nv -= ((bigint) nrepeat - 1) * nevery;
+    if (nv < update->ntimestep) nv += nfreq;
+    return nv;
+  }
+};
+
+// the y bins of a frame from "Y0 H NBINS" at a
+void frame_bins(LAMMPS *lmp, Bins &b, char **a, bool divide, const char *style, int columns = NSUM)
+{
+  const double lo = utils::numeric(FLERR, a[0], false, lmp);
+  const double width = utils::numeric(FLERR, a[1], false, lmp);
+  const int n = utils::inumeric(FLERR, a[2], false, lmp);
+  if (!(width > 0.0) || n <= 0) lmp->error->all(FLERR, "fix {}: H > 0 and NBINS > 0", style);
+  b.create(lmp->memory, lo, width, n, divide, columns);
+}
+
+// the indices of the four centreline vectors of fix property/atom d_sbyc d_sbsl d_sbis d_sbx0
+void find_frame(LAMMPS *lmp, int frame[4], const char *style)
+{
+  for (int k = 0; k < 4; k++) {
+    int flag, cols;
+    frame[k] = lmp->atom->find_custom(FRAME[k], flag, cols);
+    if (frame[k] < 0 || flag != 1 || cols != 0)
+      lmp->error->all(FLERR, "fix {}: band needs fix property/atom d_{}", style, FRAME[k]);
+  }
+}
+
+class FixStressBins : public Averaged {
+ public:
+  FixStressBins(LAMMPS *lmp, int narg, char **arg) : Averaged(lmp, narg, arg, STYLE)
+  {
+    if (narg != 11 && narg != 15)
+      error->all(FLERR, "fix shearstudy/stress/bins: ID group shearstudy/stress/bins Nevery Nrepeat Nfreq "
+                        "STRESS_ATOM_ID channel Y0 H NBINS [band Y0 H NBINS]");
+    stress_id = arg[6];
+    if (strcmp(arg[7], "channel") != 0) error->all(FLERR, "fix shearstudy/stress/bins: expected 'channel Y0 H NBINS'");
+    frame_bins(lmp, channel, arg + 8, false, STYLE);
+    has_band = (narg == 15);
+    if (has_band) {
+      if (strcmp(arg[11], "band") != 0) error->all(FLERR, "fix shearstudy/stress/bins: expected 'band Y0 H NBINS'");
+      frame_bins(lmp, band, arg + 12, true, STYLE);
+    }
+    array_flag = 1;
+    size_array_rows = channel.n;
+    size_array_cols = NSUM + 1;
+    extarray = 0;
+  }
+
+  ~FixStressBins() override
+  {
+    channel.destroy(memory);
+    if (has_band) band.destroy(memory);
+  }
+
+  void init() override
+  {
+    stress = modify->get_compute_by_id(stress_id);
+    if (!stress || !stress->peratom_flag || stress->size_peratom_cols < 4)
+      error->all(FLERR, "fix shearstudy/stress/bins: {} is not a compute stress/atom", stress_id);
+    if (has_band) find_frame(lmp, frame, STYLE);
+    Averaged::init();
   }
 
   double compute_array(int i, int j) override
@@ -209,41 +287,26 @@ class FixStressBins : public Fix {
   // the band frame's output, for fix shearstudy/stress/band
   bool band_measured() const { return has_band; }
   int band_rows() const { return band.n; }
-  int frequency() const { return nfreq; }
   double band_value(int i, int j) const
   {
     return (i >= 0 && i < band.n && j >= 0 && j < NSUM) ? band.out[i][j] : 0.0;
   }
 
- private:
-  int nrepeat = 1, nfreq = 1, irepeat = 0;
-  bigint nvalid = 0;
-  std::string stress_id;
-  Compute *stress = nullptr;
-  Bins channel, band;
-  bool has_band = false;
-  int frame[4] = {-1, -1, -1, -1};
-
-  void frame_bins(Bins &b, char **a, bool divide)
+ protected:
+  void start() override
   {
-    const double lo = utils::numeric(FLERR, a[0], false, lmp);
-    const double width = utils::numeric(FLERR, a[1], false, lmp);
-    const int n = utils::inumeric(FLERR, a[2], false, lmp);
-    if (!(width > 0.0) || n <= 0) error->all(FLERR, "fix shearstudy/stress/bins: H > 0 and NBINS > 0");
-    b.create(memory, lo, width, n, divide);
+    channel.zero(channel.many);
+    if (has_band) band.zero(band.many);
   }
 
-  bigint nextvalid()
+  void finish(int nrepeat) override
   {
-    bigint nv = (update->ntimestep / nfreq) * nfreq + nfreq;
-    if (nv - nfreq == update->ntimestep && nrepeat == 1) nv = update->ntimestep;
-    else nv -= ((bigint) nrepeat - 1) * nevery;
-    if (nv < update->ntimestep) nv += nfreq;
-    return nv;
+    channel.finish(nrepeat);
+    if (has_band) band.finish(nrepeat);
   }
 
   // one evaluation: this step's per-bin sums of both frames in one pass over the atoms, summed over all ranks
-  void accumulate()
+  void evaluate(bool) override
   {
     if (!(stress->invoked_flag & Compute::INVOKED_PERATOM)) {
       stress->compute_peratom();
@@ -279,6 +342,184 @@ class FixStressBins : public Fix {
     channel.reduce(world);
     if (has_band) band.reduce(world);
   }
+
+ private:
+  static constexpr const char *STYLE = "shearstudy/stress/bins";
+  std::string stress_id;
+  Compute *stress = nullptr;
+  Bins channel, band;
+  bool has_band = false;
+  int frame[4] = {-1, -1, -1, -1};
+};
+
+// the dissipation measurement's losses of every contact, evaluated inside LAMMPS (the file's header says what)
+class FixDissipationBins : public Averaged {
+ public:
+  FixDissipationBins(LAMMPS *lmp, int narg, char **arg) : Averaged(lmp, narg, arg, STYLE)
+  {
+    if (narg != 13 && narg != 17)
+      error->all(FLERR, "fix shearstudy/dissipation/bins: ID MOBILE shearstudy/dissipation/bins Nevery Nrepeat Nfreq "
+                        "GAMMA_N K_N TANGENTIAL channel Y0 H NBINS [band Y0 H NBINS]");
+    gamma_n = utils::numeric(FLERR, arg[6], false, lmp);
+    kn = utils::numeric(FLERR, arg[7], false, lmp);
+    tangential = utils::inumeric(FLERR, arg[8], false, lmp) != 0;
+    if (strcmp(arg[9], "channel") != 0) error->all(FLERR, "fix {}: expected 'channel Y0 H NBINS'", STYLE);
+    frame_bins(lmp, channel, arg + 10, false, STYLE, 2);
+    has_band = (narg == 17);
+    if (has_band) {
+      if (strcmp(arg[13], "band") != 0) error->all(FLERR, "fix {}: expected 'band Y0 H NBINS'", STYLE);
+      frame_bins(lmp, band, arg + 14, true, STYLE, 2);
+    }
+    array_flag = 1;
+    size_array_rows = channel.n + (has_band ? band.n : 0);
+    size_array_cols = 2;
+    extarray = 0;
+    vector_flag = 1;
+    size_vector = NTOTAL;
+    extvector = 0;
+    for (double &t : totals) t = 0.0;
+  }
+
+  ~FixDissipationBins() override
+  {
+    channel.destroy(memory);
+    if (has_band) band.destroy(memory);
+  }
+
+  void init() override
+  {
+    if (comm->nprocs > 1) error->all(FLERR, "fix {}: one process only (measure.dissipation needs --np 1)", STYLE);
+    pair = force->pair;
+    if (!pair || !pair->single_enable) error->all(FLERR, "fix {}: the pair style must have single()", STYLE);
+    if (tangential && pair->single_extra < 9)
+      error->all(FLERR, "fix {}: the pair style's single() gives no tangential force and sliding velocity", STYLE);
+    if (!atom->radius_flag || !atom->rmass_flag) error->all(FLERR, "fix {}: needs atom_style sphere", STYLE);
+    if (atom->map_style == Atom::MAP_NONE) error->all(FLERR, "fix {}: needs atom_modify map", STYLE);
+    if (has_band) find_frame(lmp, frame, STYLE);
+    Averaged::init();
+  }
+
+  double compute_array(int i, int j) override
+  {
+    if (j < 0 || j >= 2) return 0.0;
+    if (i >= 0 && i < channel.n) return channel.out[i][j];
+    i -= channel.n;
+    return (has_band && i >= 0 && i < band.n) ? band.out[i][j] : 0.0;
+  }
+
+  double compute_vector(int i) override { return (i >= 0 && i < NTOTAL) ? totals[i] : 0.0; }
+
+  double memory_usage() override { return 4.0 * (channel.n + band.n) * 2 * sizeof(double); }
+
+ protected:
+  void start() override
+  {
+    channel.zero(channel.many);
+    if (has_band) band.zero(band.many);
+    for (int k = 0; k < 4; k++) power[k] = 0.0;
+  }
+
+  void finish(int nrepeat) override
+  {
+    channel.finish(nrepeat);
+    if (has_band) band.finish(nrepeat);
+    for (int k = 0; k < 4; k++) totals[k] = power[k] / nrepeat;
+    for (int k = 4; k < NTOTAL; k++) totals[k] = last[k - 4];
+  }
+
+  // one evaluation: every pair of the pair style's list in contact, its losses summed per bin and in total
+  void evaluate(bool is_last) override
+  {
+    channel.zero(channel.one);
+    if (has_band) band.zero(band.one);
+    double **x = atom->x, **v = atom->v;
+    const double *radius = atom->radius, *rmass = atom->rmass;
+    const int *type = atom->type, *mask = atom->mask;
+    const tagint *tag = atom->tag;
+    imageint *image = atom->image;
+    const double *yc = nullptr, *sl = nullptr, *is = nullptr, *x0 = nullptr;
+    if (has_band) {
+      yc = atom->dvector[frame[0]];
+      sl = atom->dvector[frame[1]];
+      is = atom->dvector[frame[2]];
+      x0 = atom->dvector[frame[3]];
+    }
+    const double lx = domain->xprd;
+    const NeighList *list = pair->list;    // set up after the fixes' init(), so looked up here
+    if (!list) error->all(FLERR, "fix {}: the pair style has no neighbour list", STYLE);
+    double sums[4] = {0.0, 0.0, 0.0, 0.0}, elastic = 0.0, n_pp = 0.0, n_pw = 0.0;
+    for (int ii = 0; ii < list->inum; ii++) {
+      const int i = list->ilist[ii];
+      const int *jlist = list->firstneigh[i];
+      for (int jj = 0; jj < list->numneigh[i]; jj++) {
+        const int j = jlist[jj] & NEIGHMASK;
+        const double rx = x[i][0] - x[j][0], ry = x[i][1] - x[j][1], rz = x[i][2] - x[j][2];
+        const double rsq = rx * rx + ry * ry + rz * rz;
+        const double radsum = radius[i] + radius[j];
+        if (rsq >= radsum * radsum) continue;
+        const double r = std::sqrt(rsq);
+        // the owned copies (a ghost's velocity is the half step's at the end of a step)
+        const int a = atom->map(tag[i]), b = atom->map(tag[j]);
+        double dx = x[a][0] - x[b][0];
+        dx -= lx * std::round(dx / lx);    // the periodic image the pair style used
+        const double dy = x[a][1] - x[b][1];
+        const double vn = ((v[a][0] - v[b][0]) * dx + (v[a][1] - v[b][1]) * dy) / (r > 0.0 ? r : 1.0);
+        const double meff = rmass[a] * rmass[b] / (rmass[a] + rmass[b]);
+        const double normal = meff * gamma_n * vn * vn;
+        double tang = 0.0;
+        if (tangential) {
+          double fforce;
+          pair->single(i, j, type[i], type[j], rsq, 1.0, 1.0, fforce);
+          const double *s = pair->svector;
+          tang = -(s[0] * s[7] + s[1] * s[8]);
+        }
+        const double overlap = radsum - r;
+        elastic += 0.5 * kn * overlap * overlap;
+        const bool bulk = (mask[a] & groupbit) && (mask[b] & groupbit);
+        if (!bulk) {
+          sums[1] += normal;
+          sums[3] += tang;
+          n_pw += 1.0;
+          continue;
+        }
+        sums[0] += normal;
+        sums[2] += tang;
+        n_pp += 1.0;
+        const double ymid = 0.5 * (x[a][1] + x[b][1]);
+        double *row = channel.one[channel.clipped(ymid)];
+        row[0] += normal + tang;
+        row[1] += tang;
+        if (has_band) {
+          double xu[3];
+          domain->unmap(x[a], image[a], xu);
+          const double xmid = xu[0] - 0.5 * dx;
+          const double yt = (ymid - yc[a] - sl[a] * (xmid - x0[a])) * is[a];
+          row = band.one[band.clipped(yt)];
+          row[0] += normal + tang;
+          row[1] += tang;
+        }
+      }
+    }
+    channel.reduce(world);
+    if (has_band) band.reduce(world);
+    for (int k = 0; k < 4; k++) power[k] += sums[k];
+    if (is_last) {
+      last[0] = elastic;
+      last[1] = n_pp;
+      last[2] = n_pw;
+    }
+  }
+
+ private:
+  static constexpr const char *STYLE = "shearstudy/dissipation/bins";
+  static constexpr int NTOTAL = 7;    // D_pp D_pw Dt_pp Dt_pw (means), E_el n_pp n_pw (at the last evaluation)
+  double gamma_n = 0.0, kn = 0.0;
+  bool tangential = false;
+  Pair *pair = nullptr;
+  Bins channel, band;
+  bool has_band = false;
+  int frame[4] = {-1, -1, -1, -1};
+  double power[4] = {0.0, 0.0, 0.0, 0.0}, last[3] = {0.0, 0.0, 0.0}, totals[NTOTAL];
 };
 
 // the band frame's sums of a fix shearstudy/stress/bins, as a global array of their own (the deck reads each
@@ -316,6 +557,11 @@ Fix *band_creator(LAMMPS *lmp, int narg, char **arg)
   return new FixStressBand(lmp, narg, arg);
 }
 
+Fix *dissipation_creator(LAMMPS *lmp, int narg, char **arg)
+{
+  return new FixDissipationBins(lmp, narg, arg);
+}
+
 }    // namespace
 
 // LAMMPS's plugin registration (src/PLUGIN/lammpsplugin.h, which the Python wheel does not ship): the
@@ -351,6 +597,10 @@ void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "shearstudy/stress/band";
   plugin.info = "shearstudy: the band frame's sums of a fix shearstudy/stress/bins";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &band_creator;
+  ((lammpsplugin_regfunc) regfunc)(&plugin, lmp);
+  plugin.name = "shearstudy/dissipation/bins";
+  plugin.info = "shearstudy: every contact's losses per slab, evaluated between samples";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &dissipation_creator;
   ((lammpsplugin_regfunc) regfunc)(&plugin, lmp);
 }
 }
