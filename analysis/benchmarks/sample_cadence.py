@@ -36,10 +36,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import os
 import sys
 import tempfile
 import warnings
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -48,7 +50,7 @@ from shearstudy import paper, results
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from shearstudy.dem.deck import stress_every  # noqa: E402
-from worker_overhead import EVERYTHING, OUT, bare, bench_scene, worker  # noqa: E402  (the same steady branch)
+from worker_overhead import EVERYTHING, OUT, bare, bench_scene, branch_here, worker  # noqa: E402  (the same steady branch)
 
 #: the fields compared per file a branch writes: the x-averaged profiles and local fields, and the band frame's
 FIELDS = {"profiles.npz": ("nu", "ux", "theta"), "stress.npz": ("Pxy", "Pyy", "qy"), "dissipation.npz": ("D",),
@@ -134,17 +136,29 @@ def same_trajectory(folders: dict[str, Path]) -> float:
     return worst
 
 
+def _branch(case: str, steps: int, dt_factor: float, every: str, window: float, restart: Path, folder: Path) -> str:
+    """One error branch, in a process of its own (see :func:`error_part`)."""
+    summary = branch_here(scene_at(case, steps, dt_factor, every, window), restart, folder)
+    if summary.get("status") != "finished":
+        raise SystemExit(f"branch {every} failed: {summary.get('reason')}")
+    return every
+
+
 def error_part(case: str, restart: Path, everies: list[str], t: float, window: float, dt_factor: float,
                keep: Path | None) -> dict:
+    """Every design's branch, two at a time, each in a fresh process: the granular pair style names its contact
+    history fix with a counter of the pair styles made in the process, so only the first LAMMPS instance of a
+    process restores the restart's contact history (docs/lammps.md); in one process the first branch alone would
+    start with its tangential springs stretched and the others from relaxed ones."""
     with tempfile.TemporaryDirectory(prefix="shearstudy-sampling-") as tmp:
         root = keep or Path(tmp)
-        folders = {}
-        for every in everies:
-            dt = dt_factor * paper.DT
-            sc = scene_at(case, round(t / dt), dt_factor, every, window)
-            folders[every] = root / f"every-{every.replace('/', '-')}"
-            worker(sc, restart, folders[every])
-            print(f"branch {every} done", flush=True)
+        folders = {every: root / f"every-{every.replace('/', '-')}" for every in everies}
+        steps = round(t / (dt_factor * paper.DT))
+        with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn"),
+                                 max_tasks_per_child=1) as pool:  # one branch per process
+            jobs = [pool.submit(_branch, case, steps, dt_factor, e, window, restart, folders[e]) for e in everies]
+            for job in as_completed(jobs):
+                print(f"branch {job.result()} done", flush=True)
         noise = added_noise(folders)
         return {"time": t, "window": window, "windows": int(round(t / window)),
                 "max_rel_dE_between_branches": same_trajectory(folders), **noise,

@@ -1,8 +1,10 @@
 """The worker against the bare LAMMPS loop of the same deck, at the steady state of a paper scene.
 
 Every variant starts from the same steady restart (``--restart``, N = 5000) as a branch
-(``shearstudy.dem.deck.branch_setup``) and runs ``--steps`` steps, in this one Python process, A B A B,
-best of ``--repeats``:
+(``shearstudy.dem.deck.branch_setup``) and runs ``--steps`` steps, A B A B, best of ``--repeats``; the bare
+loops in this Python process, each worker in a fresh process of its own, as ``shearstudy run`` runs it (only a
+process's first LAMMPS instance restores the restart's contact history, docs/lammps.md, and the worker stops
+rather than run without it):
 
 * ``bare``: the deck's setup and one ``run STEPS``: LAMMPS alone, with the deck's own per-step fixes
   (wall forces) and nothing gathered into Python;
@@ -22,10 +24,12 @@ worker_overhead.{json,md}``, recording the machine's load before and after.
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from shearstudy import paper, results, scene as scene_mod
@@ -86,10 +90,17 @@ def bare(scene, restart: Path) -> float:
         lmp.close()
 
 
-def worker(scene, restart: Path, work: Path) -> float:
-    """Wall seconds of the worker's own loop (its summary's ``wall_s``: setup, chunks, measurements, files)."""
+def branch_here(scene, restart: Path, work: Path) -> dict:
+    """The worker's branch from ``restart`` in this process (which must not have made a LAMMPS instance yet)."""
     folder = prepare(scene, work, force=True, command=["worker_overhead.py"])
-    summary = drive(folder, progress=False, branch=str(restart))
+    return drive(folder, progress=False, branch=str(restart))
+
+
+def worker(scene, restart: Path, work: Path) -> float:
+    """Wall seconds of the worker's own loop (its summary's ``wall_s``: setup, chunks, measurements, files), run
+    in a fresh process (the process's start-up is not counted)."""
+    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        summary = pool.submit(branch_here, scene, restart, work).result()
     if summary.get("status") != "finished":
         raise SystemExit(f"worker run failed: {summary.get('reason')}")
     return summary["wall_s"]

@@ -96,3 +96,22 @@ def truncate_dump(path: Path, step: int) -> None:
             offset += len(line)
         if cut is not None:
             fh.truncate(cut)
+
+
+def history_left_behind(log_text: str) -> bool:
+    """Whether LAMMPS, reading a restart, left its contact history unused (``log.lammps`` text).
+
+    The granular pair styles keep each contact's tangential displacement in a fix whose ID counts the pair styles
+    made in the process (``NEIGH_HISTORY_HH0``, ``HH1``, ...), and a restart restores fix data by ID.  A restart read
+    by a later LAMMPS instance of the same process than the one that wrote it therefore starts every contact with
+    a relaxed tangential spring, and LAMMPS only lists the fix under "Unused restart file ... fix info"
+    (docs/lammps.md)."""
+    lines = log_text.splitlines()
+    for k, line in enumerate(lines):
+        if line.startswith("Unused restart file") and "fix info" in line:
+            for follow in lines[k + 1:]:
+                if not follow.startswith("  fix style:"):
+                    break
+                if "NEIGH_HISTORY" in follow:
+                    return True
+    return False

@@ -148,6 +148,20 @@ class StopAtSteady:
         return self.t_steady is not None and t - self.t_steady >= self.scene.time.average - 1e-9
 
 
+def _check_history(lmp, folder: RunFolder, log_offset: int) -> None:
+    """Stop a resume or branch whose restart's contact history LAMMPS did not restore (a second LAMMPS instance
+    in this process: :func:`shearstudy.dem.checkpoints.history_left_behind`), rather than run on from relaxed
+    tangential springs."""
+    lmp.flush_buffers()
+    with open(folder.file(LOG), "rb") as fh:  # what this instance wrote (a resume appends to the log)
+        fh.seek(log_offset)
+        text = fh.read().decode(errors="replace")
+    if checkpoints.history_left_behind(text):
+        raise RunAborted("the restart's contact history was not restored: LAMMPS names it by a count of the pair "
+                         "styles made in this process, so only a process's first LAMMPS instance reads it back; "
+                         "run each resume or branch in a process of its own, as shearstudy run does")
+
+
 def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool = False,
           branch: str | None = None, fresh: int | None = None) -> dict:
     """Run the scene in ``run_dir`` to its end (or on from its last checkpoint, or, with ``branch``, from
@@ -166,6 +180,7 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
     t0 = time.perf_counter()
     status, reason, step = "finished", "", 0
     resumed_from = None
+    log_offset = 0
     wall_v = list(scene.units.wall_velocity)
     if resume:
         ck = checkpoints.latest(folder.path, scene)
@@ -173,6 +188,7 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
         wall_v = ck.wall_v or wall_v
         if root:
             checkpoints.truncate_dump(folder.dump_file, step)
+        log_offset = folder.file(LOG).stat().st_size if folder.file(LOG).exists() else 0
         lmp.command(f"log {folder.file(LOG)} append")
         setup = resume_setup(scene, str(ck.restart), str(folder.dump_file), folder.restart_pattern,
                              wall_v=ck.wall_v, omp=threads > 1)
@@ -222,6 +238,8 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
                 raise RunAborted(f"LAMMPS stopped during steps {step}-{step + S} "
                                  f"(t = {step * scene.time.dt:g}-{(step + S) * scene.time.dt:g}, units 2σ/U): "
                                  f"{str(exc).strip()}") from exc
+            if first and (resume or branch) and root:
+                _check_history(lmp, folder, log_offset)
             first = False
             step += S
             frame = Frame(step=step, t=step * scene.time.dt, x=gather(lmp, "x", 1, 3), v=gather(lmp, "v", 1, 3),

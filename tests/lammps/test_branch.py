@@ -111,3 +111,31 @@ def test_permuted_fluctuations_keep_each_slab_mean_and_spread():
     moved = [permute_fluctuations(y, v, 1.0, np.random.default_rng(k)) for k in range(5)]
     assert any(not np.allclose(m, v) for m in moved)
     assert np.isclose((out ** 2).sum(), (v ** 2).sum())
+
+
+@pytest.mark.full
+def test_a_branch_restores_the_contact_history_only_in_a_process_of_its_own(parent, tmp_path):
+    """The parent's restart holds each contact's tangential spring (the frictional quick scene).  A branch run as
+    shearstudy runs it, in a worker process of its own, restores it; driven in a process that has already made a
+    granular pair style, LAMMPS leaves it unused (the fix ID counts the pair styles of the process), and the
+    worker stops with a one-line reason instead of running on from relaxed springs."""
+    from shearstudy.dem.checkpoints import history_left_behind
+    from shearstudy.dem.engine import new_lammps
+    from shearstudy.dem.run import prepare
+    from shearstudy.dem.worker import drive
+
+    s, _, restart = parent
+    assert s.contact.tangential
+    own = _branch(parent, tmp_path, "own-process")
+    log = (own.path / "log.lammps").read_text()
+    assert "Resetting peratom fix info from restart file:\n  fix style: NEIGH_HISTORY" in log
+    assert not history_left_behind(log)
+    lmp = new_lammps(["-log", "none", "-screen", "none"])  # a granular pair style made in this process first
+    lmp.commands_string("units lj\natom_style sphere\ndimension 2\nregion b block 0 4 0 4 -0.5 0.5\n"
+                        "create_box 1 b\npair_style gran/hooke/history 1000 0 0 0 0 0")
+    lmp.close()
+    folder = prepare(s.with_values({"time.t_end": 4.0}), tmp_path / "in-process", force=True, command=["test"])
+    summary = drive(folder, progress=False, branch=str(restart))
+    assert summary["status"] == "stopped" and "contact history was not restored" in summary["reason"]
+    assert "\n" not in summary["reason"]
+    assert history_left_behind((folder / "log.lammps").read_text())
