@@ -68,17 +68,21 @@ class Centreline:
         return 2 * np.pi * np.arange(self.coeffs.size) / self.length
 
     def evaluate_with_slope(self, x) -> tuple[np.ndarray, np.ndarray]:
-        """(y_c, dy_c/dx) at ``x``: Re Σ c_m e^{ik_m x} and Re Σ i k_m c_m e^{ik_m x}."""
+        """(y_c, dy_c/dx) at ``x``: Re Σ c_m e^{ik_m x} and Re Σ i k_m c_m e^{ik_m x}, k_m = 2πm/L.
+
+        e^{ik_m x} = (e^{ik_1 x})^m by repeated multiplication: one complex exponential per point instead of
+        one sine and cosine per point and mode (the worker evaluates the centreline at every disk at every
+        sample); the two agree to round-off."""
         x = np.asarray(x, float)
-        y = np.full(x.shape, float(np.real(self.coeffs[0])))
-        dy = np.zeros(x.shape)
+        k1 = 2 * np.pi / self.length
+        z1 = np.exp(1j * k1 * x)
+        z = np.ones(x.shape, complex)
+        curve, slope = np.zeros(x.shape, complex), np.zeros(x.shape, complex)
         for m in range(1, self.coeffs.size):
-            k = 2 * np.pi * m / self.length
-            a, b = float(np.real(self.coeffs[m])), float(np.imag(self.coeffs[m]))
-            c, s = np.cos(k * x), np.sin(k * x)
-            y += a * c - b * s
-            dy += -k * (a * s + b * c)
-        return y, dy
+            z = z * z1
+            curve += self.coeffs[m] * z
+            slope += (1j * k1 * m * self.coeffs[m]) * z
+        return float(np.real(self.coeffs[0])) + curve.real, slope.real
 
     def evaluate(self, x) -> np.ndarray:
         """y_c at ``x`` (σ); NaN without a band."""

@@ -326,6 +326,10 @@ class FixStressBins : public Averaged {
       is = atom->dvector[frame[2]];
       x0 = atom->dvector[frame[3]];
     }
+    // the unwrapped x as Domain::unmap gives it in an orthogonal box, inline (the call per atom was a
+    // measurable part of the pass)
+    const bool orthogonal = (domain->triclinic == 0);
+    const double xprd = domain->xprd;
     for (int i = 0; i < n; i++) {
       if (!(mask[i] & groupbit)) continue;
       const double y = x[i][1];
@@ -333,7 +337,12 @@ class FixStressBins : public Averaged {
       if (b >= 0) add(channel.one[b], f[i], v[i], s[i], y);
       if (has_band) {
         double xu[3];
-        domain->unmap(x[i], image[i], xu);
+        if (orthogonal) {
+          const int xbox = (image[i] & IMGMASK) - IMGMAX;
+          xu[0] = x[i][0] + xbox * xprd;
+        } else {
+          domain->unmap(x[i], image[i], xu);
+        }
         const double yt = (y - yc[i] - sl[i] * (xu[0] - x0[i])) * is[i];
         b = band.bin(yt);
         if (b >= 0) add(band.one[b], f[i], v[i], s[i], yt);
