@@ -21,7 +21,8 @@ paper scene (N = 5000), with every measurement the preset study runs:
   for longer between samples): ``shift`` = |mean_w(mean_s − mean_s0)| / (std_w(mean_s0)/√n_w), the shift of the
   whole branch's average in units of that average's error, median over the same slabs.
 * **cost**: the worker with every measurement on (``worker_overhead.EVERYTHING``, compiled sums) at each
-  interval against the bare LAMMPS loop of the same deck, ``--cost-steps`` steps, A B A B, best of
+  design against the bare LAMMPS loop of the deck with the default measurements (``worker_overhead.py``'s
+  ``bare``: what the ratio ``ratio_all_on`` is taken against), ``--cost-steps`` steps, A B A B, best of
   ``--repeats``.  Run it on a quiet machine; the error part is not a timing and may share the machine.
 
 Writes ``analysis/benchmarks/full/dem/sample_cadence_<case>.{json,md}``; ``--only error`` or ``--only cost`` runs one
@@ -169,10 +170,12 @@ def error_part(case: str, restart: Path, everies: list[str], t: float, window: f
 def cost_part(case: str, restart: Path, everies: list[str], steps: int, dt_factor: float, repeats: int) -> dict:
     load_before = os.getloadavg()
     scenes = {e: scene_at(case, steps, dt_factor, e, steps * dt_factor * paper.DT) for e in everies}
+    # the bare loop of worker_overhead.py: the deck with the default measurements only, nothing gathered
+    base = bench_scene(case, steps, dt_factor, design(everies[0])[0])
     times = {"bare": [], **{k: [] for k in scenes}}
     with tempfile.TemporaryDirectory(prefix="shearstudy-sampling-cost-") as tmp:
         for r in range(repeats):  # A B A B
-            times["bare"].append(bare(scenes[everies[0]], restart))
+            times["bare"].append(bare(base, restart))
             for k, sc in scenes.items():
                 times[k].append(worker(sc, restart, Path(tmp) / f"{r}-{k.replace('/', '-')}"))
             print(f"round {r + 1}: " + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in times.items()), flush=True)

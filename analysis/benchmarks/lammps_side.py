@@ -1,0 +1,126 @@
+"""What the measurements cost inside LAMMPS alone: the per-atom virial and each pass of the compiled plugin.
+
+    python analysis/benchmarks/lammps_side.py --restart RUN/restart.STEP --case rotational \\
+        [--steps 20000] [--rounds 5] [--sample-time 0.4] [--dt-factor 2]
+
+The worker's measurements cost on two sides: Python at each sample, and LAMMPS between samples.  This times the
+LAMMPS side alone, on the steady restart of a paper scene (N = 5000, branched as the worker branches it): the
+branch deck with the default measurements and one ``run STEPS`` (``bare``), against the same deck with
+
+* the per-atom virial (``compute stress/atom``) evaluated every ``measure.stress_every`` steps and reduced to one
+  number (``fix ave/time``): what the stress costs before any binning;
+* the stress measurement's lines with ``measure.compiled`` (the plugin's channel pass), then with the band frame
+  (the plugin's ỹ pass in the same loop), then with the dissipation (the plugin's pass over the pair list);
+
+nothing gathered into Python.  Each run is in a fresh process (docs/lammps.md: restarts are read by a process's
+first LAMMPS instance); the variants run in turn, ``--rounds`` times (A B A B), and each variant's cost is the
+median over rounds of bare/variant taken within a round, so a drift of the machine's speed between rounds
+cancels.  Writes ``analysis/benchmarks/full/dem/lammps_side_<case>.{json,md}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import os
+import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from shearstudy import results
+from shearstudy.dem.deck import branch_setup, stress_every
+from shearstudy.dem.engine import new_lammps
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from worker_overhead import OUT, bench_scene  # noqa: E402  (the same steady branch)
+
+COMPILED = {"measure.stress": True, "measure.compiled": True}
+VARIANTS = [  # (name, scene overrides, extra deck lines: "virial" for the per-atom virial alone)
+    ("bare", {}, None),
+    ("per-atom virial every E steps", {}, "virial"),
+    ("stress, compiled (virial + channel pass)", COMPILED, None),
+    ("stress + band frame, compiled (+ ỹ pass)", {**COMPILED, "measure.band": True}, None),
+    ("stress + band frame + dissipation, compiled (+ pair-list pass)",
+     {**COMPILED, "measure.band": True, "measure.dissipation": True}, None),
+]
+
+
+def _virial_lines(scene) -> str:
+    E, S = stress_every(scene.with_values({"measure.stress": True})), scene.measure.sample_every
+    return ("compute         lsvir all stress/atom NULL virial\n"
+            "compute         lsred all reduce sum c_lsvir[1]\n"
+            f"fix             lsave all ave/time {E} {S // E} {S} c_lsred")
+
+
+def timed(case: str, steps: int, dt_factor: float, sample_time: float, index: int, restart: str) -> float:
+    """Wall seconds of ``run STEPS`` of variant ``index`` after its setup (in the calling, fresh, process)."""
+    _, over, extra = VARIANTS[index]
+    base = bench_scene(case, steps, dt_factor, sample_time)
+    scene = base.with_values(over) if over else base
+    lmp = new_lammps(["-log", "none", "-screen", "none"])
+    try:
+        lmp.commands_string(branch_setup(scene, restart, dump_path=os.devnull))
+        if extra == "virial":
+            lmp.commands_string(_virial_lines(base))
+        lmp.command("run 0 post no")
+        t0 = time.perf_counter()
+        lmp.command(f"run {steps} pre no post no")
+        return time.perf_counter() - t0
+    finally:
+        lmp.close()
+
+
+def measure(case: str, restart: Path, steps: int, rounds: int, dt_factor: float, sample_time: float) -> dict:
+    times = {name: [] for name, _, _ in VARIANTS}
+    ctx = multiprocessing.get_context("spawn")
+    load_before = os.getloadavg()
+    for r in range(rounds):
+        for k, (name, _, _) in enumerate(VARIANTS):
+            with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
+                times[name].append(pool.submit(timed, case, steps, dt_factor, sample_time, k, str(restart)).result())
+        print(f"round {r + 1}: " + ", ".join(f"{n} {v[-1]:.2f} s" for n, v in times.items()), flush=True)
+    rows = []
+    for name, v in times.items():
+        ratios = [b / x for b, x in zip(times["bare"], v)]
+        rows.append({"variant": name, "all_s": v, "ratio_median": statistics.median(ratios),
+                     "ratio_min": min(ratios), "ratio_max": max(ratios)})
+    base = bench_scene(case, steps, dt_factor, sample_time)
+    return {"case": case, "restart": str(restart), "steps": steps, "rounds": rounds, "dt": base.time.dt,
+            "sample_every": base.measure.sample_every,
+            "stress_every": stress_every(base.with_values({"measure.stress": True})), "rows": rows,
+            "load_before": load_before, "load_after": os.getloadavg()}
+
+
+def markdown(res: dict) -> str:
+    lines = ["# The measurements inside LAMMPS alone (generated by lammps_side.py)", "",
+             f"Case {res['case']}, N = 5000, branched from the steady restart {Path(res['restart']).name}; "
+             f"{res['steps']} steps at δt = {res['dt']:g} (2σ/U), samples every {res['sample_every']} steps, the sums "
+             f"every {res['stress_every']} steps; {res['rounds']} rounds A B A B, each run in a fresh process; "
+             f"load before {res['load_before'][0]:.2f}, after {res['load_after'][0]:.2f}.", "",
+             "bare/variant within each round: median (and range) over rounds.", "",
+             "| variant | bare / variant, median | range |", "|---|---|---|"]
+    for r in res["rows"]:
+        lines.append(f"| {r['variant']} | {r['ratio_median']:.1%} | {r['ratio_min']:.1%}–{r['ratio_max']:.1%} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python analysis/benchmarks/lammps_side.py")
+    ap.add_argument("--restart", required=True, type=Path, help="a steady restart of the paper scene (N = 5000)")
+    ap.add_argument("--case", choices=("rotational", "nonrotational"), default="rotational")
+    ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--sample-time", type=float, default=0.4, help="sampling interval (2σ/U): the presets'")
+    ap.add_argument("--dt-factor", type=float, default=2.0, help="δt in units of the paper's 4e-4 (the presets': 2)")
+    ap.add_argument("--out", type=Path, default=OUT)
+    a = ap.parse_args(argv)
+    res = measure(a.case, a.restart.resolve(), a.steps, a.rounds, a.dt_factor, a.sample_time)
+    res["made_by"] = results.made_by("analysis/benchmarks/lammps_side.py", argv)
+    print(results.write(a.out / f"lammps_side_{a.case}", res, markdown(res)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
