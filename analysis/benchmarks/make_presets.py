@@ -5,8 +5,8 @@
 Reads ``analysis/benchmarks/full/dem/timestep_steady.json`` (written by ``timestep_steady.py summarize``) and
 writes ``shearstudy/data/paper-{rotational,nonrotational}-fast.toml``, their user copies in ``inputs/`` and
 their decks in ``inputs/decks/``.  A preset is the literal scene with the chosen δt, sampling every
-:data:`SAMPLE_TIME`, every measurement on, and a run that stops at the steady state (energy balance, band,
-profiles) after averaging ``time.average``, capped at ``time.t_end``.
+``shearstudy.study.pipeline.SAMPLE_TIME`` (the study's interval), every measurement on, and a run that stops
+at the steady state (energy balance, band, profiles) after averaging ``time.average``, capped at ``time.t_end``.
 """
 
 from __future__ import annotations
@@ -16,12 +16,10 @@ import re
 import sys
 from pathlib import Path
 
+from shearstudy.study.pipeline import SAMPLE_TIME  # 2σ/U between samples: the study's, with why
+
 REPO = Path(__file__).resolve().parents[2]
 RESULT = REPO / "analysis" / "benchmarks" / "full" / "dem" / "timestep_steady.json"
-#: 2σ/U between samples: with the losses summed inside LAMMPS (measure.compiled) sampling every 0.4 instead of 0.2
-#: adds at most 0.10 of a 10-unit window's own spread to any profile or local field in either frame and shifts no
-#: average (analysis/benchmarks/full/dem/sample_cadence_<case>.md), for a worker that samples half as often
-SAMPLE_TIME = 0.4
 CAP = 8000.0  # 2σ/U: the longest a preset run goes when it has not become steady
 SNAPSHOTS = "20, 60, 380, 1000"
 

@@ -102,7 +102,11 @@ ENSEMBLE_AVERAGE = 1000.0
 
 #: sampling interval of the full study in time (2σ/U): every 500 steps of the paper's δt (the profile error of
 #: every 500 steps equals that of every 100, analysis/benchmarks/full/dem/bench.md)
-SAMPLE_TIME = 0.2
+#: 2σ/U between samples in every study design, the -fast presets' too (analysis/benchmarks/make_presets.py): with
+#: the losses summed inside LAMMPS (measure.compiled) sampling every 0.4 instead of 0.2 adds at most 0.10 of a
+#: 10-unit window's own spread to any profile or local field and shifts no average
+#: (analysis/benchmarks/full/dem/sample_cadence_<case>.md)
+SAMPLE_TIME = 0.4
 
 
 def _sampling(scene_name: str) -> int:

@@ -18,7 +18,7 @@ def _plan(preset: str):
 
 
 @pytest.mark.parametrize("preset", ["", "fast"])
-def test_every_case_samples_every_fifth_of_a_time_unit_and_stops_at_the_steady_state(preset):
+def test_every_case_samples_at_the_study_interval_and_stops_at_the_steady_state(preset):
     _, plan = _plan(preset)
     for scene, folder in plan:
         if folder.name.startswith("usweep"):
