@@ -433,11 +433,12 @@ DISSIPATION_FIX = "dissip"
 
 
 def dissipation_band_bins(s: Scene) -> dict:
-    """ỹ bins of the band-frame dissipation (units σ): the band profiles' slabs, ``measure.bin`` wide on whole
-    multiples of it over ±1.2 Δ (:class:`shearstudy.dem.band.BandFrameAccumulator`)."""
-    h = s.measure.bin
-    n = int(math.ceil(1.2 * s.box.height / h - 1e-9))
-    return {"y0": -n * h, "h": h, "bins": 2 * n}
+    """ỹ bins of the band-frame dissipation (units σ): the band profiles' slabs
+    (:class:`shearstudy.dem.band.BandFrameAccumulator`), ``measure.bin`` wide."""
+    from shearstudy.dem.band import BandFrameAccumulator
+
+    edges = BandFrameAccumulator(s.box.height, s.length, bin=s.measure.bin, diameter=s.particles.diameter).y_edges
+    return {"y0": float(edges[0]), "h": s.measure.bin, "bins": int(edges.size - 1)}
 
 
 def _dissipation_sums_lines(s: Scene) -> list[str]:

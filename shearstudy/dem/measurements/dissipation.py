@@ -102,9 +102,6 @@ class Dissipation(Measurement):
             self.band_store.resume(None if resume_step is None else resume_step * s.time.dt)
             self.band_frames: list[np.ndarray] = []
             self.active = None  # compiled: the centreline the running interval is binned in
-            if self.compiled:
-                gb = dissipation_band_bins(s)
-                assert np.allclose(self.band.y_edges, gb["y0"] + gb["h"] * np.arange(gb["bins"] + 1))
 
     # -- one sample ------------------------------------------------------------------------------------
     def _pairs(self) -> tuple[np.ndarray, ...]:
