@@ -21,12 +21,10 @@ cancels.  Writes ``analysis/benchmarks/full/dem/lammps_side_<case>.{json,md}``.
 from __future__ import annotations
 
 import argparse
-import multiprocessing
 import os
 import statistics
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from shearstudy import results
@@ -34,7 +32,7 @@ from shearstudy.dem.deck import branch_setup, stress_every
 from shearstudy.dem.engine import new_lammps
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from worker_overhead import OUT, bench_scene  # noqa: E402  (the same steady branch)
+from worker_overhead import OUT, bench_scene, in_fresh_process  # noqa: E402  (the same steady branch)
 
 COMPILED = {"measure.stress": True, "measure.compiled": True}
 VARIANTS = [  # (name, scene overrides, extra deck lines: "virial" for the per-atom virial alone)
@@ -74,12 +72,10 @@ def timed(case: str, steps: int, dt_factor: float, sample_time: float, index: in
 
 def measure(case: str, restart: Path, steps: int, rounds: int, dt_factor: float, sample_time: float) -> dict:
     times = {name: [] for name, _, _ in VARIANTS}
-    ctx = multiprocessing.get_context("spawn")
     load_before = os.getloadavg()
     for r in range(rounds):
         for k, (name, _, _) in enumerate(VARIANTS):
-            with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
-                times[name].append(pool.submit(timed, case, steps, dt_factor, sample_time, k, str(restart)).result())
+            times[name].append(in_fresh_process(timed, case, steps, dt_factor, sample_time, k, str(restart)))
         print(f"round {r + 1}: " + ", ".join(f"{n} {v[-1]:.2f} s" for n, v in times.items()), flush=True)
     rows = []
     for name, v in times.items():

@@ -77,7 +77,7 @@ def bench_scene(case: str, steps: int, dt_factor: float, sample_time: float):
         "measure.window": t_end, "measure.snapshots": ""})
 
 
-def _fresh(fn, *args):
+def in_fresh_process(fn, *args):
     """``fn(*args)`` in a fresh process of its own: each LAMMPS instance is its process's first, as in
     ``shearstudy run``, and the bare loop and the worker run under the same conditions."""
     with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
@@ -86,7 +86,7 @@ def _fresh(fn, *args):
 
 def bare(scene, restart: Path) -> float:
     """Wall seconds of setup + one ``run`` of the branch deck (no Python in the loop), in a fresh process."""
-    return _fresh(bare_here, scene, restart)
+    return in_fresh_process(bare_here, scene, restart)
 
 
 def bare_here(scene, restart: Path) -> float:
@@ -109,7 +109,7 @@ def branch_here(scene, restart: Path, work: Path) -> dict:
 def worker(scene, restart: Path, work: Path) -> float:
     """Wall seconds of the worker's own loop (its summary's ``wall_s``: setup, chunks, measurements, files), run
     in a fresh process (the process's start-up is not counted)."""
-    summary = _fresh(branch_here, scene, restart, work)
+    summary = in_fresh_process(branch_here, scene, restart, work)
     if summary.get("status") != "finished":
         raise SystemExit(f"worker run failed: {summary.get('reason')}")
     return summary["wall_s"]

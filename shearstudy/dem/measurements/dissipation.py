@@ -44,7 +44,7 @@ import math
 
 import numpy as np
 
-from shearstudy.dem.deck import DISSIPATION_FIX, compiled_dissipation, dissipation_band_bins, lammps_contact
+from shearstudy.dem.deck import DISSIPATION_FIX, compiled_dissipation, lammps_contact
 from shearstudy.dem.measurements.protocol import Frame, Measurement
 from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.dem.sampling import TimeSeries, gather
@@ -169,8 +169,7 @@ class Dissipation(Measurement):
         s, lmp = self.scene, self.ctx.lmp
         to_paper = 1.0 / s.units.power
         tot = [lmp.extract_fix(DISSIPATION_FIX, LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, k) for k in range(FIX_TOTALS)]
-        n_band = dissipation_band_bins(s)["bins"] if self.band is not None else 0
-        rows = s.n_bins + n_band
+        rows = s.n_bins + (self.band.nbins if self.band is not None else 0)  # the deck's ỹ bins are the band's
         D, Dt = (np.ctypeslib.as_array(lmp.extract_variable(name, None, 2), shape=(rows,)) * to_paper
                  for name in ("dsD", "dsDt"))
         nan = float("nan")

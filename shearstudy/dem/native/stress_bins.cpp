@@ -228,16 +228,85 @@ void frame_bins(LAMMPS *lmp, Bins &b, char **a, bool divide, const char *style, 
   b.create(lmp->memory, lo, width, n, divide, columns);
 }
 
-// the indices of the four centreline vectors of fix property/atom d_sbyc d_sbsl d_sbis d_sbx0
-void find_frame(LAMMPS *lmp, int frame[4], const char *style)
-{
-  for (int k = 0; k < 4; k++) {
-    int flag, cols;
-    frame[k] = lmp->atom->find_custom(FRAME[k], flag, cols);
-    if (frame[k] < 0 || flag != 1 || cols != 0)
-      lmp->error->all(FLERR, "fix {}: band needs fix property/atom d_{}", style, FRAME[k]);
+// a fix's two frames: the channel's y bins and, when asked for, the band's ytilde bins with the centreline every
+// atom holds (fix property/atom d_sbyc d_sbsl d_sbis d_sbx0), set up, cleared, reduced and averaged together
+struct Frames {
+  Bins channel, band;
+  bool has_band = false;
+  int index[4] = {-1, -1, -1, -1};
+  // this evaluation's centreline vectors (load() at each evaluation: the arrays move as atoms are added)
+  const double *yc = nullptr, *sl = nullptr, *is = nullptr, *x0 = nullptr;
+  bool orthogonal = true;
+  double xprd = 0.0;
+
+  // "channel Y0 H NBINS [band Y0 H NBINS]" at a[0 .. nleft-1] (nleft 4 or 8, the caller has checked which)
+  void parse(LAMMPS *lmp, int nleft, char **a, const char *style, int columns)
+  {
+    if (strcmp(a[0], "channel") != 0) lmp->error->all(FLERR, "fix {}: expected 'channel Y0 H NBINS'", style);
+    frame_bins(lmp, channel, a + 1, false, style, columns);
+    has_band = (nleft == 8);
+    if (has_band) {
+      if (strcmp(a[4], "band") != 0) lmp->error->all(FLERR, "fix {}: expected 'band Y0 H NBINS'", style);
+      frame_bins(lmp, band, a + 5, true, style, columns);
+    }
   }
-}
+  // the indices of the centreline vectors (at init: fix property/atom may come after this fix)
+  void find(LAMMPS *lmp, const char *style)
+  {
+    if (!has_band) return;
+    for (int k = 0; k < 4; k++) {
+      int flag, cols;
+      index[k] = lmp->atom->find_custom(FRAME[k], flag, cols);
+      if (index[k] < 0 || flag != 1 || cols != 0)
+        lmp->error->all(FLERR, "fix {}: band needs fix property/atom d_{}", style, FRAME[k]);
+    }
+  }
+  void destroy(Memory *memory)
+  {
+    channel.destroy(memory);
+    if (has_band) band.destroy(memory);
+  }
+  int rows() const { return channel.n + (has_band ? band.n : 0); }
+  void start()
+  {
+    channel.zero(channel.many);
+    if (has_band) band.zero(band.many);
+  }
+  // before one evaluation: its sums cleared and the centreline vectors of this step
+  void load(Atom *atom, Domain *domain)
+  {
+    channel.zero(channel.one);
+    if (!has_band) return;
+    band.zero(band.one);
+    yc = atom->dvector[index[0]];
+    sl = atom->dvector[index[1]];
+    is = atom->dvector[index[2]];
+    x0 = atom->dvector[index[3]];
+    orthogonal = (domain->triclinic == 0);
+    xprd = domain->xprd;
+  }
+  // the unwrapped x of an atom as Domain::unmap gives it, inline in an orthogonal box (the call per atom was a
+  // measurable part of the pass)
+  double unwrapped_x(Domain *domain, const double *x, imageint image) const
+  {
+    if (orthogonal) return x[0] + ((image & IMGMASK) - IMGMAX) * xprd;
+    double xu[3];
+    domain->unmap(x, image, xu);
+    return xu[0];
+  }
+  // ytilde of the point (x_u, y) in atom i's stored centreline, continued along its tangent from x0
+  double ytilde(int i, double xu, double y) const { return (y - yc[i] - sl[i] * (xu - x0[i])) * is[i]; }
+  void reduce(MPI_Comm world)
+  {
+    channel.reduce(world);
+    if (has_band) band.reduce(world);
+  }
+  void finish(int nrepeat)
+  {
+    channel.finish(nrepeat);
+    if (has_band) band.finish(nrepeat);
+  }
+};
 
 class FixStressBins : public Averaged {
  public:
@@ -247,63 +316,46 @@ class FixStressBins : public Averaged {
       error->all(FLERR, "fix shearstudy/stress/bins: ID group shearstudy/stress/bins Nevery Nrepeat Nfreq "
                         "STRESS_ATOM_ID channel Y0 H NBINS [band Y0 H NBINS]");
     stress_id = arg[6];
-    if (strcmp(arg[7], "channel") != 0) error->all(FLERR, "fix shearstudy/stress/bins: expected 'channel Y0 H NBINS'");
-    frame_bins(lmp, channel, arg + 8, false, STYLE);
-    has_band = (narg == 15);
-    if (has_band) {
-      if (strcmp(arg[11], "band") != 0) error->all(FLERR, "fix shearstudy/stress/bins: expected 'band Y0 H NBINS'");
-      frame_bins(lmp, band, arg + 12, true, STYLE);
-    }
+    frames.parse(lmp, narg - 7, arg + 7, STYLE, NSUM);
     array_flag = 1;
-    size_array_rows = channel.n;
+    size_array_rows = frames.channel.n;
     size_array_cols = NSUM + 1;
     extarray = 0;
   }
 
-  ~FixStressBins() override
-  {
-    channel.destroy(memory);
-    if (has_band) band.destroy(memory);
-  }
+  ~FixStressBins() override { frames.destroy(memory); }
 
   void init() override
   {
     stress = modify->get_compute_by_id(stress_id);
     if (!stress || !stress->peratom_flag || stress->size_peratom_cols < 4)
       error->all(FLERR, "fix shearstudy/stress/bins: {} is not a compute stress/atom", stress_id);
-    if (has_band) find_frame(lmp, frame, STYLE);
+    frames.find(lmp, STYLE);
     Averaged::init();
   }
 
   double compute_array(int i, int j) override
   {
+    const Bins &channel = frames.channel;
     if (i < 0 || i >= channel.n) return 0.0;
     if (j == 0) return channel.y0 + (i + 0.5) * channel.h;
     return (j >= 1 && j <= NSUM) ? channel.out[i][j - 1] : 0.0;
   }
 
-  double memory_usage() override { return 4.0 * (channel.n + band.n) * NSUM * sizeof(double); }
+  double memory_usage() override { return 4.0 * (frames.channel.n + frames.band.n) * NSUM * sizeof(double); }
 
   // the band frame's output, for fix shearstudy/stress/band
-  bool band_measured() const { return has_band; }
-  int band_rows() const { return band.n; }
+  bool band_measured() const { return frames.has_band; }
+  int band_rows() const { return frames.band.n; }
   double band_value(int i, int j) const
   {
-    return (i >= 0 && i < band.n && j >= 0 && j < NSUM) ? band.out[i][j] : 0.0;
+    return (i >= 0 && i < frames.band.n && j >= 0 && j < NSUM) ? frames.band.out[i][j] : 0.0;
   }
 
  protected:
-  void start() override
-  {
-    channel.zero(channel.many);
-    if (has_band) band.zero(band.many);
-  }
+  void start() override { frames.start(); }
 
-  void finish(int nrepeat) override
-  {
-    channel.finish(nrepeat);
-    if (has_band) band.finish(nrepeat);
-  }
+  void finish(int nrepeat) override { frames.finish(nrepeat); }
 
   // one evaluation: this step's per-bin sums of both frames in one pass over the atoms, summed over all ranks
   void evaluate(bool) override
@@ -312,53 +364,32 @@ class FixStressBins : public Averaged {
       stress->compute_peratom();
       stress->invoked_flag |= Compute::INVOKED_PERATOM;
     }
-    channel.zero(channel.one);
-    if (has_band) band.zero(band.one);
+    frames.load(atom, domain);
     double **s = stress->array_atom;
     double **x = atom->x, **f = atom->f, **v = atom->v;
     imageint *image = atom->image;
     int *mask = atom->mask;
     const int n = atom->nlocal;
-    const double *yc = nullptr, *sl = nullptr, *is = nullptr, *x0 = nullptr;
-    if (has_band) {
-      yc = atom->dvector[frame[0]];
-      sl = atom->dvector[frame[1]];
-      is = atom->dvector[frame[2]];
-      x0 = atom->dvector[frame[3]];
-    }
-    // the unwrapped x as Domain::unmap gives it in an orthogonal box, inline (the call per atom was a
-    // measurable part of the pass)
-    const bool orthogonal = (domain->triclinic == 0);
-    const double xprd = domain->xprd;
+    Bins &channel = frames.channel, &band = frames.band;
     for (int i = 0; i < n; i++) {
       if (!(mask[i] & groupbit)) continue;
       const double y = x[i][1];
       int b = channel.bin(y);
       if (b >= 0) add(channel.one[b], f[i], v[i], s[i], y);
-      if (has_band) {
-        double xu[3];
-        if (orthogonal) {
-          const int xbox = (image[i] & IMGMASK) - IMGMAX;
-          xu[0] = x[i][0] + xbox * xprd;
-        } else {
-          domain->unmap(x[i], image[i], xu);
-        }
-        const double yt = (y - yc[i] - sl[i] * (xu[0] - x0[i])) * is[i];
+      if (frames.has_band) {
+        const double yt = frames.ytilde(i, frames.unwrapped_x(domain, x[i], image[i]), y);
         b = band.bin(yt);
         if (b >= 0) add(band.one[b], f[i], v[i], s[i], yt);
       }
     }
-    channel.reduce(world);
-    if (has_band) band.reduce(world);
+    frames.reduce(world);
   }
 
  private:
   static constexpr const char *STYLE = "shearstudy/stress/bins";
   std::string stress_id;
   Compute *stress = nullptr;
-  Bins channel, band;
-  bool has_band = false;
-  int frame[4] = {-1, -1, -1, -1};
+  Frames frames;
 };
 
 // the dissipation measurement's losses of every contact, evaluated inside LAMMPS (the file's header says what)
@@ -372,15 +403,9 @@ class FixDissipationBins : public Averaged {
     gamma_n = utils::numeric(FLERR, arg[6], false, lmp);
     kn = utils::numeric(FLERR, arg[7], false, lmp);
     tangential = utils::inumeric(FLERR, arg[8], false, lmp) != 0;
-    if (strcmp(arg[9], "channel") != 0) error->all(FLERR, "fix {}: expected 'channel Y0 H NBINS'", STYLE);
-    frame_bins(lmp, channel, arg + 10, false, STYLE, 2);
-    has_band = (narg == 17);
-    if (has_band) {
-      if (strcmp(arg[13], "band") != 0) error->all(FLERR, "fix {}: expected 'band Y0 H NBINS'", STYLE);
-      frame_bins(lmp, band, arg + 14, true, STYLE, 2);
-    }
+    frames.parse(lmp, narg - 9, arg + 9, STYLE, 2);
     array_flag = 1;
-    size_array_rows = channel.n + (has_band ? band.n : 0);
+    size_array_rows = frames.rows();
     size_array_cols = 2;
     extarray = 0;
     vector_flag = 1;
@@ -389,11 +414,7 @@ class FixDissipationBins : public Averaged {
     for (double &t : totals) t = 0.0;
   }
 
-  ~FixDissipationBins() override
-  {
-    channel.destroy(memory);
-    if (has_band) band.destroy(memory);
-  }
+  ~FixDissipationBins() override { frames.destroy(memory); }
 
   void init() override
   {
@@ -404,34 +425,33 @@ class FixDissipationBins : public Averaged {
       error->all(FLERR, "fix {}: the pair style's single() gives no tangential force and sliding velocity", STYLE);
     if (!atom->radius_flag || !atom->rmass_flag) error->all(FLERR, "fix {}: needs atom_style sphere", STYLE);
     if (atom->map_style == Atom::MAP_NONE) error->all(FLERR, "fix {}: needs atom_modify map", STYLE);
-    if (has_band) find_frame(lmp, frame, STYLE);
+    frames.find(lmp, STYLE);
     Averaged::init();
   }
 
   double compute_array(int i, int j) override
   {
+    const Bins &channel = frames.channel, &band = frames.band;
     if (j < 0 || j >= 2) return 0.0;
     if (i >= 0 && i < channel.n) return channel.out[i][j];
     i -= channel.n;
-    return (has_band && i >= 0 && i < band.n) ? band.out[i][j] : 0.0;
+    return (frames.has_band && i >= 0 && i < band.n) ? band.out[i][j] : 0.0;
   }
 
   double compute_vector(int i) override { return (i >= 0 && i < NTOTAL) ? totals[i] : 0.0; }
 
-  double memory_usage() override { return 4.0 * (channel.n + band.n) * 2 * sizeof(double); }
+  double memory_usage() override { return 4.0 * (frames.channel.n + frames.band.n) * 2 * sizeof(double); }
 
  protected:
   void start() override
   {
-    channel.zero(channel.many);
-    if (has_band) band.zero(band.many);
+    frames.start();
     for (int k = 0; k < 4; k++) power[k] = 0.0;
   }
 
   void finish(int nrepeat) override
   {
-    channel.finish(nrepeat);
-    if (has_band) band.finish(nrepeat);
+    frames.finish(nrepeat);
     for (int k = 0; k < 4; k++) totals[k] = power[k] / nrepeat;
     for (int k = 4; k < NTOTAL; k++) totals[k] = last[k - 4];
   }
@@ -439,20 +459,13 @@ class FixDissipationBins : public Averaged {
   // one evaluation: every pair of the pair style's list in contact, its losses summed per bin and in total
   void evaluate(bool is_last) override
   {
-    channel.zero(channel.one);
-    if (has_band) band.zero(band.one);
+    frames.load(atom, domain);
+    Bins &channel = frames.channel, &band = frames.band;
     double **x = atom->x, **v = atom->v;
     const double *radius = atom->radius, *rmass = atom->rmass;
     const int *type = atom->type, *mask = atom->mask;
     const tagint *tag = atom->tag;
     imageint *image = atom->image;
-    const double *yc = nullptr, *sl = nullptr, *is = nullptr, *x0 = nullptr;
-    if (has_band) {
-      yc = atom->dvector[frame[0]];
-      sl = atom->dvector[frame[1]];
-      is = atom->dvector[frame[2]];
-      x0 = atom->dvector[frame[3]];
-    }
     const double lx = domain->xprd;
     const NeighList *list = pair->list;    // set up after the fixes' init(), so looked up here
     if (!list) error->all(FLERR, "fix {}: the pair style has no neighbour list", STYLE);
@@ -498,19 +511,15 @@ class FixDissipationBins : public Averaged {
         double *row = channel.one[channel.clipped(ymid)];
         row[0] += normal + tang;
         row[1] += tang;
-        if (has_band) {
-          double xu[3];
-          domain->unmap(x[a], image[a], xu);
-          const double xmid = xu[0] - 0.5 * dx;
-          const double yt = (ymid - yc[a] - sl[a] * (xmid - x0[a])) * is[a];
-          row = band.one[band.clipped(yt)];
+        if (frames.has_band) {
+          const double xmid = frames.unwrapped_x(domain, x[a], image[a]) - 0.5 * dx;
+          row = band.one[band.clipped(frames.ytilde(a, xmid, ymid))];
           row[0] += normal + tang;
           row[1] += tang;
         }
       }
     }
-    channel.reduce(world);
-    if (has_band) band.reduce(world);
+    frames.reduce(world);
     for (int k = 0; k < 4; k++) power[k] += sums[k];
     if (is_last) {
       last[0] = elastic;
@@ -525,9 +534,7 @@ class FixDissipationBins : public Averaged {
   double gamma_n = 0.0, kn = 0.0;
   bool tangential = false;
   Pair *pair = nullptr;
-  Bins channel, band;
-  bool has_band = false;
-  int frame[4] = {-1, -1, -1, -1};
+  Frames frames;
   double power[4] = {0.0, 0.0, 0.0, 0.0}, last[3] = {0.0, 0.0, 0.0}, totals[NTOTAL];
 };
 
