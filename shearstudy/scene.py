@@ -111,6 +111,11 @@ class Contact:
                               "Ignored without target_e")
 
 
+#: the rules the steadiness criterion can judge the band's order parameters by (``time.steady_rule``;
+#: shearstudy.dem.steadiness)
+STEADY_RULES = ("trend", "settled")
+
+
 @dataclass(frozen=True)
 class Time:
     dt: float = spec(4.0e-4, lo=0, lo_open=True, units="2σ/U", doc="time step δt")
@@ -129,6 +134,12 @@ class Time:
     steady_block: float = spec(100.0, lo=0, lo_open=True, units="2σ/U",
                                doc="length of the blocks the steadiness criterion compares, a whole number of "
                                    "measure.window")
+    steady_rule: str = spec("trend", choices=STEADY_RULES,
+                            doc="how the steadiness criterion judges the band's order parameters: 'trend', no "
+                                "straight-line change over the steady stretch beyond two errors; 'settled', every "
+                                "block within three times the stretch's own scatter (errors and wander) of its mean "
+                                "and no straight-line change beyond four times the block means' scatter about it "
+                                "(docs/physics.md §9)")
 
 
 @dataclass(frozen=True)

@@ -104,6 +104,14 @@ def relax_onset(inputs: dict, block: float, mser: dict, judged) -> float | None:
     return float(max(np.asarray(inputs["window_start"])[0] + d * block, judged.blocks[k].t0))
 
 
+def held_back(res, tracker) -> str | None:
+    """What set the onset: "energy/profiles" when it is the start of the tail of blocks that pass tests (a) and
+    (c), "order" when the order parameters settled only later (test (b)); None without an onset."""
+    if res.t_steady is None:
+        return None
+    return "order" if tracker.tail_start is not None and res.t_steady > tracker.tail_start else "energy/profiles"
+
+
 def _moves(rows: list[dict], key: str, block: float) -> list[dict]:
     """How far ``key`` moves from each cut T to the longest cut up to 1.5 T."""
     moves = []
@@ -133,6 +141,8 @@ def judge(path: Path, cuts: list[float]) -> dict:
     def warm():
         return steadiness.SteadinessTracker(windows_per_block=steadiness.tracker_for(scene).windows_per_block,
                                             reported=every)
+    def settled():  # the same run judged by the other rule of time.steady_rule
+        return steadiness.tracker_for(scene.with_values({"time.steady_rule": "settled"}))
     rows = []
     for c in cuts:
         t_cut = round(c * t_last / scene.measure.window) * scene.measure.window
@@ -140,14 +150,18 @@ def judge(path: Path, cuts: list[float]) -> dict:
         st = steadiness.tracker_for(scene).update(**cut)
         m = mser_onset(cut, block)
         t_warm = warm().update(**cut).t_steady if scene.initial.state else None
+        tr = settled()
+        sr = tr.update(**cut)
+        t_settled = sr.t_steady
         rows.append({"cut": c, "t_cut": t_cut, "t_steady": st.t_steady, **m, "t_relax": relax_onset(cut, block, m, st),
-                     "t_warm": t_warm})
-    moves = {key: _moves(rows, key, block) for key in ("t_steady", "t_mser", "t_relax", "t_warm")}
+                     "t_warm": t_warm, "t_settled": t_settled, "settled_after": held_back(sr, tr)})
+    moves = {key: _moves(rows, key, block) for key in ("t_steady", "t_mser", "t_relax", "t_warm", "t_settled")}
     return {"run": str(path), "scene": scene.name, "t_last": t_last, "block": block, "rows": rows,
             "moves": moves["t_steady"], "max_abs_move_blocks": _largest(moves["t_steady"]),
             "moves_mser": moves["t_mser"], "max_abs_move_blocks_mser": _largest(moves["t_mser"]),
             "moves_relax": moves["t_relax"], "max_abs_move_blocks_relax": _largest(moves["t_relax"]),
-            "moves_warm": moves["t_warm"], "max_abs_move_blocks_warm": _largest(moves["t_warm"])}
+            "moves_warm": moves["t_warm"], "max_abs_move_blocks_warm": _largest(moves["t_warm"]),
+            "moves_settled": moves["t_settled"], "max_abs_move_blocks_settled": _largest(moves["t_settled"])}
 
 
 def main(argv=None) -> int:
@@ -165,10 +179,11 @@ def main(argv=None) -> int:
         print(f"{r['run']} ({r['scene']}, data to t = {r['t_last']:g}, block {r['block']:g}):")
         for row in r["rows"]:
             print(f"  judged on t <= {row['t_cut']:7.0f}: t_steady = {row['t_steady']}, MSER {row['t_mser']} "
-                  f"(blocks {row['mser']}), t_relax {row['t_relax']}, t_warm {row['t_warm']}")
+                  f"(blocks {row['mser']}), t_relax {row['t_relax']}, t_warm {row['t_warm']}, t_settled {row['t_settled']} "
+                  f"(after {row['settled_after']})")
         print(f"  largest move with half as much data again: {r['max_abs_move_blocks']} blocks "
               f"(MSER: {r['max_abs_move_blocks_mser']}, t_relax: {r['max_abs_move_blocks_relax']}, "
-              f"t_warm: {r['max_abs_move_blocks_warm']})")
+              f"t_warm: {r['max_abs_move_blocks_warm']}, t_settled: {r['max_abs_move_blocks_settled']})")
     a.out.write_text(json.dumps(res, indent=1) + "\n")
     return 0
 

@@ -82,6 +82,7 @@ from shearstudy.checks import number
 from shearstudy.dem.band import _average_windows
 from shearstudy.errors import InputError
 from shearstudy.profiles import Profiles
+from shearstudy.scene import STEADY_RULES
 
 DEFAULTS = {"windows_per_block": 10, "t_min": 0.0, "energy_tol": 0.1, "n_sigma": 2.0, "chi2_max": 2.0,
             "n_batches": 10}
@@ -90,6 +91,15 @@ SPREAD_BLOCKS = 6
 #: with correlated errors, a single block fails (a) only beyond this many of its errors; the stretch as a
 #: whole is held at ``n_sigma`` (one block in twenty lies beyond 2σ by chance in a steady state)
 BLOCK_SIGMA = 3.0
+#: how test (b) judges the order parameters (module docstring): "trend", no straight-line change over the stretch
+#: beyond ``n_sigma`` errors; "settled", every block's mean within BLOCK_SIGMA errors plus ``drift_tol`` window
+#: spreads of the stretch's own mean
+RULES = STEADY_RULES
+#: rule "settled": the change over a stretch its straight line may show, in units of the block means' own scatter
+#: about that line (their wander)
+DRIFT_TOL = 4.0
+#: rule "settled": the fewest blocks in a stretch's later half from which the block means' slow wander is estimated
+WANDER_BLOCKS = 4
 
 
 @dataclass
@@ -114,6 +124,9 @@ class BlockRecord:
     chi2: float = float("nan")  # against the next block
     chi2_ok: bool = True
     steady: bool = False
+    #: rule "settled": name -> (|block mean − the onset stretch's mean|, what test (b) allows), for the blocks of
+    #: the steady stretch
+    settle: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -140,6 +153,7 @@ class Steadiness:
             b["windows"] = list(b["windows"])
             b["order"] = {k: list(v) for k, v in b["order"].items()}
             b["trend"] = {k: list(v) for k, v in b["trend"].items()}
+            b["settle"] = {k: list(v) for k, v in b["settle"].items()}
         return d
 
 
@@ -181,7 +195,12 @@ class SteadinessTracker:
                  energy_tol: float = DEFAULTS["energy_tol"], n_sigma: float = DEFAULTS["n_sigma"],
                  chi2_max: float = DEFAULTS["chi2_max"], n_batches: int = DEFAULTS["n_batches"],
                  profile_subblocks: int | None = None, correlated: bool = True,
-                 reported: tuple[str, ...] | None = None):
+                 reported: tuple[str, ...] | None = None, rule: str = "trend", drift_tol: float | None = DRIFT_TOL):
+        if rule not in RULES:
+            raise InputError(f"rule = {rule!r} must be one of {', '.join(RULES)}")
+        self.rule = rule
+        self.tail_start: float | None = None  # set by update (the start of the blocks passing (a) and (c))
+        self.drift_tol = None if drift_tol is None else number(drift_tol, "drift_tol", 0.0)
         self.correlated = bool(correlated)
         #: order parameters whose trends (b) reports but does not judge (default: the band's position)
         self.reported = tuple(POSITION_NAMES if reported is None else reported)
@@ -209,6 +228,7 @@ class SteadinessTracker:
         return {"windows_per_block": self.windows_per_block, "t_min": self.t_min, "energy_tol": self.energy_tol,
                 "n_sigma": self.n_sigma, "chi2_max": self.chi2_max, "n_batches": self.n_batches,
                 "profile_subblocks": self.profile_subblocks, "correlated": self.correlated,
+                "rule": self.rule, "drift_tol": self.drift_tol,
                 "inflation": self.inflation}
 
     # -- per-block pieces ----------------------------------------------------------------------
@@ -351,6 +371,42 @@ class SteadinessTracker:
         change[bad] = np.nan
         err[bad] = np.nan
         return change[:K - 1], err[:K - 1]
+
+    def _settled(self, q: list, k: int, g: float, trend: tuple | None = None) -> tuple[bool, list]:
+        """Rule "settled", test (b) for one order parameter over the stretch k … K−1: every block mean m_j within
+        BLOCK_SIGMA·√(e_j² + e_ref²) + drift_tol·s of the stretch's mean, e_j its error (inflated by the windows'
+        correlation ``g``), e_ref the error of the stretch's mean and s the window values' own spread (their
+        within-block standard deviation pooled over the stretch).  ``q``: per-block arrays of (mean, standard
+        error, variance, count) over all K blocks.  Returns (ok, [(j, (|m_j − mean|, allowed)), …]); fewer than
+        two finite block means: not tested (ok)."""
+        m, sem, var, cnt = (a[k:] for a in q)
+        ok = np.isfinite(m) & (cnt >= 1)
+        if ok.sum() < 2:
+            return True, []
+        w = cnt[ok]
+        ref = float(np.sum(w * m[ok]) / np.sum(w))
+        e = sem[ok] * math.sqrt(g)
+        e = np.where(np.isfinite(e), e, 0.0)
+        e_ref = float(np.sqrt(np.sum((w * e) ** 2)) / np.sum(w))
+        dof = np.where(np.isfinite(var[ok]) & (w >= 2), w - 1.0, 0.0)
+        spread = math.sqrt(float(np.sum(dof * np.nan_to_num(var[ok])) / np.sum(dof))) if dof.sum() > 0 else 0.0
+        # the slow wander the window errors miss: the block means' scatter over the stretch beyond their own
+        # errors, from their median absolute deviation (a transient in less than half the stretch does not enter it)
+        wander2 = 0.0
+        if ok.sum() >= WANDER_BLOCKS:
+            mad = 1.4826 * float(np.median(np.abs(m[ok] - np.median(m[ok]))))
+            wander2 = max(0.0, mad * mad - float(np.mean(e * e)))
+        dev = np.abs(m[ok] - ref)
+        allowed = BLOCK_SIGMA * np.sqrt(e * e + e_ref * e_ref + wander2) + spread
+        idx = k + np.flatnonzero(ok)
+        settled = bool(np.all(dev <= allowed))
+        if self.drift_tol is not None and trend is not None and np.isfinite(trend[0]) and np.isfinite(trend[1]):
+            # and no drift over the stretch beyond drift_tol window spreads, within n_sigma of its error
+            x = idx.astype(float)
+            resid = m[ok] - np.polyval(np.polyfit(x, m[ok], 1), x) if ok.sum() >= 3 else m[ok] * 0.0
+            scatter = float(np.std(resid, ddof=2)) if ok.sum() >= 4 else 0.0
+            settled = settled and abs(trend[0]) - self.n_sigma * trend[1] <= self.drift_tol * scatter
+        return settled, [(int(j), (float(d), float(a))) for j, d, a in zip(idx, dev, allowed)]
 
     # -- the analysis -----------------------------------------------------------------------------
     def update(self, t, E, P, window_end, order: Mapping[str, np.ndarray] | None = None,
@@ -503,7 +559,10 @@ class SteadinessTracker:
             # wanders) holds still over the stretch's second half: a straight line from an early block can hide
             # a rise and a fall that cancel (a band that grows, then straightens), and asking (b) of every block
             # of the stretch would fail a steady run by chance (one trend test in twenty does)
-            tail_ok = True
+            # rule "settled": (b) asks each block's mean to lie near the mean of the stretch it starts or belongs to
+            judged = {name: [np.array(a, float) for a in zip(*(blocks[j][2][name] for j in range(K)))]
+                      for name in order if name not in self.reported}
+            tail_ok, k_tail = True, K
             for k in range(K - 1, -1, -1):
                 r = records[k]
                 ok_e = bool(np.all(energy_ok_from(min(k, max(0, K - 3)))))
@@ -511,12 +570,32 @@ class SteadinessTracker:
                 tail_ok = tail_ok and ok_e and (k == K - 1 or r.chi2_ok)
                 if not tail_ok:
                     break
+                k_tail = k
                 mid = k + (K - k) // 2
-                if k <= K - 2 and r.trend_ok and (mid > K - 2 or _structure_ok(records[mid], self.n_sigma,
-                                                                               self.reported)):
+                if self.rule == "trend" and k <= K - 2 and r.trend_ok and (
+                        mid > K - 2 or _structure_ok(records[mid], self.n_sigma, self.reported)):
                     k_steady = k
-            for r in records:
-                r.steady = r.energy_ok and r.trend_ok and (r.chi2_ok or r is records[-1])
+            #: the start of the tail of blocks that pass (a) and (c) (None: not even the last two blocks)
+            self.tail_start = records[k_tail].t0 if k_tail <= K - 2 else None
+            if self.rule == "settled":
+                # the earliest start of the energy- and profile-steady tail whose order parameters have settled
+                for k in range(k_tail, K - 1):
+                    if all(self._settled(judged[name], k, g.get("order", {}).get(name, 1.0),
+                                         records[k].trend.get(name))[0] for name in judged):
+                        k_steady = k
+                        break
+                for r in records:
+                    r.settle = {}
+                if k_steady is not None:
+                    for name in judged:
+                        for j, pair in self._settled(judged[name], k_steady, g.get("order", {}).get(name, 1.0))[1]:
+                            records[j].settle[name] = pair
+                for r in records:
+                    r.steady = (k_steady is not None and r.index >= k_steady and r.energy_ok
+                                and (r.chi2_ok or r is records[-1]))
+            else:
+                for r in records:
+                    r.steady = r.energy_ok and r.trend_ok and (r.chi2_ok or r is records[-1])
             if k_steady is not None:
                 t_steady = records[k_steady].t0
 
@@ -545,6 +624,18 @@ class SteadinessTracker:
                           criterion=self.criterion(list(order), profiles is not None, records),
                           settings=self.settings)
 
+    def _b_text(self, ops: str) -> str:
+        if self.rule == "settled":
+            drift = ("" if self.drift_tol is None else
+                     f", and its straight line over the stretch changes by at most {self.drift_tol:g} × the block "
+                     f"means' scatter about it, within {self.n_sigma:g} errors")
+            return (f"every order parameter ({ops}) has settled over the stretch: each block's mean lies within "
+                    f"{BLOCK_SIGMA:g} × its scatter (its error, the stretch mean's and the block means' own wander "
+                    f"from their median absolute deviation) plus one window spread of the stretch's mean" + drift)
+        return (f"no order parameter ({ops}) trends over the stretch: the straight line through the block means "
+                f"(errors from the within-block scatter pooled over the stretch, scaled by √(χ²/dof) when > 1) "
+                f"changes by at most {self.n_sigma:g} errors")
+
     def criterion(self, names: list[str], with_profiles: bool = True, records=None) -> str:
         """The criterion as one paragraph for a report."""
         span = ""
@@ -557,9 +648,7 @@ class SteadinessTracker:
                 f"The run is steady from the start t_steady of the earliest stretch of ≥ 2 blocks lasting to the "
                 f"end in which (a) every block balances energy: loss = ⟨P⟩ − dE/dt > 0 and "
                 f"|dE/dt| − {self.n_sigma:g}·err ≤ {self.energy_tol:g}·loss (dE/dt from a linear fit of E over the "
-                f"block, errors from batch means); (b) no order parameter ({ops}) trends over the stretch: the "
-                f"straight line through the block means (errors from the within-block scatter pooled over the "
-                f"stretch, scaled by √(χ²/dof) when > 1) changes by at most {self.n_sigma:g} errors; (c) {c}."
+                f"block, errors from batch means); (b) {self._b_text(ops)}; (c) {c}."
                 + (" Every error is scaled for correlated samples and windows by √(2τ_int/batch), τ_int "
                    "measured on the later half of the run." if self.correlated else ""))
 
@@ -689,7 +778,7 @@ def tracker_for(scene) -> SteadinessTracker:
     carries that storage explicitly (§8).  Without a band its drift is a state still changing, and is judged."""
     reported = POSITION_NAMES + ((MOMENTUM_NAME,) if scene.measure.band else ())
     return SteadinessTracker(windows_per_block=max(2, round(scene.time.steady_block / scene.measure.window)),
-                             reported=reported)
+                             reported=reported, rule=scene.time.steady_rule)
 
 
 #: the frames a run's steadiness is judged in (:func:`of_run`)

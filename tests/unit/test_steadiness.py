@@ -429,3 +429,70 @@ def test_a_band_still_bending_is_not_steady_until_its_undulation_stops_growing(r
     flat = dict(ops, band_amplitude=(lambda t: 3.7 + 0 * t, 0.3))
     run = synthetic_run(rng, 3200, order=flat)
     assert st.steadiness(*run[:4], order=run[4]).t_steady <= 400.0
+
+
+def _forming_band(rng, T=6000.0, tau_windows=150.0):
+    """A band that forms by t = 400 (peak ν ramps 0.3 → 0.7 with the profiles) and then only wanders: peak ν,
+    width and undulation each an AR(1) of correlation time ``tau_windows`` windows (600 time units, as the paper
+    band's 700–1100) about a constant, beside white window noise."""
+    ramp = lambda t: 0.3 + 0.4 * np.clip(t / 400.0, 0, 1)  # noqa: E731
+    ops = {"band_nu_peak": (ramp, 0.01), "band_width": (lambda t: 21.5 + 0 * t, 0.5),
+           "band_amplitude": (lambda t: 4.0 + 0 * t, 0.5)}
+    run = synthetic_run(rng, T, E=lambda t: 100 + 50 * np.exp(-t / 40), order=ops, amp=ramp)
+    phi = math.exp(-1.0 / tau_windows)
+    for name, sd in (("band_nu_peak", 0.01), ("band_width", 0.5), ("band_amplitude", 0.8)):
+        run[4][name] = run[4][name] + sd * ar1(phi, run[3].size, 1, rng)[0]
+    return run
+
+
+def _cut(run, T):
+    t, E, P, we, ops, _ = run
+    k, kw = t <= T + 1e-9, we <= T + 1e-9
+    return (t[k], E[k], P[k], we[kw]), {n: v[kw] for n, v in ops.items()}
+
+
+def test_the_settled_rule_puts_a_wandering_band_steady_where_it_formed_and_keeps_it_there():
+    """A band that forms by t = 400 and then wanders in its structure (not a drift): the rule "settled" judges each
+    block against the stretch's own scatter, so its onset is the band's formation (to within its wander) and stays there
+    when the run goes on from 4000 to 6000 time units; the trend rule, on the same runs, reads the wander's slow
+    excursions as trends and puts the onset thousands of time units later."""
+    settled, moved, trend = [], [], []
+    for seed in range(6):
+        run = _forming_band(np.random.default_rng(seed))
+        rule = lambda: st.SteadinessTracker(windows_per_block=WPB, rule="settled")  # noqa: E731
+        a, b = (rule().update(*_cut(run, T)[0], order=_cut(run, T)[1]).t_steady for T in (4000.0, 6000.0))
+        assert a is not None and b is not None
+        settled.append(b)
+        moved.append(abs(b - a))
+        trend.append(st.SteadinessTracker(windows_per_block=WPB).update(*_cut(run, 6000.0)[0],
+                                                                         order=_cut(run, 6000.0)[1]).t_steady or 6000.0)
+    # the ramp's last part (0.4 (1 − t/400) below the final peak) is within three of the wander's 0.01 plus a window
+    # spread of it from t ≈ 330: the rule resolves a transient to its own wander, a block or two either side
+    assert all(400.0 - 3 * BLOCK <= s <= 400.0 + BLOCK for s in settled), settled
+    assert sum(m <= BLOCK + 1e-9 for m in moved) >= 5, moved
+    assert np.median(trend) > 1000.0, trend
+
+
+def test_the_settled_rule_still_finds_a_drift():
+    """The width narrowing steadily by 4σ over 6000 time units (8 window spreads, no wander): no block mean strays
+    from the stretch's scatter, which the drift itself makes, but the straight line's change is many times the
+    block means' scatter about it, so the onset comes late in the drift; without the drift the same run is steady
+    from the start."""
+    for seed in range(3):
+        ops = {"band_nu_peak": (lambda t: 0.7 + 0 * t, 0.01), "band_width": (lambda t: 23.5 - 4.0 * t / 6000.0, 0.5),
+               "band_amplitude": (lambda t: 4.0 + 0 * t, 0.5)}
+        run = synthetic_run(np.random.default_rng(100 + seed), 6000.0, order=ops)
+        res = st.SteadinessTracker(windows_per_block=WPB, rule="settled").update(*run[:4], order=run[4])
+        assert res.t_steady is None or res.t_steady >= 3000.0, res.t_steady
+        flat = dict(ops, band_width=(lambda t: 21.5 + 0 * t, 0.5))
+        run = synthetic_run(np.random.default_rng(100 + seed), 6000.0, order=flat)
+        res = st.SteadinessTracker(windows_per_block=WPB, rule="settled").update(*run[:4], order=run[4])
+        assert res.t_steady is not None and res.t_steady <= BLOCK
+        assert "settled" in res.criterion and res.settings["rule"] == "settled"
+        last = res.blocks[-1].settle["band_width"]
+        assert 0 <= last[0] <= last[1]  # each steady block's deviation and what the rule allows it
+
+
+def test_an_unknown_rule_is_refused():
+    with pytest.raises(InputError, match="rule"):
+        st.SteadinessTracker(rule="eyeball")
