@@ -6,7 +6,8 @@ Reads ``analysis/benchmarks/full/dem/timestep_steady.json`` (written by ``timest
 writes ``shearstudy/data/paper-{rotational,nonrotational}-fast.toml``, their user copies in ``inputs/`` and
 their decks in ``inputs/decks/``.  A preset is the literal scene with the chosen δt, sampling every
 ``shearstudy.study.pipeline.SAMPLE_TIME`` (the study's interval), every measurement on, and a run that stops
-at the steady state (energy balance, band, profiles) after averaging ``time.average``, capped at ``time.t_end``.
+at the steady state (energy balance, band, profiles; the band judged by ``time.steady_rule`` = "settled") after
+averaging ``time.average``, capped at ``time.t_end``.
 """
 
 from __future__ import annotations
@@ -22,6 +23,10 @@ REPO = Path(__file__).resolve().parents[2]
 RESULT = REPO / "analysis" / "benchmarks" / "full" / "dem" / "timestep_steady.json"
 CAP = 8000.0  # 2σ/U: the longest a preset run goes when it has not become steady
 SNAPSHOTS = "20, 60, 380, 1000"
+#: how the presets' criterion judges the band (time.steady_rule): re-judged on longer and longer stretches of two
+#: cold N = 5000 seeds, the trend rule's onset stayed a few blocks behind the data's end while the settled rule's
+#: held where the band had formed (analysis/warm/onset_stability.json)
+STEADY_RULE = "settled"
 
 
 def preset_text(literal: str, case: str, factor: float, dt: float) -> str:
@@ -40,7 +45,8 @@ def preset_text(literal: str, case: str, factor: float, dt: float) -> str:
             f"# and buys in time is in the README.  The literal scene is paper-{case}.\n" + head)
     time_sec = (f"[time]\ndt = {dt:g}\nt_end = {CAP:g}          # a cap: the run stops once steady and averaged\n"
                 "seed = 1\ncheckpoint = 100.0\nstop = \"steady\"        # energy balance, band and profiles "
-                "(shearstudy.dem.steadiness)\naverage = 1000.0\nsteady_block = 100.0\n")
+                "(shearstudy.dem.steadiness)\naverage = 1000.0\nsteady_block = 100.0\n"
+                f'steady_rule = "{STEADY_RULE}"   # the band judged against its own wander (docs/physics.md §9)\n')
     meas_sec = (f"[measure]\nbin = 1.0\nsample_every = {every}      # {SAMPLE_TIME:g} time units\nwindow = 10.0\n"
                 "blocks = 5\ncontacts = true\nwall_forces = true\ndump_every = 0\n"
                 f'snapshots = "{SNAPSHOTS}"\ndissipation = true\nstress = true\nband = true\n')

@@ -496,3 +496,26 @@ def test_the_settled_rule_still_finds_a_drift():
 def test_an_unknown_rule_is_refused():
     with pytest.raises(InputError, match="rule"):
         st.SteadinessTracker(rule="eyeball")
+
+
+def test_the_settled_test_of_one_order_parameter_by_hand():
+    """Six blocks of ten windows, means (1.0, 1.2, 0.8, 1.0, 1.1, 0.9), each with standard error 0.1 and window
+    variance 0.1: the stretch's mean is 1.0 with error √6·(10·0.1)/60; the window spread √0.1; the median absolute
+    deviation of the means is 0.1, so the wander beyond the errors is (1.4826·0.1)² − 0.1²; every block may stray
+    3·√(0.1² + e_ref² + wander²) + √0.1 ≈ 0.78, and does not.  A seventh block at 2.0 moves the mean to 8/7 and
+    strays by 6/7 while the allowance stays near 0.78: it fails."""
+    tr = st.SteadinessTracker(rule="settled", drift_tol=None)
+    m = np.array([1.0, 1.2, 0.8, 1.0, 1.1, 0.9])
+    q = lambda m: [m, np.full(m.size, 0.1), np.full(m.size, 0.1), np.full(m.size, 10.0)]  # noqa: E731
+    ok, pairs = tr._settled(q(m), 0, 1.0)
+    e_ref = math.sqrt(6) * 1.0 / 60
+    wander2 = (1.4826 * 0.1) ** 2 - 0.01
+    allowed = 3 * math.sqrt(0.01 + e_ref**2 + wander2) + math.sqrt(0.1)
+    assert ok and [j for j, _ in pairs] == list(range(6))
+    for j, (dev, a) in pairs:
+        assert dev == pytest.approx(abs(m[j] - 1.0)) and a == pytest.approx(allowed)
+    ok, pairs = tr._settled(q(np.r_[m, 2.0]), 0, 1.0)
+    assert not ok and pairs[-1][1][0] == pytest.approx(2.0 - 8.0 / 7.0) and pairs[-1][1][1] < pairs[-1][1][0]
+    # from the third block on the stretch is (0.8, 1.0, 1.1, 0.9): its own mean 0.95
+    ok, pairs = tr._settled(q(m), 2, 1.0)
+    assert ok and pairs[0] == (2, (pytest.approx(0.15), pytest.approx(pairs[0][1][1])))
