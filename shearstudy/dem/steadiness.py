@@ -43,6 +43,16 @@ Criterion (``n_sigma`` = 2, ``energy_tol`` = 0.1, ``chi2_max`` = 2 by default)
         difference, Σ (a − b)² / (σ_a² + σ_b²) / n over the slabs with finite positive errors,
         is ≤ chi2_max (not applied when no profiles are given).
 
+    Rule "settled" (``rule``, a scene's ``time.steady_rule``) replaces (b): every order parameter has settled over
+    the stretch, each block mean within BLOCK_SIGMA times its scatter (its error, the stretch mean's and the block
+    means' wander beyond their errors, from their median absolute deviation) plus one window spread of the
+    stretch's mean, and the stretch's straight line changes by at most DRIFT_TOL times the block means' scatter
+    about it (within ``n_sigma`` errors); and test (c) divides each block's χ² by the median χ² of the run's later
+    half when that exceeds 1 (a wandering band moves its x-averaged profiles by more than one block's windows
+    say, in every block alike).  The trend test's power grows with the stretch, so on a band whose
+    structure wanders over 10³ time units its onset chases the end of the data; the settled rule's allowance is
+    the wander itself (docs/physics.md §9).
+
     ``t_steady`` is t0 of the earliest such k, None if there is none.  Only (b) is a property of
     the stretch; (a) and (c) are tested block by block, and a block's ``steady`` flag in the
     records says that (a), (c) hold for it and (b) holds for the stretch starting at it (the last
@@ -91,14 +101,15 @@ SPREAD_BLOCKS = 6
 #: with correlated errors, a single block fails (a) only beyond this many of its errors; the stretch as a
 #: whole is held at ``n_sigma`` (one block in twenty lies beyond 2σ by chance in a steady state)
 BLOCK_SIGMA = 3.0
-#: how test (b) judges the order parameters (module docstring): "trend", no straight-line change over the stretch
-#: beyond ``n_sigma`` errors; "settled", every block's mean within BLOCK_SIGMA errors plus ``drift_tol`` window
-#: spreads of the stretch's own mean
+#: how test (b) judges the order parameters (module docstring; ``time.steady_rule``): "trend", no straight-line
+#: change over the stretch beyond ``n_sigma`` errors; "settled", every block's mean within BLOCK_SIGMA times its
+#: scatter (errors and the block means' own wander) plus a window spread of the stretch's mean, and no drift
+#: through the stretch beyond DRIFT_TOL times the block means' scatter about their straight line
 RULES = STEADY_RULES
 #: rule "settled": the change over a stretch its straight line may show, in units of the block means' own scatter
 #: about that line (their wander)
 DRIFT_TOL = 4.0
-#: rule "settled": the fewest blocks in a stretch's later half from which the block means' slow wander is estimated
+#: rule "settled": the fewest blocks of a stretch from which the block means' slow wander is estimated
 WANDER_BLOCKS = 4
 
 
@@ -372,13 +383,32 @@ class SteadinessTracker:
         err[bad] = np.nan
         return change[:K - 1], err[:K - 1]
 
+    def _chi2_against_wander(self, records: list) -> None:
+        """Rule "settled", test (c) against the profiles' own wander: each block's χ² divided by the median χ² of the
+        run's later half of blocks when that exceeds 1 (a steady band that wanders moves its x-averaged profiles
+        from block to block by more than the windows' scatter says, in every block alike; a transient stands out
+        of it).  The factor is kept in ``inflation["profiles_wander"]``."""
+        chi = np.array([r.chi2 for r in records[:-1]], float)
+        later = chi[chi.size // 2:]
+        later = later[np.isfinite(later)]
+        factor = max(1.0, float(np.median(later))) if later.size >= WANDER_BLOCKS else 1.0
+        self.inflation["profiles_wander"] = factor
+        for r in records[:-1]:
+            if np.isfinite(r.chi2):
+                r.chi2 = r.chi2 / factor
+                r.chi2_ok = bool(r.chi2 <= self.chi2_max)
+
     def _settled(self, q: list, k: int, g: float, trend: tuple | None = None) -> tuple[bool, list]:
-        """Rule "settled", test (b) for one order parameter over the stretch k … K−1: every block mean m_j within
-        BLOCK_SIGMA·√(e_j² + e_ref²) + drift_tol·s of the stretch's mean, e_j its error (inflated by the windows'
-        correlation ``g``), e_ref the error of the stretch's mean and s the window values' own spread (their
-        within-block standard deviation pooled over the stretch).  ``q``: per-block arrays of (mean, standard
-        error, variance, count) over all K blocks.  Returns (ok, [(j, (|m_j − mean|, allowed)), …]); fewer than
-        two finite block means: not tested (ok)."""
+        """Rule "settled", test (b) for one order parameter over the stretch k … K−1 (module docstring).
+
+        Every block mean m_j must lie within BLOCK_SIGMA·√(e_j² + e_ref² + w²) + s of the stretch's mean: e_j its
+        error (inflated by the windows' correlation ``g``), e_ref the stretch mean's, w² the block means' scatter
+        beyond their errors (from their median absolute deviation, at least WANDER_BLOCKS blocks) and s the window
+        values' own spread (their within-block standard deviation pooled over the stretch).  With ``trend`` (the
+        stretch's straight-line change and its error, from the trend test) and ``drift_tol`` set, the change must
+        also be within ``n_sigma`` errors of at most ``drift_tol`` times the block means' scatter about that line.
+        ``q``: per-block arrays of (mean, standard error, variance, count) over all K blocks.  Returns
+        (ok, [(j, (|m_j − mean|, allowed)), …]); fewer than two finite block means: not tested (ok)."""
         m, sem, var, cnt = (a[k:] for a in q)
         ok = np.isfinite(m) & (cnt >= 1)
         if ok.sum() < 2:
@@ -401,7 +431,7 @@ class SteadinessTracker:
         idx = k + np.flatnonzero(ok)
         settled = bool(np.all(dev <= allowed))
         if self.drift_tol is not None and trend is not None and np.isfinite(trend[0]) and np.isfinite(trend[1]):
-            # and no drift over the stretch beyond drift_tol window spreads, within n_sigma of its error
+            # and no drift through the stretch: a wander scatters about its straight line, a drift does not
             x = idx.astype(float)
             resid = m[ok] - np.polyval(np.polyfit(x, m[ok], 1), x) if ok.sum() >= 3 else m[ok] * 0.0
             scatter = float(np.std(resid, ddof=2)) if ok.sum() >= 4 else 0.0
@@ -517,6 +547,8 @@ class SteadinessTracker:
                     r.chi2_ok = bool(np.isfinite(r.chi2) and r.chi2 <= self.chi2_max)
                 r.steady = r.energy_ok and r.trend_ok and r.chi2_ok
             records[-1].steady = records[-1].energy_ok
+            if self.rule == "settled":
+                self._chi2_against_wander(records)
 
         # earliest k with (b) for the stretch k … K−1 and (a), (c) for every block from k on.  With correlated
         # errors, (a) of each block in the stretch uses as dE/dt error the larger of its batch error and the

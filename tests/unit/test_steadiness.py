@@ -519,3 +519,26 @@ def test_the_settled_test_of_one_order_parameter_by_hand():
     # from the third block on the stretch is (0.8, 1.0, 1.1, 0.9): its own mean 0.95
     ok, pairs = tr._settled(q(m), 2, 1.0)
     assert ok and pairs[0] == (2, (pytest.approx(0.15), pytest.approx(pairs[0][1][1])))
+
+
+def test_the_settled_rule_judges_the_profiles_against_their_own_wander():
+    """Profiles that move from block to block by more than the windows' scatter says (on the band's flanks, 30 of
+    180 slabs, a random offset of 0.015 held for a block: the slow part of a band's wander that one block's
+    windows do not sample, and that the slabs' median correlation time does not see): over the 360 ν and θ slabs
+    the consecutive blocks' χ² is ≈ [330 + 30 (2·0.015² + 2·0.01²/10)/(2·0.01²/10)]/360 = 2.9 in every block,
+    so the trend rule's test (c) fails nearly everywhere and the run is never steady; the settled rule divides
+    each χ² by the median of the run's later half, ≈ 2.9, and the run is steady from its first blocks."""
+    ops = {"band_nu_peak": (lambda t: 0.7 + 0 * t, 0.01), "band_width": (lambda t: 21.5 + 0 * t, 0.5)}
+    rng = np.random.default_rng(11)
+    run = synthetic_run(rng, 2000.0, order=ops, prof_noise=0.01)
+    nb = run[5]["nu"].shape[0] // WPB
+    flank = (np.abs(Y) > 5) & (np.abs(Y) < 20)  # 30 of the 180 slabs: the band's flanks, where it moves
+    offset = 0.015 * rng.standard_normal((nb, Y.size)) * flank
+    run[5]["nu"] = run[5]["nu"] + np.repeat(offset, WPB, axis=0)
+    trend = st.SteadinessTracker(windows_per_block=WPB).update(*run[:4], order=run[4], profiles=run[5])
+    assert trend.t_steady is None and sum(not b.chi2_ok for b in trend.blocks[:-1]) >= 0.8 * (nb - 1)
+    assert np.median([b.chi2 for b in trend.blocks[:-1]]) == pytest.approx(2.9, rel=0.15)
+    settled = st.SteadinessTracker(windows_per_block=WPB, rule="settled")
+    res = settled.update(*run[:4], order=run[4], profiles=run[5])
+    assert settled.inflation["profiles_wander"] == pytest.approx(2.9, rel=0.15)
+    assert all(b.chi2_ok for b in res.blocks) and res.t_steady is not None and res.t_steady <= BLOCK
