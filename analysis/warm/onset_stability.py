@@ -5,7 +5,9 @@
 For each run folder the criterion's inputs are read once (``shearstudy.dem.steadiness.run_inputs``, the run's
 own frame) and judged by the run's own criterion (``tracker_for``: the band's position and, with a band, the
 momentum content reported, not judged) on the data up to each cut: t_cut = cut × the run's last window end.
-The onset t_steady per cut, how far it moves between a cut T and the next cut that has half as much data again
+Each cut is also judged by both rules of ``time.steady_rule`` whatever the run's scene names (``t_trend``,
+``t_settled``; ``settled_after`` says whether the settled onset was set by tests (a)/(c) or by the order
+parameters).  The onset t_steady per cut, how far it moves between a cut T and the next cut that has half as much data again
 (1.5 T, or the longest cut below it), and that move in blocks (``time.steady_block``) are printed and written as
 JSON with the command and the package version.  The issue's target: a move of at most one block.
 
@@ -141,8 +143,8 @@ def judge(path: Path, cuts: list[float]) -> dict:
     def warm():
         return steadiness.SteadinessTracker(windows_per_block=steadiness.tracker_for(scene).windows_per_block,
                                             reported=every)
-    def settled():  # the same run judged by the other rule of time.steady_rule
-        return steadiness.tracker_for(scene.with_values({"time.steady_rule": "settled"}))
+    def by(rule):  # the same run judged by one rule of time.steady_rule, whichever its scene names
+        return steadiness.tracker_for(scene.with_values({"time.steady_rule": rule}))
     rows = []
     for c in cuts:
         t_cut = round(c * t_last / scene.measure.window) * scene.measure.window
@@ -150,17 +152,21 @@ def judge(path: Path, cuts: list[float]) -> dict:
         st = steadiness.tracker_for(scene).update(**cut)
         m = mser_onset(cut, block)
         t_warm = warm().update(**cut).t_steady if scene.initial.state else None
-        tr = settled()
+        tr = by("settled")
         sr = tr.update(**cut)
         t_settled = sr.t_steady
+        t_trend = by("trend").update(**cut).t_steady
         rows.append({"cut": c, "t_cut": t_cut, "t_steady": st.t_steady, **m, "t_relax": relax_onset(cut, block, m, st),
-                     "t_warm": t_warm, "t_settled": t_settled, "settled_after": held_back(sr, tr)})
-    moves = {key: _moves(rows, key, block) for key in ("t_steady", "t_mser", "t_relax", "t_warm", "t_settled")}
+                     "t_warm": t_warm, "t_trend": t_trend, "t_settled": t_settled,
+                     "settled_after": held_back(sr, tr)})
+    moves = {key: _moves(rows, key, block)
+             for key in ("t_steady", "t_mser", "t_relax", "t_warm", "t_trend", "t_settled")}
     return {"run": str(path), "scene": scene.name, "t_last": t_last, "block": block, "rows": rows,
             "moves": moves["t_steady"], "max_abs_move_blocks": _largest(moves["t_steady"]),
             "moves_mser": moves["t_mser"], "max_abs_move_blocks_mser": _largest(moves["t_mser"]),
             "moves_relax": moves["t_relax"], "max_abs_move_blocks_relax": _largest(moves["t_relax"]),
             "moves_warm": moves["t_warm"], "max_abs_move_blocks_warm": _largest(moves["t_warm"]),
+            "moves_trend": moves["t_trend"], "max_abs_move_blocks_trend": _largest(moves["t_trend"]),
             "moves_settled": moves["t_settled"], "max_abs_move_blocks_settled": _largest(moves["t_settled"])}
 
 
@@ -179,11 +185,12 @@ def main(argv=None) -> int:
         print(f"{r['run']} ({r['scene']}, data to t = {r['t_last']:g}, block {r['block']:g}):")
         for row in r["rows"]:
             print(f"  judged on t <= {row['t_cut']:7.0f}: t_steady = {row['t_steady']}, MSER {row['t_mser']} "
-                  f"(blocks {row['mser']}), t_relax {row['t_relax']}, t_warm {row['t_warm']}, t_settled {row['t_settled']} "
+                  f"(blocks {row['mser']}), t_relax {row['t_relax']}, t_warm {row['t_warm']}, t_trend {row['t_trend']}, t_settled {row['t_settled']} "
                   f"(after {row['settled_after']})")
         print(f"  largest move with half as much data again: {r['max_abs_move_blocks']} blocks "
               f"(MSER: {r['max_abs_move_blocks_mser']}, t_relax: {r['max_abs_move_blocks_relax']}, "
-              f"t_warm: {r['max_abs_move_blocks_warm']}, t_settled: {r['max_abs_move_blocks_settled']})")
+              f"t_warm: {r['max_abs_move_blocks_warm']}, t_trend: {r['max_abs_move_blocks_trend']}, "
+              f"t_settled: {r['max_abs_move_blocks_settled']})")
     a.out.write_text(json.dumps(res, indent=1) + "\n")
     return 0
 
