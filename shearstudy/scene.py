@@ -137,9 +137,9 @@ class Time:
     steady_rule: str = spec("trend", choices=STEADY_RULES,
                             doc="how the steadiness criterion judges the band's order parameters: 'trend', no "
                                 "straight-line change over the steady stretch beyond two errors; 'settled', every "
-                                "block within three times the stretch's own scatter (errors and wander) of its mean "
-                                "and no straight-line change beyond four times the block means' scatter about it "
-                                "(docs/physics.md §9)")
+                                "block within three times the stretch's own scatter (errors and wander) of its mean, "
+                                "no straight-line change beyond four times the block means' scatter about it, and the "
+                                "profiles' χ² judged against its own median (docs/physics.md §9)")
 
 
 @dataclass(frozen=True)

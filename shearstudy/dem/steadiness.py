@@ -803,7 +803,8 @@ def wall_power(ts: Mapping[str, np.ndarray], scene) -> np.ndarray:
 
 
 def tracker_for(scene) -> SteadinessTracker:
-    """The criterion with the scene's block length (``time.steady_block``, whole profile windows).
+    """The criterion with the scene's block length (``time.steady_block``, whole profile windows) and rule for the
+    band's order parameters (``time.steady_rule``).
 
     With a band tracked (``measure.band``) the x-momentum content is reported, not judged, like the band's
     position: in the paper's band it drifts as the band wanders (docs/physics.md §9), and the momentum balance
