@@ -13,13 +13,12 @@ the package version) and ``OUT.md``.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
-import shearstudy
+from shearstudy import results
 from shearstudy.dem import steadiness
 from shearstudy.dem.order import order_parameters
 from shearstudy.runfolder import RunFolder
@@ -34,7 +33,7 @@ def stretches(path: Path, length: float) -> dict:
     scene = folder.scene()
     inputs = steadiness.run_inputs(folder, scene)
     order = dict(inputs["order"])
-    order["nu_peak"] = np.asarray(order_parameters(folder.profiles(), nubar=scene.box.nubar)["nu_peak"], float)
+    order["nu_peak"] = np.asarray(order_parameters(inputs["profiles"], nubar=scene.box.nubar)["nu_peak"], float)
     mid = 0.5 * (np.asarray(inputs["window_start"]) + np.asarray(inputs["window_end"]))
     rows = []
     for t0 in np.arange(0.0, float(inputs["window_end"][-1]), length):
@@ -73,12 +72,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "long_stretches")
     a = ap.parse_args(argv)
     res = {"runs": [stretches(p, a.stretch) for p in a.runs],
-           "made_by": {"command": " ".join(["python", "analysis/warm/long_stretches.py",
-                                            *(argv if argv is not None else sys.argv[1:])]),
-                       "version": shearstudy.__version__}}
-    a.out.with_suffix(".json").write_text(json.dumps(res, indent=1) + "\n")
-    a.out.with_suffix(".md").write_text(markdown(res) + "\n")
-    print(markdown(res))
+           "made_by": results.made_by("analysis/warm/long_stretches.py", argv)}
+    print(results.write(a.out, res, markdown(res)))
     return 0
 
 

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-import shearstudy
+from shearstudy import results
 from shearstudy.dem import steadiness
 from shearstudy.runfolder import RunFolder
 
@@ -149,16 +149,14 @@ def judge(path: Path, cuts: list[float]) -> dict:
     for c in cuts:
         t_cut = round(c * t_last / scene.measure.window) * scene.measure.window
         cut = cut_inputs(inputs, t_cut)
-        st = steadiness.tracker_for(scene).update(**cut)
+        trackers = {rule: by(rule) for rule in steadiness.RULES}
+        judged = {rule: tr.update(**cut) for rule, tr in trackers.items()}
+        st = judged[scene.time.steady_rule]  # the run's own criterion is one of them
         m = mser_onset(cut, block)
         t_warm = warm().update(**cut).t_steady if scene.initial.state else None
-        tr = by("settled")
-        sr = tr.update(**cut)
-        t_settled = sr.t_steady
-        t_trend = by("trend").update(**cut).t_steady
         rows.append({"cut": c, "t_cut": t_cut, "t_steady": st.t_steady, **m, "t_relax": relax_onset(cut, block, m, st),
-                     "t_warm": t_warm, "t_trend": t_trend, "t_settled": t_settled,
-                     "settled_after": held_back(sr, tr)})
+                     "t_warm": t_warm, "t_trend": judged["trend"].t_steady, "t_settled": judged["settled"].t_steady,
+                     "settled_after": held_back(judged["settled"], trackers["settled"])})
     moves = {key: _moves(rows, key, block)
              for key in ("t_steady", "t_mser", "t_relax", "t_warm", "t_trend", "t_settled")}
     return {"run": str(path), "scene": scene.name, "t_last": t_last, "block": block, "rows": rows,
@@ -178,9 +176,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     cuts = [float(x) for x in a.cuts.split(",")]
     res = {"runs": [judge(p, cuts) for p in a.runs],
-           "made_by": {"command": " ".join(["python", "analysis/warm/onset_stability.py",
-                                            *(argv if argv is not None else sys.argv[1:])]),
-                       "version": shearstudy.__version__}}
+           "made_by": results.made_by("analysis/warm/onset_stability.py", argv)}
     for r in res["runs"]:
         print(f"{r['run']} ({r['scene']}, data to t = {r['t_last']:g}, block {r['block']:g}):")
         for row in r["rows"]:

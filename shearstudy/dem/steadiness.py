@@ -432,9 +432,10 @@ class SteadinessTracker:
         settled = bool(np.all(dev <= allowed))
         if self.drift_tol is not None and trend is not None and np.isfinite(trend[0]) and np.isfinite(trend[1]):
             # and no drift through the stretch: a wander scatters about its straight line, a drift does not
-            x = idx.astype(float)
-            resid = m[ok] - np.polyval(np.polyfit(x, m[ok], 1), x) if ok.sum() >= 3 else m[ok] * 0.0
-            scatter = float(np.std(resid, ddof=2)) if ok.sum() >= 4 else 0.0
+            scatter = 0.0
+            if ok.sum() >= 4:
+                x = idx.astype(float)
+                scatter = float(np.std(m[ok] - np.polyval(np.polyfit(x, m[ok], 1), x), ddof=2))
             settled = settled and abs(trend[0]) - self.n_sigma * trend[1] <= self.drift_tol * scatter
         return settled, [(int(j), (float(d), float(a))) for j, d, a in zip(idx, dev, allowed)]
 
@@ -593,7 +594,7 @@ class SteadinessTracker:
             # of the stretch would fail a steady run by chance (one trend test in twenty does)
             # rule "settled": (b) asks each block's mean to lie near the mean of the stretch it starts or belongs to
             judged = {name: [np.array(a, float) for a in zip(*(blocks[j][2][name] for j in range(K)))]
-                      for name in order if name not in self.reported}
+                      for name in order if name not in self.reported} if self.rule == "settled" else {}
             tail_ok, k_tail = True, K
             for k in range(K - 1, -1, -1):
                 r = records[k]
@@ -611,16 +612,22 @@ class SteadinessTracker:
             self.tail_start = records[k_tail].t0 if k_tail <= K - 2 else None
             if self.rule == "settled":
                 # the earliest start of the energy- and profile-steady tail whose order parameters have settled
+                verdicts: dict = {}
                 for k in range(k_tail, K - 1):
-                    if all(self._settled(judged[name], k, g.get("order", {}).get(name, 1.0),
-                                         records[k].trend.get(name))[0] for name in judged):
+                    verdicts = {}
+                    for name in judged:
+                        verdicts[name] = self._settled(judged[name], k, g.get("order", {}).get(name, 1.0),
+                                                       records[k].trend.get(name))
+                        if not verdicts[name][0]:
+                            break
+                    else:
                         k_steady = k
                         break
                 for r in records:
                     r.settle = {}
-                if k_steady is not None:
-                    for name in judged:
-                        for j, pair in self._settled(judged[name], k_steady, g.get("order", {}).get(name, 1.0))[1]:
+                if k_steady is not None:  # each block's deviation and allowance in the onset's stretch
+                    for name, (_, pairs) in verdicts.items():
+                        for j, pair in pairs:
                             records[j].settle[name] = pair
                 for r in records:
                     r.steady = (k_steady is not None and r.index >= k_steady and r.energy_ok
