@@ -676,7 +676,8 @@ def _source_problems(s: Scene) -> list[str]:
 
 
 #: scenes shipped inside the package (``shearstudy/data/<name>.toml``); ``inputs/`` holds editable copies
-SHIPPED = ("quick", "paper-rotational", "paper-nonrotational", "paper-rotational-fast", "paper-nonrotational-fast")
+SHIPPED = ("quick", "paper-rotational", "paper-nonrotational", "paper-rotational-fast", "paper-nonrotational-fast",
+           "paper-rotational-full", "paper-nonrotational-full")
 
 
 def shipped_text(name: str) -> str:

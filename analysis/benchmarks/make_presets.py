@@ -1,10 +1,11 @@
-"""Write the ``-fast`` presets of the paper scenes from the time-step benchmark's choice.
+"""Write the ``-fast`` and ``-full`` presets of the paper scenes.
 
     python analysis/benchmarks/make_presets.py
 
 Reads ``analysis/benchmarks/full/dem/timestep_steady.json`` (written by ``timestep_steady.py summarize``) and
-writes ``shearstudy/data/paper-{rotational,nonrotational}-fast.toml``, their user copies in ``inputs/`` and
-their decks in ``inputs/decks/``.  A preset is the literal scene with the chosen δt, sampling every
+writes ``shearstudy/data/paper-{rotational,nonrotational}-{fast,full}.toml``, their user copies in ``inputs/``
+and their decks in ``inputs/decks/``.  A ``-fast`` preset is the literal scene with the chosen δt; a ``-full``
+preset (the full-precision design) keeps the literal δt.  Both sample every
 ``shearstudy.study.pipeline.SAMPLE_TIME`` (the study's interval), every measurement on, and a run that stops
 at the steady state (energy balance, band, profiles; the band judged by ``time.steady_rule`` = "settled") after
 averaging ``time.average``, capped at ``time.t_end``.
@@ -29,13 +30,15 @@ SNAPSHOTS = "20, 60, 380, 1000"
 STEADY_RULE = "settled"
 
 
-def preset_text(literal: str, case: str, factor: float, dt: float) -> str:
-    """The literal scene's TOML with the preset's [time] and [measure] (comments say where each came from)."""
+def preset_text(literal: str, case: str, factor: float, dt: float, preset: str = "fast") -> str:
+    """The literal scene's TOML with the preset's [time] and [measure] (comments say where each came from);
+    ``preset`` the name's suffix ("fast": δt = ``factor`` × 4e-4, the benchmark's choice; "full": the literal δt)."""
     every = round(SAMPLE_TIME / dt)
     head = literal.split("[particles]")[0]
     body = "[particles]" + literal.split("[particles]")[1]
-    name = f"paper-{case}-fast"
-    why = ("the largest δt the benchmark accepted" if factor > 1 else
+    name = f"paper-{case}-{preset}"
+    why = ("the full-precision design: the paper's own δt" if preset == "full" else
+           "the largest δt the benchmark accepted" if factor > 1 else
            "the literal δt: β(10°) of a binary collision moves by more than its error at 2δt")
     head = re.sub(r'^name = ".*"$', f'name = "{name}"', head, flags=re.M)
     head = re.sub(r'^description = "(.*)"$', lambda m: f'description = "{m.group(1)}; δt = {dt:g}, stops at the '
@@ -61,15 +64,16 @@ def main() -> int:
 
     res = json.loads(RESULT.read_text())
     for case, factor in res["chosen_factor"].items():
-        dt = res["chosen_dt"][case]
         literal = (REPO / "shearstudy" / "data" / f"paper-{case}.toml").read_text()
-        text = preset_text(literal, case, factor, dt)
-        name = f"paper-{case}-fast"
-        for path in (REPO / "shearstudy" / "data" / f"{name}.toml", REPO / "inputs" / f"{name}.toml"):
-            path.write_text(text)
-        s = scene_mod.load(REPO / "inputs" / f"{name}.toml")
-        shear_deck(s).write(REPO / "inputs" / "decks" / f"{name}.lmp")
-        print(f"{name}: δt = {dt:g}, sample every {s.measure.sample_every} steps")
+        dt_literal = scene_mod.shipped(f"paper-{case}").time.dt
+        for preset, f, dt in (("fast", factor, res["chosen_dt"][case]), ("full", 1.0, dt_literal)):
+            text = preset_text(literal, case, f, dt, preset)
+            name = f"paper-{case}-{preset}"
+            for path in (REPO / "shearstudy" / "data" / f"{name}.toml", REPO / "inputs" / f"{name}.toml"):
+                path.write_text(text)
+            s = scene_mod.load(REPO / "inputs" / f"{name}.toml")
+            shear_deck(s).write(REPO / "inputs" / "decks" / f"{name}.lmp")
+            print(f"{name}: δt = {dt:g}, sample every {s.measure.sample_every} steps")
     return 0
 
 

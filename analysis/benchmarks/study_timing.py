@@ -3,14 +3,17 @@
     python analysis/benchmarks/study_timing.py run --shearstudy /path/to/venv/bin/shearstudy --out STUDY [--preset fast]
         [--warm states] [--reference analysis/study]
     python analysis/benchmarks/study_timing.py table [--literal-runs OLD_RUNS]
+    python analysis/benchmarks/study_timing.py compare --study STUDY --reference REF --tag TAG
 
 ``run`` runs ``shearstudy study [--preset P] --out STUDY`` and ``shearstudy report`` with the given (installed)
-command, from an empty folder, and writes ``analysis/benchmarks/full/study/timing.json``: the stages' wall
+command, from an empty folder, and writes ``analysis/benchmarks/full/study/timing.json`` (``timing-full.json``
+for ``--preset full``, :func:`outputs`): the stages' wall
 times (the study's own ``timings``), the cores, δt, seeds, t_steady and the RMS error of the steady profiles
 per case, and the machine's load before and after; with ``--reference`` also ``verdicts_match``
 (:func:`shearstudy.study.verdicts.match` against that study) and ``verdicts.{json,md}``.  ``table`` adds the literal settings for comparison (from
 the run folders of a literal study, ``--literal-runs``: their own wall times and steady-profile errors) and
-writes ``timing.md`` and ``timing.png``.
+writes ``timing.md`` and ``timing.png``.  ``compare`` judges two finished studies against each other the same way
+and writes ``verdicts-TAG.{json,md}``.
 """
 
 from __future__ import annotations
@@ -28,6 +31,12 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 OUT = HERE / "full" / "study"
+
+
+def outputs(preset: str) -> str:
+    """The stem suffix of a design's files under ``OUT``: "" for the fast preset (``timing.json``), "-full" for
+    ``--preset full`` (``timing-full.json``, ``verdicts-full.md``)."""
+    return "" if preset == "fast" else f"-{preset or 'literal'}"
 
 
 def profile_error(path: Path) -> dict:
@@ -77,24 +86,39 @@ def run(args) -> int:
         "t_steady_cold" if args.warm == "none" else "t_steady_warm": t_steady}
     OUT.mkdir(parents=True, exist_ok=True)
     if args.reference:  # does it say what the reference study says (every steady verdict, every ratio)?
-        from shearstudy.study import verdicts
-
         ref = json.loads((Path(args.reference) / "results.json").read_text())
-        m = verdicts.match(res, ref)
-        timing["verdicts_match"] = m["verdicts_match"]
+        timing["verdicts_match"] = write_verdicts(res, ref, outputs(args.preset), "study_timing.py run")
         if args.warm != "none":  # the onsets the warm seeds spared: the reference's cold seeds'
             timing["t_steady_cold"] = {c: (ref["cases"].get(c, {}).get("steady") or {}).get("t_steady_seeds")
                                        for c in scenes}
         timing["verdicts_reference"] = str(args.reference)
-        (OUT / "verdicts.json").write_text(json.dumps(m, indent=1) + "\n")
-        (OUT / "verdicts.md").write_text("# This study against the reference (made by study_timing.py run)\n\n"
-                                         + verdicts.markdown(m, "this study", "reference"))
     overhead = OUT.parent / "dem" / "worker_overhead.json"  # the worker with every preset measurement on
     if overhead.exists():
         timing["worker_all_on_ratio"] = json.loads(overhead.read_text()).get("ratio_all_on")
         timing["worker_all_on_ratio_from"] = str(overhead.relative_to(HERE.parents[1]))
-    (OUT / "timing.json").write_text(json.dumps(timing, indent=1) + "\n")
+    (OUT / f"timing{outputs(args.preset)}.json").write_text(json.dumps(timing, indent=1) + "\n")
     print(json.dumps(timing, indent=1))
+    return 0
+
+
+def write_verdicts(res: dict, ref: dict, tag: str, made_by: str) -> bool:
+    """``verdicts{tag}.{json,md}`` under ``OUT``: the study ``res`` against ``ref`` (both ``results.json`` as
+    dicts, :func:`shearstudy.study.verdicts.match`); returns ``verdicts_match``."""
+    from shearstudy.study import verdicts
+
+    m = verdicts.match(res, ref)
+    (OUT / f"verdicts{tag}.json").write_text(json.dumps(m, indent=1) + "\n")
+    (OUT / f"verdicts{tag}.md").write_text(f"# This study against the reference (made by {made_by})\n\n"
+                                         + verdicts.markdown(m, "this study", "reference"))
+    return m["verdicts_match"]
+
+
+def compare(args) -> int:
+    """Two finished studies' verdicts (``--study`` against ``--reference``), without running anything."""
+    res, ref = (json.loads((Path(p) / "results.json").read_text()) for p in (args.study, args.reference))
+    made_by = f"study_timing.py compare --study {args.study} --reference {args.reference} --tag {args.tag}"
+    ok = write_verdicts(res, ref, f"-{args.tag}", made_by)
+    print(f"verdicts_match = {str(ok).lower()}: {OUT / f'verdicts-{args.tag}.md'}")
     return 0
 
 
@@ -115,6 +139,11 @@ def table(args) -> int:
     timing = json.loads((OUT / "timing.json").read_text())
     warm = f" --warm {timing['warm']}" if timing.get("warm") not in (None, "none") else ""
     rows = [("chosen" + (f" (--preset {timing['preset']}{warm})" if timing.get("preset") else ""), timing)]
+    full_path = OUT / f"timing{outputs('full')}.json"
+    full = json.loads(full_path.read_text()) if full_path.exists() else None
+    if full:  # the full-precision design, timed the same way
+        warm_full = f" --warm {full['warm']}" if full.get("warm") not in (None, "none") else ""
+        rows.append((f"full precision (--preset full{warm_full})", full))
     lit_path = HERE.parents[0] / "study_t1000" / "results.json"
     lines = ["# The full study from scratch (generated by study_timing.py)", "",
              f"{timing['cores']} cores; load before {timing['load_before'][0]:.2f}, after {timing['load_after'][0]:.2f}.",
@@ -151,13 +180,16 @@ def table(args) -> int:
             lines.append(f"Its DEM: {lr['seeds']} seeds, CPU seconds per case {lr['dem_cpu_s']} "
                          f"(≈ {sum(lr['dem_cpu_s'].values()) / 2:.0f} s of wall time on 2 cores).")
             timing["literal_reference"] = {**lr, "steady_profile_err": ref}
+    if full and full.get("verdicts_reference"):
+        lines += ["", f"The full-precision design against the study in {full['verdicts_reference']}: verdicts_match = "
+                  f"{str(full.get('verdicts_match')).lower()} (verdicts{outputs('full')}.md)."]
     (OUT / "timing.md").write_text("\n".join(lines) + "\n")
-    _plot(timing, ref, OUT / "timing.png")
+    _plot(timing, ref, OUT / "timing.png", full)
     print("\n".join(lines))
     return 0
 
 
-def _plot(timing: dict, ref: dict | None, path: Path) -> None:
+def _plot(timing: dict, ref: dict | None, path: Path, full: dict | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -170,6 +202,10 @@ def _plot(timing: dict, ref: dict | None, path: Path) -> None:
         e = timing["steady_profile_err"].get(case)
         if e:
             ax.plot(timing["total_s"] / 60, e["nu"], mk, color="C0", label=f"chosen settings{warm}: {case}")
+        f = ((full or {}).get("steady_profile_err") or {}).get(case)
+        if f:
+            fw = " (warm starts)" if full.get("warm") not in (None, "none") else ""
+            ax.plot(full["total_s"] / 60, f["nu"], mk, color="C3", label=f"full precision{fw}: {case}")
         c = (cold.get("steady_profile_err") or {}).get(case)
         if c:
             ax.plot(cold["total_s"] / 60, c["nu"], mk, color="C2", label=f"same design, cold starts: {case}")
@@ -208,8 +244,12 @@ def main(argv=None) -> int:
     r.add_argument("--reference", help="a committed study folder (analysis/study) whose verdicts this one must match")
     t = sub.add_parser("table")
     t.add_argument("--literal-runs", help="run folders of a literal study (their wall times)")
+    c = sub.add_parser("compare")
+    c.add_argument("--study", required=True, help="a finished study folder (its results.json)")
+    c.add_argument("--reference", required=True, help="the study folder it must agree with")
+    c.add_argument("--tag", required=True, help="names the output: verdicts-TAG.{json,md}")
     a = ap.parse_args(argv)
-    return run(a) if a.what == "run" else table(a)
+    return {"run": run, "table": table, "compare": compare}[a.what](a)
 
 
 if __name__ == "__main__":

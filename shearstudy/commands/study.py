@@ -21,11 +21,12 @@ def register(sub) -> None:
                    help="reduced study: N = 300, Δ = 30σ, t ≤ 30, 2 seeds per case (about a minute)")
     p.add_argument("--preset", default="", metavar="NAME",
                    help="run the shipped preset scenes paper-<case>-NAME instead of the literal ones "
-                        "(e.g. 'fast': the time step chosen by the time-step benchmark)")
+                        "('fast': the time step chosen by the time-step benchmark, 2000 time units of steady state "
+                        "per case; 'full': the paper's time step, 4 seeds per case)")
     p.add_argument("--seeds", type=positive_int, metavar="N",
                    help="with --preset: N seeds per case, each averaging 1000 time units after its own steady onset "
-                        "(default: the cheapest design, 2000 time units per case in 1 rotational and 2 "
-                        "nonrotational seeds)")
+                        "(default: the preset's design; fast: 2000 time units per case in 1 rotational and 2 "
+                        "nonrotational seeds; full: 4 seeds per case)")
     p.add_argument("--warm", choices=WARM_STARTS, default="none",
                    help="with --preset: 'states' starts seed k of each case from the shipped steady configuration "
                         "paper-<case>-seed<k> with fresh velocity fluctuations (initial.state), so no transient is "

@@ -94,11 +94,14 @@ class Config:
         return {**self.overrides, **self.case_overrides.get(case, {}), **start}
 
 
-#: the ``--preset`` study: steady averaging per case (2σ/U), split over this many seeds per case
+#: the ``--preset fast`` study: steady averaging per case (2σ/U), split over this many seeds per case
 FAST_AVERAGE = 2000.0
 FAST_SEEDS = {"rotational": 1, "nonrotational": 2}
 #: steady averaging per seed of an ensemble of four or more seeds (``--seeds``), 2σ/U
 ENSEMBLE_AVERAGE = 1000.0
+#: seeds per case of the ``--preset full`` study (the full-precision design: the paper's δt, the literal study's
+#: four seeds per case, each averaging ENSEMBLE_AVERAGE after its own onset)
+FULL_SEEDS = 4
 
 #: sampling interval of the full study in time (2σ/U): every 500 steps of the paper's δt (the profile error of
 #: every 500 steps equals that of every 100, analysis/benchmarks/full/dem/bench.md)
@@ -114,10 +117,11 @@ def _sampling(scene_name: str) -> int:
 
 
 def config(quick: bool, preset: str = "", seeds: int | None = None, warm: str = "none") -> Config:
-    """The study's plan.  ``preset``: "" for the paper's literal scenes, or a shipped preset suffix such as
-    "fast" (``paper-rotational-fast``: the time step chosen by analysis/benchmarks/timestep_steady.py).
+    """The study's plan.  ``preset``: "" for the paper's literal scenes, or a shipped preset suffix: "fast"
+    (``paper-rotational-fast``: the time step chosen by analysis/benchmarks/timestep_steady.py) or "full" (the
+    paper's δt, :data:`FULL_SEEDS` seeds per case).  Both stop at the steady state by the settled rule.
     ``seeds``: with a preset, run that many seeds of every case, each averaging ``time.average`` = 1000 after
-    its own onset (the paper-ensemble design), instead of the cheapest design (:data:`FAST_SEEDS`).
+    its own onset (the paper-ensemble design), instead of the preset's design (:data:`FAST_SEEDS`, :data:`FULL_SEEDS`).
     ``warm``: with a preset, "states" starts seed k of every case from the shipped steady configuration
     :func:`shearstudy.states.study_state` names (fresh velocity fluctuations, no transient); "none" cold."""
     from shearstudy.states import SHIPPED_STATES, WARM_STARTS, study_state
@@ -155,17 +159,18 @@ def config(quick: bool, preset: str = "", seeds: int | None = None, warm: str = 
                    u_overrides={"particles.n": 500, "box.height": 40.0, "time.t_end": 100.0, "time.checkpoint": 20.0,
                                 "measure.window": 4.0})
     if preset:
-        # a preset scene is the whole recipe (δt, sampling, measurements, stop at the steady state); the study
-        # spends its averaging where it is cheapest: FAST_AVERAGE time units of steady state per case, in one
-        # long seed of the slower case and in two seeds of the faster one (README, "Presets")
-        seeds_given = seeds is not None
-        n = {case: seeds or FAST_SEEDS[case] for case in scenes}
+        # a preset scene is the whole recipe (δt, sampling, measurements, stop at the steady state); the fast
+        # study spends its averaging where it is cheapest: FAST_AVERAGE time units of steady state per case, in
+        # one long seed of the slower case and in two seeds of the faster one (README, "Presets"); the full study
+        # and --seeds N are ensembles of equal seeds
+        ensemble = seeds is not None or preset == "full"
+        n = {case: seeds or (FULL_SEEDS if preset == "full" else FAST_SEEDS[case]) for case in scenes}
         seeds = {case: tuple(range(1, n[case] + 1)) for case in scenes}
         # --seeds N: every seed averages ENSEMBLE_AVERAGE after its own onset, as documented (FAST_AVERAGE/N would
         # not be a whole number of windows for N = 3)
         # the study also measures the collisional stress by its second route (stress_methods), which costs
         # nothing measurable beside the presets' own measurements (same steps, pair lists LAMMPS keeps anyway)
-        over = {case: {"time.average": ENSEMBLE_AVERAGE if seeds_given else FAST_AVERAGE / n[case],
+        over = {case: {"time.average": ENSEMBLE_AVERAGE if ensemble else FAST_AVERAGE / n[case],
                        "measure.stress_pairs": True, "measure.compiled": compiled} for case in scenes}
         u_sweep["u_overrides"] |= {"time.stop": "end", "measure.snapshots": "", "measure.stress": False,
                                    "measure.dissipation": False, "measure.band": False}

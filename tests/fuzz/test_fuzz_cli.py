@@ -185,7 +185,7 @@ def test_study_seeds_beyond_the_bound_are_refused_before_the_study_folder_is_mad
         assert not out.exists()
 
 
-@given(preset=st.text(string.ascii_letters + string.digits + "-_./", max_size=12).filter(lambda p: p != "fast"))
+@given(preset=st.text(string.ascii_letters + string.digits + "-_./", max_size=12).filter(lambda p: p not in ("fast", "full")))
 def test_an_unknown_study_preset_is_refused_naming_the_shipped_ones(preset):
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "study"

@@ -32,9 +32,9 @@ def test_inputs_hold_unchanged_copies_of_the_shipped_scenes(name):
 
 
 def test_paper_scenes_use_paper_geometry():
-    """The literal scenes and their -fast presets: the paper's geometry and contact law; only the presets
-    may change δt (to what the time-step benchmark chose) and they sample at the study's interval in time
-    (analysis/benchmarks/make_presets.py writes them with it)."""
+    """The literal scenes and their -fast and -full presets: the paper's geometry and contact law; only the
+    -fast presets may change δt (to what the time-step benchmark chose) and every preset samples at the study's
+    interval in time (analysis/benchmarks/make_presets.py writes them with it)."""
     from shearstudy.study.pipeline import SAMPLE_TIME
 
     for name in SHIPPED[1:]:
@@ -42,10 +42,10 @@ def test_paper_scenes_use_paper_geometry():
         assert (s.particles.n, s.box.height, s.box.nubar) == (5000, 180.0, 0.121)
         assert s.contact.kn == 3000 and s.contact.eta_n == 3.0
         assert s.contact.tangential == ("nonrotational" not in name)
-        if name.endswith("-fast"):
-            assert s.time.dt >= 4e-4 and s.time.stop == "steady"
+        if name.endswith(("-fast", "-full")):
+            assert s.time.dt >= 4e-4 and s.time.stop == "steady" and s.time.steady_rule == "settled"
             assert s.measure.sample_every * s.time.dt == pytest.approx(SAMPLE_TIME)
-        else:
+        if not name.endswith("-fast"):
             assert s.time.dt == 4e-4
 
 

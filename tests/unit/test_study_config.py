@@ -17,7 +17,7 @@ def _plan(preset: str):
     return cfg, pipeline.dem_plan(cfg, Path("runs"), Path("usweep"))
 
 
-@pytest.mark.parametrize("preset", ["", "fast"])
+@pytest.mark.parametrize("preset", ["", "fast", "full"])
 def test_every_case_samples_at_the_study_interval_and_stops_at_the_steady_state(preset):
     _, plan = _plan(preset)
     for scene, folder in plan:
@@ -59,6 +59,17 @@ def test_an_ensemble_of_n_seeds_averages_each_seed_for_the_ensemble_time(n):
     seeds = [(s, f) for s, f in plan if "-seed" in f.name]
     assert len(seeds) == 2 * n
     for scene, folder in seeds:
+        assert scene.time.average == pytest.approx(pipeline.ENSEMBLE_AVERAGE)
+        assert scene.time.seed == int(folder.name.rsplit("seed", 1)[1])
+
+
+def test_the_full_preset_is_four_seeds_per_case_at_the_literal_time_step_each_averaging_the_ensemble_time():
+    _, plan = _plan("full")
+    seeds = [(s, f) for s, f in plan if "-seed" in f.name]
+    assert sorted(f.name for _, f in seeds) == sorted(f"{c}-seed{k}" for c in paper.CASES
+                                                      for k in range(1, pipeline.FULL_SEEDS + 1))
+    for scene, folder in seeds:
+        assert scene.time.dt == scene_mod.shipped(f"paper-{folder.name.rsplit('-seed', 1)[0]}").time.dt
         assert scene.time.average == pytest.approx(pipeline.ENSEMBLE_AVERAGE)
         assert scene.time.seed == int(folder.name.rsplit("seed", 1)[1])
 
