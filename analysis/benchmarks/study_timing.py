@@ -117,8 +117,9 @@ def compare(args) -> int:
     """Two finished studies' verdicts (``--study`` against ``--reference``), without running anything."""
     res, ref = (json.loads((Path(p) / "results.json").read_text()) for p in (args.study, args.reference))
     made_by = f"study_timing.py compare --study {args.study} --reference {args.reference} --tag {args.tag}"
-    ok = write_verdicts(res, ref, f"-{args.tag}", made_by)
-    print(f"verdicts_match = {str(ok).lower()}: {OUT / f'verdicts-{args.tag}.md'}")
+    suffix = f"-{args.tag}" if args.tag else ""  # "" re-judges the fast study's own verdicts.{json,md}
+    ok = write_verdicts(res, ref, suffix, made_by)
+    print(f"verdicts_match = {str(ok).lower()}: {OUT / f'verdicts{suffix}.md'}")
     return 0
 
 
@@ -247,7 +248,7 @@ def main(argv=None) -> int:
     c = sub.add_parser("compare")
     c.add_argument("--study", required=True, help="a finished study folder (its results.json)")
     c.add_argument("--reference", required=True, help="the study folder it must agree with")
-    c.add_argument("--tag", required=True, help="names the output: verdicts-TAG.{json,md}")
+    c.add_argument("--tag", required=True, help="names the output: verdicts-TAG.{json,md} ('' for verdicts.{json,md})")
     a = ap.parse_args(argv)
     return {"run": run, "table": table, "compare": compare}[a.what](a)
 

@@ -10,10 +10,12 @@ For issue-style questions such as "does the cheap study reach the committed stud
 * **constitutive ratios**: every measured/closure ratio of ``cases[case].constitutive`` (x-averaged) and of
   ``cases[case].band_frame.constitutive`` (band frame), per closure, quantity and region, as mean ± its error in
   both studies; the two must agree within ``n_sigma`` combined errors;
-* **the best fit-free closure** of each frame (``best_fit_free``), reported beside them.
+* **the best fit-free closure** of each frame (``best_fit_free``), reported beside them;
+* **the steady state itself** (:data:`STATE`): the energy ratio, the band's peak ν in both frames, its undulation
+  amplitude and the wall stresses, each as mean ± error in both studies and their pull.
 
-``verdicts_match`` is True when every verdict is the same and every ratio agrees.  Ratios or rows present in one
-study only are listed, not judged.
+``verdicts_match`` is True when every verdict is the same and every ratio agrees; ``state_match`` when every state
+group agrees within ``n_sigma`` combined errors.  Ratios or rows present in one study only are listed, not judged.
 """
 
 from __future__ import annotations
@@ -21,6 +23,10 @@ from __future__ import annotations
 import math
 
 FIELDS = ("nu", "theta", "ux")
+#: the steady-state groups compared: name -> (results.json block of a case, key of its mean; the error is key_err)
+STATE = {"energy ratio": ("steady", "energy_ratio"), "peak ν, x-averaged": ("band", "peak_nu_xavg"),
+         "peak ν, band frame": ("band", "peak_nu_band"), "undulation amplitude [σ]": ("band", "amplitude"),
+         "wall shear stress τ": ("stress", "tau"), "wall pressure p": ("stress", "p")}
 
 
 def _finite(x) -> float | None:
@@ -56,9 +62,20 @@ def ratios(case: dict) -> dict:
     return out
 
 
+def state(case: dict) -> dict:
+    """name -> (mean, error) of every :data:`STATE` group of one case (None where the study has none)."""
+    return {name: (_finite((case.get(block) or {}).get(key)), _finite((case.get(block) or {}).get(key + "_err")))
+            for name, (block, key) in STATE.items()}
+
+
+def _pull(ma, ea, mb, eb):
+    comb = math.hypot(ea or 0.0, eb or 0.0)
+    return (ma - mb) / comb if None not in (ma, mb) and comb > 0 else None
+
+
 def match(a: dict, b: dict, n_sigma: float = 2.0) -> dict:
     """Compare the studies ``a`` and ``b`` (their ``results.json`` as dicts; module docstring)."""
-    rows, ratio_rows, only = [], [], []
+    rows, ratio_rows, state_rows, only = [], [], [], []
     for case in sorted(set(a.get("cases", {})) & set(b.get("cases", {}))):
         ca, cb = a["cases"][case], b["cases"][case]
         va, vb = agreement_verdicts(ca), agreement_verdicts(cb)
@@ -74,17 +91,24 @@ def match(a: dict, b: dict, n_sigma: float = 2.0) -> dict:
                 only.append({"case": case, "what": "ratio", "key": list(key), "in": "a" if key in ra else "b"})
                 continue
             (ma, ea), (mb, eb) = ra[key], rb[key]
-            comb = math.hypot(ea or 0.0, eb or 0.0)
-            pull = (ma - mb) / comb if None not in (ma, mb) and comb > 0 else None
+            pull = _pull(ma, ea, mb, eb)
             ratio_rows.append({"case": case, "frame": key[0], "closure": key[1], "quantity": key[2],
                                "region": key[3], "a": ma, "a_err": ea, "b": mb, "b_err": eb, "pull": pull,
+                               "agrees": pull is not None and abs(pull) <= n_sigma})
+        sa, sb = state(ca), state(cb)
+        for name in STATE:
+            (ma, ea), (mb, eb) = sa[name], sb[name]
+            pull = _pull(ma, ea, mb, eb)
+            state_rows.append({"case": case, "group": name, "a": ma, "a_err": ea, "b": mb, "b_err": eb, "pull": pull,
                                "agrees": pull is not None and abs(pull) <= n_sigma})
     best = {case: {frame: [((a["cases"][case].get("best_fit_free") or {}).get(frame) or {}).get("closure"),
                            ((b["cases"][case].get("best_fit_free") or {}).get(frame) or {}).get("closure")]
                    for frame in ("xavg", "band")}
             for case in sorted(set(a.get("cases", {})) & set(b.get("cases", {})))}
     judged = [r for r in ratio_rows if r["pull"] is not None]
-    return {"agreement": rows, "ratios": ratio_rows, "best_fit_free": best, "only_in_one": only,
+    states = [r for r in state_rows if r["pull"] is not None]
+    return {"agreement": rows, "ratios": ratio_rows, "state": state_rows, "best_fit_free": best, "only_in_one": only,
+            "state_match": bool(states) and all(r["agrees"] for r in states),
             "n_sigma": n_sigma,
             "verdicts_match": bool(rows or judged) and all(r["same"] for r in rows) and all(r["agrees"] for r in judged),
             "differing_verdicts": sum(not r["same"] for r in rows),
@@ -104,6 +128,10 @@ def markdown(m: dict, a_name: str = "a", b_name: str = "b") -> str:
     lines += [f"| {r['case']} | {r['frame']} | {r['closure']} | {r['quantity']} | {r['region']} | {fmt(r['a'], r['a_err'])} "
               f"| {fmt(r['b'], r['b_err'])} | {r['pull']:+.1f} |" for r in m["ratios"] if r["pull"] is not None and not r["agrees"]] \
         or ["| (every ratio within the combined errors) | | | | | | | |"]
+    lines += ["", f"The steady state (state_match: **{str(m.get('state_match')).lower()}**)", "",
+              f"| case | group | {a_name} | {b_name} | pull |", "|---|---|---|---|---|"]
+    lines += [f"| {r['case']} | {r['group']} | {fmt(r['a'], r['a_err'])} | {fmt(r['b'], r['b_err'])} | "
+              + ("—" if r["pull"] is None else f"{r['pull']:+.1f}") + " |" for r in m.get("state", [])]
     lines += ["", "Best fit-free closure (" + a_name + " / " + b_name + "): " + "; ".join(
         f"{c} {f} {v[0]} / {v[1]}" for c, d in m["best_fit_free"].items() for f, v in d.items())]
     return "\n".join(lines) + "\n"

@@ -37,3 +37,20 @@ def test_a_ratio_moved_by_three_errors_and_a_verdict_turned_are_each_found():
     assert [(r["closure"], r["wall"], r["method"], r["frame"]) for r in turned] == [key]
     assert turned[0]["a"] == was and turned[0]["b"] == ("disagrees" if was == "agrees" else "agrees")
     assert "viscosity" in verdicts.markdown(m)
+
+
+def test_the_steady_state_groups_are_compared_with_their_errors_and_a_moved_band_peak_is_found():
+    m = verdicts.match(STUDY, STUDY)
+    assert m["state_match"] and len(m["state"]) == len(verdicts.STATE) * len(STUDY["cases"])
+    assert all(r["pull"] == 0.0 for r in m["state"])  # every group of the committed study has an error
+    other = copy.deepcopy(STUDY)
+    band = other["cases"]["rotational"]["band"]
+    band["peak_nu_xavg"] += 2.5 * band["peak_nu_xavg_err"]  # 2.5 errors of one study, 2.5/√2 combined
+    m = verdicts.match(other, STUDY)
+    moved = [r for r in m["state"] if r["pull"] != 0.0]
+    assert [(r["case"], r["group"]) for r in moved] == [("rotational", "peak ν, x-averaged")]
+    assert abs(moved[0]["pull"] - 2.5 / 2 ** 0.5) < 1e-9 and moved[0]["agrees"] and m["state_match"]
+    band["peak_nu_xavg"] += 2.5 * band["peak_nu_xavg_err"]
+    m = verdicts.match(other, STUDY)
+    assert not m["state_match"] and m["verdicts_match"]  # the state is judged beside the verdicts, not in them
+    assert "peak ν, x-averaged" in verdicts.markdown(m)
