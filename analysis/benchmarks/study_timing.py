@@ -157,6 +157,11 @@ def table(args) -> int:
                      f"{', '.join(f'{c} {v:g}' for c, v in t['dt'].items())} | "
                      f"{', '.join(f'{c} {v}' for c, v in t['seeds'].items())} | "
                      f"{', '.join(f'{c} {v}' for c, v in t['t_steady'].items())} | {err} |")
+    single = [f"{label}: {c}" for label, t in rows for c, n in (t.get("seeds") or {}).items() if n == 1]
+    if single:  # one seed's error is its block error: it leaves out the band's slow modes (analysis/warm/long_stretches.md)
+        lines += ["", "The steady-profile errors are the seed-to-seed standard errors of the seed mean, except with one "
+                  "seed (" + "; ".join(single) + "), whose error is that seed's block error: it leaves out the band's "
+                  "slow changes over thousands of time units, which the seeds' spread holds."]
     for label, t in rows:
         if len(t.get("sessions") or []) > 1:
             lines += ["", f"{label}: the total is summed over {len(t['sessions'])} sessions of the same study "
