@@ -22,6 +22,7 @@ import argparse
 import json
 import math
 import os
+import shlex
 import subprocess
 import sys
 import time
@@ -116,7 +117,7 @@ def write_verdicts(res: dict, ref: dict, tag: str, made_by: str) -> bool:
 def compare(args) -> int:
     """Two finished studies' verdicts (``--study`` against ``--reference``), without running anything."""
     res, ref = (json.loads((Path(p) / "results.json").read_text()) for p in (args.study, args.reference))
-    made_by = f"study_timing.py compare --study {args.study} --reference {args.reference} --tag {args.tag}"
+    made_by = f"study_timing.py compare --study {args.study} --reference {args.reference} --tag {shlex.quote(args.tag)}"
     suffix = f"-{args.tag}" if args.tag else ""  # "" re-judges the fast study's own verdicts.{json,md}
     ok = write_verdicts(res, ref, suffix, made_by)
     print(f"verdicts_match = {str(ok).lower()}: {OUT / f'verdicts{suffix}.md'}")

@@ -16,6 +16,12 @@ For issue-style questions such as "does the cheap study reach the committed stud
 
 ``verdicts_match`` is True when every verdict is the same and every ratio agrees; ``state_match`` when every state
 group agrees within ``n_sigma`` combined errors.  Ratios or rows present in one study only are listed, not judged.
+
+The ratios come in groups: each closure's ratio of one measured quantity in one region and frame shares its
+numerator.  :func:`ratio_groups` takes each group's median pull and says how many groups lie beyond ``n_sigma``
+against how many would by chance alone if both studies measured one state with Gaussian errors
+(n_groups · erfc(n_sigma/√2): with 64 groups at two errors, about 3, so that "every ratio agrees" fails by chance
+in about 19 of 20 comparisons of one state with itself), and the mean squared pull (1 for such a pair).
 """
 
 from __future__ import annotations
@@ -73,6 +79,22 @@ def _pull(ma, ea, mb, eb):
     return (ma - mb) / comb if None not in (ma, mb) and comb > 0 else None
 
 
+def ratio_groups(ratio_rows: list, n_sigma: float = 2.0) -> dict:
+    """The judged ratios grouped by measured quantity (case, frame, quantity, region; the closures share it):
+    ``n_groups``, ``beyond`` (groups whose median pull exceeds ``n_sigma``), ``by_chance`` (the number expected
+    beyond for one state measured twice with Gaussian errors) and ``mean_pull2`` (module docstring)."""
+    groups: dict = {}
+    for r in ratio_rows:
+        if r["pull"] is not None:
+            groups.setdefault((r["case"], r["frame"], r["quantity"], r["region"]), []).append(r["pull"])
+    med = [sorted(v)[len(v) // 2] if len(v) % 2 else 0.5 * sum(sorted(v)[len(v) // 2 - 1:len(v) // 2 + 1])
+           for v in groups.values()]
+    n = len(med)
+    return {"n_groups": n, "beyond": sum(abs(x) > n_sigma for x in med),
+            "by_chance": n * math.erfc(n_sigma / math.sqrt(2)),
+            "mean_pull2": sum(x * x for x in med) / n if n else None}
+
+
 def match(a: dict, b: dict, n_sigma: float = 2.0) -> dict:
     """Compare the studies ``a`` and ``b`` (their ``results.json`` as dicts; module docstring)."""
     rows, ratio_rows, state_rows, only = [], [], [], []
@@ -112,15 +134,22 @@ def match(a: dict, b: dict, n_sigma: float = 2.0) -> dict:
             "n_sigma": n_sigma,
             "verdicts_match": bool(rows or judged) and all(r["same"] for r in rows) and all(r["agrees"] for r in judged),
             "differing_verdicts": sum(not r["same"] for r in rows),
-            "disagreeing_ratios": sum(not r["agrees"] for r in judged), "ratios_judged": len(judged)}
+            "disagreeing_ratios": sum(not r["agrees"] for r in judged), "ratios_judged": len(judged),
+            "ratio_groups": ratio_groups(ratio_rows, n_sigma)}
 
 
 def markdown(m: dict, a_name: str = "a", b_name: str = "b") -> str:
     """The comparison as tables: differing verdicts and disagreeing ratios first, then counts."""
     lines = [f"verdicts_match: **{str(m['verdicts_match']).lower()}** ({len(m['agreement'])} steady agreement "
              f"verdicts, {m['differing_verdicts']} differ; {m['ratios_judged']} constitutive ratios, "
-             f"{m['disagreeing_ratios']} beyond {m['n_sigma']:g} combined errors)", "",
-             f"| case | closure | wall | method | frame | {a_name} | {b_name} |", "|---|---|---|---|---|---|---|"]
+             f"{m['disagreeing_ratios']} beyond {m['n_sigma']:g} combined errors)", ""]
+    g = m.get("ratio_groups")
+    if g and g["n_groups"]:
+        lines += [f"The ratios form {g['n_groups']} groups of one measured quantity (the closures share it): "
+                  f"{g['beyond']} groups' median pull lies beyond {m['n_sigma']:g}, against {g['by_chance']:.1f} "
+                  f"expected by chance for one state measured twice; mean squared pull {g['mean_pull2']:.2f} "
+                  "(1 for such a pair).", ""]
+    lines += [f"| case | closure | wall | method | frame | {a_name} | {b_name} |", "|---|---|---|---|---|---|---|"]
     lines += [f"| {r['case']} | {r['closure']} | {r['wall']} | {r['method']} | {r['frame']} | {r['a']} | {r['b']} |"
               for r in m["agreement"] if not r["same"]] or ["| (every verdict the same) | | | | | | |"]
     lines += ["", f"| case | frame | closure | quantity | region | {a_name} | {b_name} | pull |", "|---|---|---|---|---|---|---|---|"]

@@ -54,3 +54,18 @@ def test_the_steady_state_groups_are_compared_with_their_errors_and_a_moved_band
     m = verdicts.match(other, STUDY)
     assert not m["state_match"] and m["verdicts_match"]  # the state is judged beside the verdicts, not in them
     assert "peak ν, x-averaged" in verdicts.markdown(m)
+
+
+def test_ratio_groups_take_each_measured_quantitys_median_pull_against_what_chance_gives():
+    import math
+
+    row = lambda q, pull: {"case": "c", "frame": "xavg", "quantity": q, "region": "dense", "pull": pull}  # noqa: E731
+    g = verdicts.ratio_groups([row("p", 1.0), row("p", 5.0), row("p", 3.0), row("k", -0.5), row("k", None)])
+    assert g["n_groups"] == 2 and g["beyond"] == 1  # p's median 3 is beyond two, k's -0.5 is not
+    assert math.isclose(g["mean_pull2"], (9.0 + 0.25) / 2)
+    assert math.isclose(g["by_chance"], 2 * 0.04550026389635842, rel_tol=1e-12)  # P(|z| > 2) of a normal
+    # an even number of closures: the median of the middle two
+    assert math.isclose(verdicts.ratio_groups([row("p", 1.0), row("p", 2.0)])["mean_pull2"], 2.25)
+    m = verdicts.match(STUDY, STUDY)
+    assert m["ratio_groups"]["beyond"] == 0 and m["ratio_groups"]["mean_pull2"] == 0.0
+    assert m["ratio_groups"]["n_groups"] * 6 >= m["ratios_judged"] > 0
