@@ -97,7 +97,12 @@ def run(args) -> int:
     if overhead.exists():
         timing["worker_all_on_ratio"] = json.loads(overhead.read_text()).get("ratio_all_on")
         timing["worker_all_on_ratio_from"] = str(overhead.relative_to(HERE.parents[1]))
-    (OUT / f"timing{outputs(args.preset)}.json").write_text(json.dumps(timing, indent=1) + "\n")
+    path = OUT / f"timing{outputs(args.preset)}.json"
+    if path.exists():  # a cold reference recorded beside an earlier timing of this design is kept (``table``)
+        earlier_cold = json.loads(path.read_text()).get("cold_reference")
+        if earlier_cold:
+            timing["cold_reference"] = earlier_cold
+    path.write_text(json.dumps(timing, indent=1) + "\n")
     print(json.dumps(timing, indent=1))
     return 0
 
@@ -215,7 +220,7 @@ def _plot(timing: dict, ref: dict | None, path: Path, full: dict | None = None) 
             ax.plot(full["total_s"] / 60, f["nu"], mk, color="C3", label=f"full precision{fw}: {case}")
         c = (cold.get("steady_profile_err") or {}).get(case)
         if c:
-            ax.plot(cold["total_s"] / 60, c["nu"], mk, color="C2", label=f"same design, cold starts: {case}")
+            ax.plot(cold["total_s"] / 60, c["nu"], mk, color="C2", label=f"cold starts, 1 + 2 seeds: {case}")
         lit = (timing.get("literal_reference") or {})
         if ref and case in ref and lit.get("dem_cpu_s"):
             ax.plot(sum(lit["dem_cpu_s"].values()) / 2 / 60, ref[case]["nu"], mk, color="C1",

@@ -25,8 +25,9 @@ def register(sub) -> None:
                         "per case; 'full': the paper's time step, 4 seeds per case)")
     p.add_argument("--seeds", type=positive_int, metavar="N",
                    help="with --preset: N seeds per case, each averaging 1000 time units after its own steady onset "
-                        "(default: the preset's design; fast: 2000 time units per case in 1 rotational and 2 "
-                        "nonrotational seeds; full: 4 seeds per case)")
+                        "(default: the preset's design; fast: 2000 time units per case, in 1 rotational and 2 "
+                        "nonrotational seeds from cold starts or 4 seeds of each from warm ones; full: 4 seeds per "
+                        "case)")
     p.add_argument("--warm", choices=WARM_STARTS, default="none",
                    help="with --preset: 'states' starts seed k of each case from the shipped steady configuration "
                         "paper-<case>-seed<k> with fresh velocity fluctuations (initial.state), so no transient is "

@@ -97,6 +97,12 @@ class Config:
 #: the ``--preset fast`` study: steady averaging per case (2σ/U), split over this many seeds per case
 FAST_AVERAGE = 2000.0
 FAST_SEEDS = {"rotational": 1, "nonrotational": 2}
+#: seeds per case of the ``--preset fast --warm states`` study: a warm seed pays no transient, so the same
+#: FAST_AVERAGE is spread over this many seeds, each from its own shipped configuration.  One seed samples one
+#: phase of the band's slow breathing: the 1 + 2 design's dense-core ratios lay beyond two errors of the
+#: full-precision study's in 15 of 64 groups, four seeds at the fast δt in 1 (analysis/benchmarks/full/study/
+#: verdicts-fast-vs-full.md, verdicts-fast4-vs-full.md)
+FAST_SEEDS_WARM = 4
 #: steady averaging per seed of an ensemble of four or more seeds (``--seeds``), 2σ/U
 ENSEMBLE_AVERAGE = 1000.0
 #: seeds per case of the ``--preset full`` study (the full-precision design: the paper's δt, the literal study's
@@ -160,11 +166,13 @@ def config(quick: bool, preset: str = "", seeds: int | None = None, warm: str = 
                                 "measure.window": 4.0})
     if preset:
         # a preset scene is the whole recipe (δt, sampling, measurements, stop at the steady state); the fast
-        # study spends its averaging where it is cheapest: FAST_AVERAGE time units of steady state per case, in
-        # one long seed of the slower case and in two seeds of the faster one (README, "Presets"); the full study
-        # and --seeds N are ensembles of equal seeds
+        # study spends its averaging where it is cheapest: FAST_AVERAGE time units of steady state per case, from
+        # cold starts in one long seed of the slower case and in two seeds of the faster one, from warm ones in
+        # FAST_SEEDS_WARM seeds of each (README, "Presets"); the full study and --seeds N are ensembles of equal
+        # seeds averaging ENSEMBLE_AVERAGE each
         ensemble = seeds is not None or preset == "full"
-        n = {case: seeds or (FULL_SEEDS if preset == "full" else FAST_SEEDS[case]) for case in scenes}
+        n = {case: seeds or (FULL_SEEDS if preset == "full" else FAST_SEEDS_WARM if warm == "states"
+                             else FAST_SEEDS[case]) for case in scenes}
         seeds = {case: tuple(range(1, n[case] + 1)) for case in scenes}
         # --seeds N: every seed averages ENSEMBLE_AVERAGE after its own onset, as documented (FAST_AVERAGE/N would
         # not be a whole number of windows for N = 3)

@@ -51,6 +51,19 @@ def test_the_fast_plan_averages_the_same_steady_time_per_case_as_the_design_says
     assert usweep and all(s.time.stop == "end" and not s.measure.stress for s in usweep)
 
 
+def test_the_warm_fast_plan_spreads_the_same_steady_time_over_four_seeds_each_from_its_own_configuration():
+    cfg = pipeline.config(False, "fast", None, "states")
+    seeds = [(s, f) for s, f in pipeline.dem_plan(cfg, Path("runs"), Path("usweep")) if "-seed" in f.name]
+    for case in paper.CASES:
+        mine = [s for s, f in seeds if f.name.rsplit("-seed", 1)[0] == case]
+        assert len(mine) == pipeline.FAST_SEEDS_WARM
+        assert sum(s.time.average for s in mine) == pytest.approx(pipeline.FAST_AVERAGE)
+        assert sorted(s.initial.state for s in mine) == [f"paper-{case}-seed{k}" for k in
+                                                         range(1, pipeline.FAST_SEEDS_WARM + 1)]
+        for s in mine:  # a whole number of windows and of criterion blocks
+            assert (s.time.average / s.measure.window) % 1 == 0 and (s.time.average / s.time.steady_block) % 1 == 0
+
+
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
 def test_an_ensemble_of_n_seeds_averages_each_seed_for_the_ensemble_time(n):
     # every plan must be valid scenes (time.average a whole number of windows): --seeds 3 once planned 2000/3
@@ -123,8 +136,9 @@ def test_a_warm_study_needs_a_preset_and_a_shipped_configuration_for_every_seed(
     with pytest.raises(ShearstudyError, match="--warm 'tepid': must be one of none, states"):
         pipeline.config(False, "fast", warm="tepid")
     monkeypatch.setattr(states, "SHIPPED_STATES", ("paper-rotational-seed1", "paper-nonrotational-seed1"))
-    with pytest.raises(ShearstudyError, match="no shipped steady configuration paper-nonrotational-seed2 "):
-        pipeline.config(False, "fast", warm="states")  # the cheapest design runs two nonrotational seeds
+    with pytest.raises(ShearstudyError, match="no shipped steady configuration paper-rotational-seed2, .*"
+                                              "paper-nonrotational-seed4 "):
+        pipeline.config(False, "fast", warm="states")  # the warm design runs four seeds of each case
     cfg = pipeline.config(False, "fast", 1, warm="states")
     for case in paper.CASES:  # each seed starts from its own case's configuration of the same number
         assert cfg.overrides_of(case, 1)["initial.state"] == f"paper-{case}-seed1"
