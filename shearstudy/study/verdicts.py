@@ -82,7 +82,8 @@ def _pull(ma, ea, mb, eb):
 def ratio_groups(ratio_rows: list, n_sigma: float = 2.0) -> dict:
     """The judged ratios grouped by measured quantity (case, frame, quantity, region; the closures share it):
     ``n_groups``, ``beyond`` (groups whose median pull exceeds ``n_sigma``), ``by_chance`` (the number expected
-    beyond for one state measured twice with Gaussian errors) and ``mean_pull2`` (module docstring)."""
+    beyond for one state measured twice with Gaussian errors), ``p_chance`` (the binomial probability of at least
+    ``beyond`` such groups by chance, groups taken as independent) and ``mean_pull2`` (module docstring)."""
     groups: dict = {}
     for r in ratio_rows:
         if r["pull"] is not None:
@@ -90,8 +91,11 @@ def ratio_groups(ratio_rows: list, n_sigma: float = 2.0) -> dict:
     med = [sorted(v)[len(v) // 2] if len(v) % 2 else 0.5 * sum(sorted(v)[len(v) // 2 - 1:len(v) // 2 + 1])
            for v in groups.values()]
     n = len(med)
-    return {"n_groups": n, "beyond": sum(abs(x) > n_sigma for x in med),
-            "by_chance": n * math.erfc(n_sigma / math.sqrt(2)),
+    q = math.erfc(n_sigma / math.sqrt(2))  # P(|z| > n_sigma) for one group
+    k = sum(abs(x) > n_sigma for x in med)
+    # P(at least k of n groups beyond n_sigma by chance): binomial, the groups taken as independent
+    p_chance = sum(math.comb(n, j) * q**j * (1 - q) ** (n - j) for j in range(k, n + 1))
+    return {"n_groups": n, "beyond": k, "by_chance": n * q, "p_chance": p_chance,
             "mean_pull2": sum(x * x for x in med) / n if n else None}
 
 
@@ -147,8 +151,8 @@ def markdown(m: dict, a_name: str = "a", b_name: str = "b") -> str:
     if g and g["n_groups"]:
         lines += [f"The ratios form {g['n_groups']} groups of one measured quantity (the closures share it): "
                   f"{g['beyond']} groups' median pull lies beyond {m['n_sigma']:g}, against {g['by_chance']:.1f} "
-                  f"expected by chance for one state measured twice; mean squared pull {g['mean_pull2']:.2f} "
-                  "(1 for such a pair).", ""]
+                  f"expected by chance for one state measured twice (probability of at least as many by chance "
+                  f"{g['p_chance']:.2g}); mean squared pull {g['mean_pull2']:.2f} (1 for such a pair).", ""]
     lines += [f"| case | closure | wall | method | frame | {a_name} | {b_name} |", "|---|---|---|---|---|---|---|"]
     lines += [f"| {r['case']} | {r['closure']} | {r['wall']} | {r['method']} | {r['frame']} | {r['a']} | {r['b']} |"
               for r in m["agreement"] if not r["same"]] or ["| (every verdict the same) | | | | | | |"]

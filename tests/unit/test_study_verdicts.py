@@ -64,8 +64,11 @@ def test_ratio_groups_take_each_measured_quantitys_median_pull_against_what_chan
     assert g["n_groups"] == 2 and g["beyond"] == 1  # p's median 3 is beyond two, k's -0.5 is not
     assert math.isclose(g["mean_pull2"], (9.0 + 0.25) / 2)
     assert math.isclose(g["by_chance"], 2 * 0.04550026389635842, rel_tol=1e-12)  # P(|z| > 2) of a normal
+    q = 0.04550026389635842  # at least one of two groups beyond by chance: 1 - (1 - q)^2
+    assert math.isclose(g["p_chance"], 1 - (1 - q) ** 2, rel_tol=1e-12)
     # an even number of closures: the median of the middle two
     assert math.isclose(verdicts.ratio_groups([row("p", 1.0), row("p", 2.0)])["mean_pull2"], 2.25)
     m = verdicts.match(STUDY, STUDY)
     assert m["ratio_groups"]["beyond"] == 0 and m["ratio_groups"]["mean_pull2"] == 0.0
+    assert math.isclose(m["ratio_groups"]["p_chance"], 1.0)  # at least none: certain
     assert m["ratio_groups"]["n_groups"] * 6 >= m["ratios_judged"] > 0
