@@ -86,9 +86,10 @@ def run(args) -> int:
         "study_folder": str(out), "version": res.get("provenance", {}).get("shearstudy_version"), "warm": args.warm,
         "t_steady_cold" if args.warm == "none" else "t_steady_warm": t_steady}
     OUT.mkdir(parents=True, exist_ok=True)
+    suffix = f"-{args.tag}" if args.tag else outputs(args.preset)  # the names of this timing's files
     if args.reference:  # does it say what the reference study says (every steady verdict, every ratio)?
         ref = json.loads((Path(args.reference) / "results.json").read_text())
-        timing["verdicts_match"] = write_verdicts(res, ref, outputs(args.preset), "study_timing.py run")
+        timing["verdicts_match"] = write_verdicts(res, ref, suffix, "study_timing.py run")
         if args.warm != "none":  # the onsets the warm seeds spared: the reference's cold seeds'
             timing["t_steady_cold"] = {c: (ref["cases"].get(c, {}).get("steady") or {}).get("t_steady_seeds")
                                        for c in scenes}
@@ -97,7 +98,7 @@ def run(args) -> int:
     if overhead.exists():
         timing["worker_all_on_ratio"] = json.loads(overhead.read_text()).get("ratio_all_on")
         timing["worker_all_on_ratio_from"] = str(overhead.relative_to(HERE.parents[1]))
-    path = OUT / f"timing{outputs(args.preset)}.json"
+    path = OUT / f"timing{suffix}.json"
     if path.exists():  # a cold reference recorded beside an earlier timing of this design is kept (``table``)
         earlier_cold = json.loads(path.read_text()).get("cold_reference")
         if earlier_cold:
@@ -254,6 +255,8 @@ def main(argv=None) -> int:
     r.add_argument("--earlier-note", default="", help="why the earlier session was interrupted")
     r.add_argument("--warm", default="none", choices=("none", "states"), help="the study's --warm")
     r.add_argument("--reference", help="a committed study folder (analysis/study) whose verdicts this one must match")
+    r.add_argument("--tag", default="", help="write timing-TAG... and verdicts-TAG... instead of the design's own "
+                                             "names (a repeat timing of the same design)")
     t = sub.add_parser("table")
     t.add_argument("--literal-runs", help="run folders of a literal study (their wall times)")
     c = sub.add_parser("compare")
