@@ -89,7 +89,9 @@ def run(args) -> int:
     suffix = f"-{args.tag}" if args.tag else outputs(args.preset)  # the names of this timing's files
     if args.reference:  # does it say what the reference study says (every steady verdict, every ratio)?
         ref = json.loads((Path(args.reference) / "results.json").read_text())
-        timing["verdicts_match"] = write_verdicts(res, ref, suffix, "study_timing.py run")
+        m = write_verdicts(res, ref, suffix, "study_timing.py run")
+        timing.update(verdicts_match=m["verdicts_match"], state_match=m.get("state_match"),
+                      verdicts_ratio_groups=m.get("ratio_groups"))
         if args.warm != "none":  # the onsets the warm seeds spared: the reference's cold seeds'
             timing["t_steady_cold"] = {c: (ref["cases"].get(c, {}).get("steady") or {}).get("t_steady_seeds")
                                        for c in scenes}
@@ -108,16 +110,16 @@ def run(args) -> int:
     return 0
 
 
-def write_verdicts(res: dict, ref: dict, tag: str, made_by: str) -> bool:
+def write_verdicts(res: dict, ref: dict, tag: str, made_by: str) -> dict:
     """``verdicts{tag}.{json,md}`` under ``OUT``: the study ``res`` against ``ref`` (both ``results.json`` as
-    dicts, :func:`shearstudy.study.verdicts.match`); returns ``verdicts_match``."""
+    dicts, :func:`shearstudy.study.verdicts.match`); returns the comparison."""
     from shearstudy.study import verdicts
 
     m = verdicts.match(res, ref)
     (OUT / f"verdicts{tag}.json").write_text(json.dumps(m, indent=1) + "\n")
     (OUT / f"verdicts{tag}.md").write_text(f"# This study against the reference (made by {made_by})\n\n"
                                          + verdicts.markdown(m, "this study", "reference"))
-    return m["verdicts_match"]
+    return m
 
 
 def compare(args) -> int:
@@ -125,7 +127,7 @@ def compare(args) -> int:
     res, ref = (json.loads((Path(p) / "results.json").read_text()) for p in (args.study, args.reference))
     made_by = f"study_timing.py compare --study {args.study} --reference {args.reference} --tag {shlex.quote(args.tag)}"
     suffix = f"-{args.tag}" if args.tag else ""  # "" re-judges the fast study's own verdicts.{json,md}
-    ok = write_verdicts(res, ref, suffix, made_by)
+    ok = write_verdicts(res, ref, suffix, made_by)["verdicts_match"]
     print(f"verdicts_match = {str(ok).lower()}: {OUT / f'verdicts{suffix}.md'}")
     return 0
 
