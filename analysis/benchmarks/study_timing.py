@@ -195,6 +195,14 @@ def table(args) -> int:
             lines.append(f"Its DEM: {lr['seeds']} seeds, CPU seconds per case {lr['dem_cpu_s']} "
                          f"(≈ {sum(lr['dem_cpu_s'].values()) / 2:.0f} s of wall time on 2 cores).")
             timing["literal_reference"] = {**lr, "steady_profile_err": ref}
+    repeat_path = OUT / "timing-repeat.json"
+    if repeat_path.exists():  # the same study timed again (study_timing.py run --tag repeat)
+        rep = json.loads(repeat_path.read_text())
+        lines += ["", f"The same study timed again (timing-repeat.json): {rep['total_s']:.0f} s in all, {rep['dem_s']:.0f} s "
+                  f"of DEM, onsets {rep['t_steady']}; load before {rep['load_before'][0]:.2f}, after "
+                  f"{rep['load_after'][0]:.2f}" + (".  Its steady-profile errors equal the first timing's to the last "
+                  "digit: the same computation, so the machine's speed is what differs."
+                  if rep.get("steady_profile_err") == timing.get("steady_profile_err") else ".")]
     if full and full.get("verdicts_reference"):
         lines += ["", f"The full-precision design against the study in {full['verdicts_reference']}: verdicts_match = "
                   f"{str(full.get('verdicts_match')).lower()} (verdicts{outputs('full')}.md)."]
