@@ -100,8 +100,8 @@ FAST_SEEDS = {"rotational": 1, "nonrotational": 2}
 #: seeds per case of the ``--preset fast --warm states`` study: a warm seed pays no transient, so the same
 #: FAST_AVERAGE is spread over this many seeds, each from its own shipped configuration.  One seed samples one
 #: phase of the band's slow breathing: the 1 + 2 design's dense-core ratios lay beyond two errors of the
-#: full-precision study's in 15 of 64 groups, four seeds at the fast δt in 1 (analysis/benchmarks/full/study/
-#: verdicts-fast12-vs-full.md, verdicts-fast4-vs-full.md)
+#: full-precision study's in 15 of 64 groups, this design's in 3 where chance gives 2.9 (analysis/benchmarks/
+#: full/study/verdicts-fast12-vs-full.md, verdicts.md)
 FAST_SEEDS_WARM = 4
 #: steady averaging per seed of an ensemble of four or more seeds (``--seeds``), 2σ/U
 ENSEMBLE_AVERAGE = 1000.0
