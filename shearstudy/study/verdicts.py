@@ -27,6 +27,7 @@ in about 19 of 20 comparisons of one state with itself), and the mean squared pu
 from __future__ import annotations
 
 import math
+import statistics
 
 FIELDS = ("nu", "theta", "ux")
 #: the steady-state groups compared: name -> (results.json block of a case, key of its mean; the error is key_err)
@@ -88,8 +89,7 @@ def ratio_groups(ratio_rows: list, n_sigma: float = 2.0) -> dict:
     for r in ratio_rows:
         if r["pull"] is not None:
             groups.setdefault((r["case"], r["frame"], r["quantity"], r["region"]), []).append(r["pull"])
-    med = [sorted(v)[len(v) // 2] if len(v) % 2 else 0.5 * sum(sorted(v)[len(v) // 2 - 1:len(v) // 2 + 1])
-           for v in groups.values()]
+    med = [statistics.median(v) for v in groups.values()]
     n = len(med)
     q = math.erfc(n_sigma / math.sqrt(2))  # P(|z| > n_sigma) for one group
     k = sum(abs(x) > n_sigma for x in med)
