@@ -22,12 +22,14 @@ drives ``run`` in chunks; the written file ends with the equivalent single
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
 from shearstudy import __version__
 from shearstudy.contact import LammpsParams
 from shearstudy.dem import native
+from shearstudy.errors import ShearstudyError
 from shearstudy.runfolder import INITIAL
 from shearstudy.scene import Scene
 
@@ -100,6 +102,23 @@ def y_bounds(scene: Scene) -> tuple[float, float]:
     return -ybox, ybox
 
 
+#: characters that end or change a word of a LAMMPS input line unless the word is quoted: white space splits it,
+#: ``#`` starts a comment, ``$`` a variable, quotes open a quoted word
+_LAMMPS_SPECIAL = re.compile(r"[\s#$'\"&]")
+
+
+def lammps_path(path) -> str:
+    """A file path as one word of a LAMMPS command: as it is when LAMMPS reads it as one, else in triple quotes,
+    inside which LAMMPS keeps spaces, quotes, ``#`` and ``$`` as they are (so the shipped decks keep their plain
+    paths, and a run folder such as ``~/my runs/`` works)."""
+    text = str(path)
+    if not _LAMMPS_SPECIAL.search(text):
+        return text
+    if '"""' in text:
+        raise ShearstudyError(f"path {text!r}: LAMMPS cannot read a file name holding three double quotes in a row")
+    return f'"""{text}"""'
+
+
 def _f(x: float) -> str:
     return f"{x:.10g}"
 
@@ -130,7 +149,7 @@ def resume_setup(scene: Scene, restart_file: str, dump_path: str = "dump.lammpst
     with the same IDs, and no velocities are created.  ``wall_v`` gives the
     Eq. (8) wall velocities at the checkpoint.
     """
-    rows = (["atom_modify     map array", f"read_restart    {restart_file}", "comm_modify     vel yes"]
+    rows = (["atom_modify     map array", f"read_restart    {lammps_path(restart_file)}", "comm_modify     vel yes"]
             + restored_pair_lines(lammps_contact(scene)) + _neighbours(scene) + _fixes(scene, dump_path, append_dump=True, wall_v=wall_v, omp=omp)
             + _checkpoints(scene, restart_path))
     return "\n".join(rows)
@@ -144,7 +163,7 @@ def branch_setup(scene: Scene, restart_file: str, dump_path: str = "dump.lammpst
     wall motion is re-issued under new fix IDs: fix move would otherwise restore its reference state from
     the restart and, with a new step counter or time step, put the walls back where they started.
     """
-    rows = (["atom_modify     map array", f"read_restart    {restart_file}", "comm_modify     vel yes",
+    rows = (["atom_modify     map array", f"read_restart    {lammps_path(restart_file)}", "comm_modify     vel yes",
              "reset_timestep  0   # a branch counts its own steps"]
             + restored_pair_lines(lammps_contact(scene)) + _neighbours(scene) + _fixes(scene, dump_path, omp=omp, wall_ids=("branchtop", "branchbot"))
             + _checkpoints(scene, restart_path))
@@ -180,7 +199,7 @@ def _mobile_disks(s: Scene, inner: float, initial_path: str) -> list[str]:
                 f"where the steady configuration {s.initial.state!r} has them, "
                 + ("each with its stored velocity" if kept else "with fresh velocity fluctuations"))
         return [f"# mobile disks of a warm start: {said}",
-                f"read_data       {initial_path} add append   # positions, velocities, spins (shearstudy.dem.initial)"]
+                f"read_data       {lammps_path(initial_path)} add append   # positions, velocities, spins (shearstudy.dem.initial)"]
     return ["# mobile disks at random non-overlapping positions (Sec. II C)",
             f"region          inner block 0 {_f(L)} {_f(-inner)} {_f(inner)} -0.5 0.5 units box",
             f"create_atoms    {MOBILE} random {p.n} {s.time.seed} inner overlap {_f(p.diameter)} maxtry 1000 units box"
@@ -303,7 +322,7 @@ def _fixes(s: Scene, dump_path: str, append_dump: bool = False,
         rows += [""] + stress_pairs_lines(s)
     if s.measure.dump_every:
         rows += ["",
-                 f"dump            frames mobile custom {s.measure.dump_every} {dump_path} id type x y z vx vy vz",
+                 f"dump            frames mobile custom {s.measure.dump_every} {lammps_path(dump_path)} id type x y z vx vy vz",
                  "dump_modify     frames sort id" + (" append yes" if append_dump else "")]
     rows += ["",
              "thermo_style    custom step atoms",
@@ -381,7 +400,7 @@ def _stress_lines(s: Scene) -> list[str]:
             band = f" band {_f(gb['y0'])} {_f(gb['h'])} {gb['bins']}"
         return rows + [
             f"# (measure.compiled: summed in one pass by shearstudy's plugin, {native.SOURCE.name})",
-            f"plugin          load {native.plugin_path()}",
+            f"plugin          load {lammps_path(native.plugin_path())}",
             "compute         stsa all stress/atom NULL virial",
             f"fix             stress all {native.FIX_STYLE} {E} {S // E} {S} stsa channel {y0} {h} {g['bins']}{band}",
         ] + _stress_columns("stress", "stcol", first_column=3)
@@ -530,4 +549,4 @@ def _stress_band_lines(s: Scene) -> list[str]:
 def _checkpoints(s: Scene, restart_path: str | None) -> list[str]:
     if not restart_path:
         return []
-    return [f"restart         {s.checkpoint_steps} {restart_path}   # checkpoints with contact history", ""]
+    return [f"restart         {s.checkpoint_steps} {lammps_path(restart_path)}   # checkpoints with contact history", ""]

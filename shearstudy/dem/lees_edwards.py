@@ -152,7 +152,7 @@ def _fixes(s, dump_path: str) -> list[str]:
     if s.measure.dissipation:
         rows += [""] + deck_mod.dissipation_lines(s)
     if s.measure.dump_every:
-        rows += ["", f"dump            frames mobile custom {s.measure.dump_every} {dump_path} id type x y z vx vy vz",
+        rows += ["", f"dump            frames mobile custom {s.measure.dump_every} {deck_mod.lammps_path(dump_path)} id type x y z vx vy vz",
                  "dump_modify     frames sort id"]
     rows += ["",
              "thermo_style    custom step atoms xy",
@@ -187,7 +187,7 @@ def resume_setup(scene, restart_file: str, dump_path: str = "dump.lammpstrj", re
     history come from it (read in a fresh process); the pair settings (a restart drops limit_damping,
     :func:`shearstudy.dem.deck.restored_pair_lines`) and the fixes are issued again.  ``new_run``: a branch, counting
     its own steps from 0."""
-    rows = (["atom_modify     map array", f"read_restart    {restart_file}", f"comm_modify     vel yes cutoff {_f(GHOST_CUT)}"]
+    rows = (["atom_modify     map array", f"read_restart    {deck_mod.lammps_path(restart_file)}", f"comm_modify     vel yes cutoff {_f(GHOST_CUT)}"]
             + (["reset_timestep  0   # a branch counts its own steps"] if new_run else [])
             + deck_mod.restored_pair_lines(deck_mod.lammps_contact(scene))
             + _neighbours(scene) + _fixes(scene, dump_path) + deck_mod._checkpoints(scene, restart_path))

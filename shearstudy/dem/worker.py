@@ -29,6 +29,7 @@ import numpy as np
 from shearstudy import __version__, scene as scene_mod
 from shearstudy.contact import theory_restitution
 from shearstudy.dem import checkpoints, lees_edwards, monitors
+from shearstudy.dem.deck import lammps_path
 from shearstudy.dem.decks import branch_setup, resume_setup, shear_deck
 from shearstudy.dem.refresh import SLAB as FRESH_SLAB, refresh_velocities
 from shearstudy.dem.engine import new_lammps
@@ -189,14 +190,14 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
         if root:
             checkpoints.truncate_dump(folder.dump_file, step)
         log_offset = folder.file(LOG).stat().st_size if folder.file(LOG).exists() else 0
-        lmp.command(f"log {folder.file(LOG)} append")
+        lmp.command(f"log {lammps_path(folder.file(LOG))} append")
         setup = resume_setup(scene, str(ck.restart), str(folder.dump_file), folder.restart_pattern,
                              wall_v=ck.wall_v, omp=threads > 1)
     elif branch:
-        lmp.command(f"log {folder.file(LOG)}")
+        lmp.command(f"log {lammps_path(folder.file(LOG))}")
         setup = branch_setup(scene, branch, str(folder.dump_file), folder.restart_pattern, omp=threads > 1)
     else:
-        lmp.command(f"log {folder.file(LOG)}")
+        lmp.command(f"log {lammps_path(folder.file(LOG))}")
         setup = shear_deck(scene, str(folder.dump_file), folder.restart_pattern, omp=threads > 1,
                            initial_path=str(folder.file(INITIAL))).setup
     series = TimeSeries(folder.series_file, keep_until=step if resume else None) if root else None

@@ -13,7 +13,7 @@ from shearstudy import scene as scene_mod
 from shearstudy.dem.dumps import profiles_from_run_dump
 from shearstudy.errors import ShearstudyError
 from shearstudy.profiles import Profiles
-from shearstudy.dem.run import SUMMARY_KEYS, prepare, run_scene
+from shearstudy.dem.run import SUMMARY_KEYS, prepare, resume_run, run_scene
 from shearstudy.dem.sampling import read_timeseries
 
 SHEARSTUDY = str(Path(sys.executable).parent / "shearstudy")
@@ -195,3 +195,27 @@ def test_the_run_stops_by_the_verdict_the_study_gives_on_its_files(tmp_path):
     # judged without E_el the blocks' slopes differ: the elastic energy is not a rounding of E
     without = steadiness.tracker_for(folder.scene()).update(**{**steadiness.run_inputs(folder), "E": ts["E"]})
     assert max(abs(a.dEdt - b.dEdt) for a, b in zip(without.blocks, v.blocks)) > 0
+
+
+@pytest.mark.full  # three small runs (about 9 s): behind the CI marker, the default suite's budget is spent
+def test_a_run_folder_whose_path_has_spaces_quotes_hash_and_dollar_runs_and_resumes(tmp_path):
+    """LAMMPS splits words at spaces, ends a line at ``#`` and substitutes ``$x``: the worker hands it every file
+    (log, dump, checkpoints) as one quoted word, so such a folder holds the same trajectory as a plain one, and
+    a resume from its checkpoint reads the restart back."""
+    from shearstudy.dem.deck import lammps_path
+
+    assert lammps_path("/tmp/plain/restart.*") == "/tmp/plain/restart.*"  # the shipped decks' paths stay bare
+    s = scene_mod.shipped("quick").with_values(
+        {"particles.n": 200, "box.height": 20.0, "time.t_end": 4.0, "measure.window": 2.0, "time.checkpoint": 2.0,
+         "measure.dump_every": 100})
+    odd = tmp_path / "my runs" / "it's $HOME #1"
+    run_scene(s, tmp_path / "plain", progress=False)
+    run_scene(s.with_values({"time.t_end": 2.0}), odd, progress=False)
+    assert (odd / "log.lammps").stat().st_size > 0 and (odd / "dump.lammpstrj").stat().st_size > 0
+    done = resume_run(odd, progress=False, t_end=4.0)
+    assert done["resumed"] and done["steps"] == s.n_steps
+    plain, again = read_timeseries(tmp_path / "plain"), read_timeseries(odd)
+    np.testing.assert_array_equal(again["step"], plain["step"])
+    first = plain["t"] <= 2.0
+    np.testing.assert_array_equal(again["E"][first], plain["E"][first])  # the same run up to the checkpoint
+    assert again["E"][~first][0] == pytest.approx(plain["E"][~first][0], rel=1e-3)  # then resumed from it
