@@ -195,10 +195,16 @@ class Measure:
     stress_every: int = spec(0, lo=0, units="steps",
                              doc="steps between evaluations of the collisional stress (0: about half a contact "
                                  "duration, so each contact is seen about twice); a divisor of sample_every")
+    dissipation_every: int = spec(0, lo=0, units="steps",
+                                  doc="steps between evaluations of the contacts' losses summed inside LAMMPS "
+                                      "(measure.dissipation with measure.compiled; 0: every stress_every steps); "
+                                      "a contact's loss is a pulse of one contact duration, so it needs about two "
+                                      "evaluations per contact where the stress's force sums need fewer; a divisor "
+                                      "of sample_every")
     compiled: bool = spec(False, doc="sum measure.stress per slab with shearstudy's compiled LAMMPS plugin, one "
                                      "pass over the atoms per evaluation, instead of atom-style variables: the "
                                      "same numbers, faster; with measure.dissipation the plugin also sums the "
-                                     "contacts' losses every stress_every steps, so they are averaged between "
+                                     "contacts' losses every dissipation_every steps, so they are averaged between "
                                      "samples instead of read at them; built on first use with the machine's C++ "
                                      "compiler (shearstudy.dem.native); needs measure.stress")
     stress_pairs: bool = spec(False, doc="check measure.stress by a second route: at every sample, every contact's "
@@ -544,7 +550,8 @@ def _cross_checks(s: Scene, raw: dict, problems: list[str]) -> None:
     if s.measure.stress_pairs and not s.measure.stress:
         problems.append("measure.stress_pairs = true: needs measure.stress = true (it checks that measurement)")
     for key, every in (("measure.dump_every", s.measure.dump_every), ("measure.wall_every", s.measure.wall_every),
-                       ("measure.stress_every", s.measure.stress_every)):
+                       ("measure.stress_every", s.measure.stress_every),
+                       ("measure.dissipation_every", s.measure.dissipation_every)):
         if every > INT_MAX:
             problems.append(f"{key} = {every}: at most {INT_MAX} steps (LAMMPS counts steps in a C int)")
     if s.measure.dump_every and s.measure.dump_every % S:

@@ -371,10 +371,26 @@ def wall_every(s: Scene) -> int:
     return _every(s, s.measure.wall_every, 10)
 
 
+def _cadence_words(s: Scene) -> str:
+    """How the deck's comments name the stress sums' cadence: the default's reason, or the scene's own choice."""
+    if not s.measure.stress_every:
+        return "about half a contact"
+    return f"measure.stress_every, {stress_every(s) * s.dt_lammps / s.contact_time:.2g} of a contact"
+
+
 def stress_every(s: Scene) -> int:
     """Steps between evaluations of the collisional stress: ``measure.stress_every``, or (0) about half a
     contact duration t_c, so every contact is seen twice on average; always a divisor of ``sample_every``."""
     return _every(s, s.measure.stress_every, 2)
+
+
+def dissipation_every(s: Scene) -> int:
+    """Steps between evaluations of the contacts' losses summed inside LAMMPS (:func:`compiled_dissipation`):
+    ``measure.dissipation_every``, or (0) :func:`stress_every`; always a divisor of ``sample_every``.  A loss
+    is a pulse that lasts one contact duration t_c and is zero outside it, so it needs about two evaluations per
+    contact; the stress's force sums across a slab edge vary more smoothly in time and tolerate fewer
+    (analysis/benchmarks/full/dem/sample_cadence_<case>.md)."""
+    return _every(s, s.measure.dissipation_every, 2) if s.measure.dissipation_every else stress_every(s)
 
 
 #: the stress measurement's per-bin columns, in the order of the deck's ``fix ave/chunk stress``
@@ -390,7 +406,7 @@ def _stress_lines(s: Scene) -> list[str]:
     y0, h, S, E = _f(g["y0"]), _f(g["h"]), s.measure.sample_every, stress_every(s)
     rows = [
         "# local stress and heat flux (measure.stress): per-bin sums of the per-atom forces f, f*y, the per-atom",
-        f"# virial and its energy flux, every {E} steps (about half a contact) and averaged over the {S} steps",
+        f"# virial and its energy flux, every {E} steps ({_cadence_words(s)}) and averaged over the {S} steps",
         f"# between samples; bins of {h} sigma spanning the whole box, wall disks included",
     ]
     if s.measure.compiled:
@@ -442,7 +458,7 @@ def dissipation_lines(s: Scene) -> list[str]:
 
 def compiled_dissipation(s: Scene) -> bool:
     """Whether the channel's dissipation is summed inside LAMMPS by the plugin (``measure.dissipation`` with
-    ``measure.compiled``): every contact's losses every :func:`stress_every` steps, averaged between samples,
+    ``measure.compiled``): every contact's losses every :func:`dissipation_every` steps, averaged between samples,
     instead of read by Python at the sample instants (:func:`dissipation_lines`)."""
     return s.measure.dissipation and s.measure.compiled and s.box.kind == "channel"
 
@@ -462,10 +478,10 @@ def dissipation_band_bins(s: Scene) -> dict:
 
 def _dissipation_sums_lines(s: Scene) -> list[str]:
     """The plugin's fix summing every contact's losses per slab (and with the band, per ỹ slab of the band frame
-    the stress stores in the atoms), every :func:`stress_every` steps and averaged between samples; the deck's
+    the stress stores in the atoms), every :func:`dissipation_every` steps and averaged between samples; the deck's
     ``ds*`` vector variables hold its two columns (bulk power, its tangential part; channel slabs, then band
     slabs).  It follows the stress measurement's lines, which load the plugin."""
-    E, S = stress_every(s), s.measure.sample_every
+    E, S = dissipation_every(s), s.measure.sample_every
     lc = lammps_contact(s)
     H = s.box.height
     band = ""

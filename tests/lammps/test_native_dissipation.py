@@ -5,7 +5,7 @@ Three pairs placed by hand (a frictional pair in the bulk, a pair across the per
 pair) give every number the fix reports in closed form: the normal dashpot m_eff γ_n v_n² of Eq. (3), the
 tangential loss m_eff γ_t |v_t|² of a contact that has just formed (no spring stretch yet, below the Coulomb
 limit), the elastic energy ½K_n δ², the contact counts, the slab of each midpoint and its slab in a band frame
-stored by hand.  A real run of the quick scene, evaluated at the sample steps only (``stress_every`` =
+stored by hand.  A real run of the quick scene, its losses evaluated at the sample steps only (``dissipation_every`` =
 ``sample_every``), writes the same dissipation files as the Python route, which reads the same contacts at the
 same instants.
 """
@@ -89,16 +89,21 @@ def test_hand_computed_contacts_give_every_number_of_the_fix():
 
 
 def test_a_run_evaluated_at_the_samples_writes_the_python_routes_files(tmp_path):
-    """stress_every = sample_every: the fix sees exactly the contacts the Python route reads, at the same steps."""
+    """dissipation_every = sample_every: the fix sees exactly the contacts the Python route reads, at the same
+    steps, while the stress's sums keep their own, denser cadence (stress_every)."""
     base = scene_mod.shipped("quick").with_values({"measure.stress": True, "measure.dissipation": True,
                                                    "time.t_end": 4.0, "measure.window": 2.0})
     runs = {}
     for compiled in (False, True):
-        sc = base.with_values({"measure.compiled": compiled, "measure.stress_every": base.measure.sample_every})
+        sc = base.with_values({"measure.compiled": compiled, "measure.dissipation_every": base.measure.sample_every})
         run_scene(sc, tmp_path / f"c{compiled}", progress=False)
         runs[compiled] = RunFolder(tmp_path / f"c{compiled}")
     assert native.DISSIPATION_STYLE in (runs[True].path / "deck.lmp").read_text()
     assert "pair/local" not in (runs[True].path / "deck.lmp").read_text()
+    S, E = base.measure.sample_every, deck.stress_every(base.with_values({"measure.compiled": True}))
+    assert E < S  # the stress is still summed several times per sample interval
+    text = (runs[True].path / "deck.lmp").read_text()
+    assert f"{native.DISSIPATION_STYLE} {S} 1 {S} " in text and f"{native.FIX_STYLE} {E} {S // E} {S} " in text
     a, b = (np.genfromtxt(r.file(DISSIPATION_SERIES), delimiter=",", names=True) for r in (runs[False], runs[True]))
     assert a.size == b.size == 100 and a["D_pp"].max() > 0 and np.nanmax(a["Dt_pp"]) > 0
     for name in a.dtype.names:

@@ -27,14 +27,14 @@ process: the measurement needs ``--np 1``.
 
 With ``measure.compiled`` (the channel only) the plugin's ``fix shearstudy/dissipation/bins``
 (:mod:`shearstudy.dem.native`, :func:`shearstudy.dem.deck.compiled_dissipation`) evaluates the same losses of
-the same contacts inside LAMMPS every ``measure.stress_every`` steps and averages them between samples: the
+the same contacts inside LAMMPS every ``measure.dissipation_every`` steps (by default ``measure.stress_every``) and averages them between samples: the
 powers of a sample's row and of its slabs are then the mean over the interval that the sample closes, not an
 instant, and sampling less often no longer costs the loss its error (``analysis/benchmarks/full/dem/
 sample_cadence_<case>.md``).  ``E_el`` and the contact counts stay those of the sample instant, as they enter the
 energy E of the stop rule with the kinetic energy of the same instant.  The band frame's slabs are then those of
 the centreline stored in the atoms at the sample that opens the interval, continued along its tangent (the
 band-frame stress's frame, docs/physics.md §8), and their ``area`` that centreline's; an interval opened
-before any band is left out.  With ``measure.stress_every`` = ``measure.sample_every`` the compiled sums are the
+before any band is left out.  With ``measure.dissipation_every`` = ``measure.sample_every`` the compiled sums are the
 instantaneous ones (``tests/lammps/test_native.py``).
 """
 
