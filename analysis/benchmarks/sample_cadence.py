@@ -6,8 +6,8 @@ centreline, reads every contact (loss, elastic energy, the stress by the contact
 LAMMPS averaged since the last sample.  Its Python side costs per sample, so sampling half as often halves it.
 The collisional sums, and with the compiled sums the contacts' losses, are averaged inside LAMMPS at every
 ``measure.stress_every`` steps whatever the sampling, so they do not change with it; evaluating them less often
-is a saving of its own.  A design is ``S`` (sample every S, 2σ/U) or ``S/E`` (and evaluate the sums every E
-steps instead of the default half contact).  This script measures both sides on the real steady state of a
+is a saving of its own.  A design is ``S`` (sample every S, 2σ/U), ``S/E`` (and evaluate the sums every E
+steps instead of the default half contact) or ``S/E/D`` (and the contacts' losses every D steps instead of E).  This script measures both sides on the real steady state of a
 paper scene (N = 5000), with every measurement the preset study runs:
 
 * **error**: one branch from ``--restart`` per design of ``--every``, each ``--time`` long.  The
@@ -50,7 +50,7 @@ import numpy as np
 from shearstudy import paper, results
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from shearstudy.dem.deck import stress_every  # noqa: E402
+from shearstudy.dem.deck import dissipation_every, stress_every  # noqa: E402
 from worker_overhead import EVERYTHING, OUT, bare, bench_scene, branch_here, worker  # noqa: E402  (the same steady branch)
 
 #: the fields compared per file a branch writes: the x-averaged profiles and local fields, and the band frame's
@@ -59,17 +59,23 @@ FIELDS = {"profiles.npz": ("nu", "ux", "theta"), "stress.npz": ("Pxy", "Pyy", "q
 REGIONS = {"band (nu > 0.4)": (0.4, np.inf), "edges (0.15 < nu < 0.4)": (0.15, 0.4)}
 
 
-def design(text: str) -> tuple[float, int]:
-    """``"S"`` or ``"S/E"``: sample every S (2σ/U), evaluate the sums every E steps (0: the default)."""
-    s, _, e = text.partition("/")
-    return float(s), int(e or 0)
+def design(text: str) -> tuple[float, int, int]:
+    """``"S"``, ``"S/E"`` or ``"S/E/D"``: sample every S (2σ/U), evaluate the collisional sums every E steps and
+    the contacts' losses every D steps (0, or left out: the default, and D = E)."""
+    parts = text.split("/")
+    if not 1 <= len(parts) <= 3:
+        raise ValueError(f"design {text!r}: expected S, S/E or S/E/D")
+    sample, *steps = parts
+    steps = [int(x or 0) for x in steps] + [0] * (2 - len(steps))
+    return float(sample), steps[0], steps[1]
 
 
 def scene_at(case: str, steps: int, dt_factor: float, every: str, window: float):
     """The steady branch of ``case`` with every preset measurement on, at the design ``every`` (:func:`design`)."""
-    sample, stress = design(every)
+    sample, stress, losses = design(every)
     sc = bench_scene(case, steps, dt_factor, sample).with_values({**EVERYTHING, "measure.compiled": True,
-                                                                  "measure.stress_every": stress})
+                                                                  "measure.stress_every": stress,
+                                                                  "measure.dissipation_every": losses})
     return sc.with_values({"measure.window": window})
 
 
@@ -164,7 +170,9 @@ def error_part(case: str, restart: Path, everies: list[str], t: float, window: f
         return {"time": t, "window": window, "windows": int(round(t / window)),
                 "max_rel_dE_between_branches": same_trajectory(folders), **noise,
                 "stress_steps": {k: stress_every(scene_at(case, round(window / (dt_factor * paper.DT)), dt_factor, k, window))
-                                 for k in everies}}
+                                 for k in everies},
+                "loss_steps": {k: dissipation_every(scene_at(case, round(window / (dt_factor * paper.DT)), dt_factor, k,
+                                                             window)) for k in everies}}
 
 
 def cost_part(case: str, restart: Path, everies: list[str], steps: int, dt_factor: float, repeats: int) -> dict:
@@ -198,7 +206,8 @@ def markdown(res: dict) -> str:
                   "error grows by √(1 + added²).  `shift` = |mean_w(window mean − densest design's)| / "
                   "(std_w(densest design's window means)/√n_w): the shift of the branch's whole average in units "
                   "of its error, median over slabs.  A design `S/E` samples every S (2σ/U) and evaluates the "
-                  "collisional sums and the contacts' losses every E steps; `S` alone evaluates them every "
+                  "collisional sums and the contacts' losses every E steps, `S/E/D` the losses every D steps "
+                  "instead; `S` alone evaluates both every "
                   f"{next(iter(err.get('stress_steps', {}).values()), '?')} steps (half a contact).", ""]
         designs = list(err["added"])
         keys = list(err["added"][designs[0]].keys())
@@ -213,8 +222,10 @@ def markdown(res: dict) -> str:
         lines.append("")
     cost = res.get("cost")
     if cost:
+        made = cost.get("made_by", {}).get("command", "")
         lines += [f"Cost: {cost['steps']} steps, best of {cost['repeats']}, A B A B; load before "
-                  f"{cost['load_before'][0]:.2f}, after {cost['load_after'][0]:.2f}.", "",
+                  f"{cost['load_before'][0]:.2f}, after {cost['load_after'][0]:.2f}"
+                  + (f"; made by `{made}`" if made else "") + ".", "",
                   "| design (sample every, 2σ/U [/ sums every, steps]) | best s | bare / worker |", "|---|---|---|",
                   f"| bare loop | {cost['best_s']['bare']:.2f} | 100.0% |"]
         for k, r in cost["ratio_to_bare"].items():
@@ -229,7 +240,7 @@ def main(argv=None) -> int:
     ap.add_argument("--time", type=float, default=200.0, help="length of each error branch (2σ/U)")
     ap.add_argument("--window", type=float, default=10.0, help="profile window (2σ/U)")
     ap.add_argument("--every", default="0.2,0.4,1,1/20",
-                    help="designs S or S/E (sample every S, 2σ/U; sums every E steps), densest first")
+                    help="designs S, S/E or S/E/D (sample every S, 2σ/U; sums every E steps; losses every D), densest first")
     ap.add_argument("--dt-factor", type=float, default=2.0, help="δt in units of the paper's 4e-4 (the presets': 2)")
     ap.add_argument("--cost-steps", type=int, default=25000)
     ap.add_argument("--repeats", type=int, default=3)

@@ -4,9 +4,10 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "analysis" / "benchmarks"))
-from sample_cadence import added_noise, same_trajectory  # noqa: E402
+from sample_cadence import added_noise, design, same_trajectory  # noqa: E402
 
 
 def _write(folder: Path, nu: np.ndarray, theta: np.ndarray, edges: np.ndarray, t: np.ndarray, E: np.ndarray):
@@ -38,3 +39,12 @@ def test_added_noise_is_the_spread_of_the_difference_over_the_spread_of_the_refe
     assert abs(shifted["0.4"]["profiles nu band (nu > 0.4)"] - 3.0) < 0.3  # the spread of ν's windows: ±5 %
     assert shifted["0.4"]["profiles theta band (nu > 0.4)"] < 2.0  # θ's noise, not a shift: |z| ~ 0.7 ± 0.6
     assert same_trajectory({"0.2": tmp_path / "a", "0.4": tmp_path / "b"}) == 0.0
+
+
+def test_a_design_names_the_sampling_the_sums_and_the_losses_cadence():
+    """S, S/E and S/E/D: the losses follow the sums unless D is given (0 is the scene's default)."""
+    assert design("0.4") == (0.4, 0, 0)
+    assert design("2/20") == (2.0, 20, 0)
+    assert design("2/20/10") == (2.0, 20, 10)
+    with pytest.raises(ValueError, match="S/E/D"):
+        design("2/20/10/5")
