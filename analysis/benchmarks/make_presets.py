@@ -5,8 +5,10 @@
 Reads ``analysis/benchmarks/full/dem/timestep_steady.json`` (written by ``timestep_steady.py summarize``) and
 writes ``shearstudy/data/paper-{rotational,nonrotational}-{fast,full}.toml``, their user copies in ``inputs/``
 and their decks in ``inputs/decks/``.  A ``-fast`` preset is the literal scene with the chosen δt; a ``-full``
-preset (the full-precision design) keeps the literal δt.  Both sample every
-``shearstudy.study.pipeline.SAMPLE_TIME`` (the study's interval), every measurement on, and a run that stops
+preset (the full-precision design) keeps the literal δt.  A ``-full`` preset samples every
+``shearstudy.study.pipeline.SAMPLE_TIME`` (the literal study's interval), a ``-fast`` one every
+``FAST_SAMPLE_TIME`` with the collisional sums every ``FAST_STRESS_CONTACTS`` of a contact (both defined there,
+with why); both have every measurement on, and a run that stops
 at the steady state (energy balance, band, profiles; the band judged by ``time.steady_rule`` = "settled") after
 averaging ``time.average``, capped at ``time.t_end``.
 """
@@ -18,7 +20,8 @@ import re
 import sys
 from pathlib import Path
 
-from shearstudy.study.pipeline import SAMPLE_TIME  # 2σ/U between samples: the study's, with why
+# 2σ/U between samples: the literal study's and the -fast presets' design, with why
+from shearstudy.study.pipeline import FAST_SAMPLE_TIME, FAST_STRESS_CONTACTS, SAMPLE_TIME
 
 REPO = Path(__file__).resolve().parents[2]
 RESULT = REPO / "analysis" / "benchmarks" / "full" / "dem" / "timestep_steady.json"
@@ -33,7 +36,8 @@ STEADY_RULE = "settled"
 def preset_text(literal: str, case: str, factor: float, dt: float, preset: str = "fast") -> str:
     """The literal scene's TOML with the preset's [time] and [measure] (comments say where each came from);
     ``preset`` the name's suffix ("fast": δt = ``factor`` × 4e-4, the benchmark's choice; "full": the literal δt)."""
-    every = round(SAMPLE_TIME / dt)
+    sample_time = FAST_SAMPLE_TIME if preset == "fast" else SAMPLE_TIME
+    every = round(sample_time / dt)
     head = literal.split("[particles]")[0]
     body = "[particles]" + literal.split("[particles]")[1]
     name = f"paper-{case}-{preset}"
@@ -50,9 +54,21 @@ def preset_text(literal: str, case: str, factor: float, dt: float, preset: str =
                 "seed = 1\ncheckpoint = 100.0\nstop = \"steady\"        # energy balance, band and profiles "
                 "(shearstudy.dem.steadiness)\naverage = 1000.0\nsteady_block = 100.0\n"
                 f'steady_rule = "{STEADY_RULE}"   # the band judged against its own wander (docs/physics.md §9)\n')
-    meas_sec = (f"[measure]\nbin = 1.0\nsample_every = {every}      # {SAMPLE_TIME:g} time units\nwindow = 10.0\n"
+    cadence = ""
+    if preset == "fast":
+        from shearstudy import scene as scene_mod
+
+        from shearstudy.dem.deck import stress_every
+
+        s = scene_mod.shipped(f"paper-{case}").with_values({"time.dt": dt, "measure.sample_every": every,
+                                                           "measure.window": 10.0, "time.t_end": CAP})
+        sums = int(FAST_STRESS_CONTACTS * s.contact_time / s.dt_lammps)
+        losses = stress_every(s)  # the default cadence: about half a contact
+        cadence = (f"stress_every = {sums}        # {FAST_STRESS_CONTACTS:g} of a contact duration\n"
+                   f"dissipation_every = {losses}   # about half a contact, the default of the sums\n")
+    meas_sec = (f"[measure]\nbin = 1.0\nsample_every = {every}      # {sample_time:g} time units\nwindow = 10.0\n"
                 "blocks = 5\ncontacts = true\nwall_forces = true\ndump_every = 0\n"
-                f'snapshots = "{SNAPSHOTS}"\ndissipation = true\nstress = true\nband = true\n')
+                f'snapshots = "{SNAPSHOTS}"\ndissipation = true\nstress = true\nband = true\n' + cadence)
     body = re.sub(r"\[time\].*?(?=\n\[)", time_sec, body, flags=re.S)
     body = re.sub(r"\[measure\].*\Z", meas_sec, body, flags=re.S)
     return head + body

@@ -111,11 +111,21 @@ FULL_SEEDS = 4
 
 #: sampling interval of the full study in time (2σ/U): every 500 steps of the paper's δt (the profile error of
 #: every 500 steps equals that of every 100, analysis/benchmarks/full/dem/bench.md)
-#: 2σ/U between samples in every study design, the -fast presets' too (analysis/benchmarks/make_presets.py): with
+#: 2σ/U between samples in the literal study and the -full presets (analysis/benchmarks/make_presets.py): with
 #: the losses summed inside LAMMPS (measure.compiled) sampling every 0.4 instead of 0.2 adds at most 0.10 of a
 #: 10-unit window's own spread to any profile or local field and shifts no average
 #: (analysis/benchmarks/full/dem/sample_cadence_<case>.md)
 SAMPLE_TIME = 0.4
+#: the -fast presets' sampling (2σ/U between samples) and the collisional sums' cadence as a fraction of a contact
+#: duration t_c, the contacts' losses keeping the default half contact: on a steady N = 5000 rotational branch,
+#: sampling every 2 instead of 0.4 and summing the stress every 0.8 t_c instead of 0.5 adds at most 0.42 of a
+#: 10-unit window's own spread to any profile or local field (the band frame's ν in the band; a window's error
+#: grows by 8.5 %), nothing to the losses, and shifts no average by more than 0.34 of its error, while the
+#: worker's Python side runs a fifth as often and the sums inside LAMMPS half as often
+#: (analysis/benchmarks/full/dem/sample_cadence_<case>.md, worker_overhead.md); the -full presets keep
+#: SAMPLE_TIME and the default cadences (analysis/benchmarks/make_presets.py writes both)
+FAST_SAMPLE_TIME = 2.0
+FAST_STRESS_CONTACTS = 0.8
 
 
 def _sampling(scene_name: str) -> int:
@@ -180,8 +190,10 @@ def config(quick: bool, preset: str = "", seeds: int | None = None, warm: str = 
         # nothing measurable beside the presets' own measurements (same steps, pair lists LAMMPS keeps anyway)
         over = {case: {"time.average": ENSEMBLE_AVERAGE if ensemble else FAST_AVERAGE / n[case],
                        "measure.stress_pairs": True, "measure.compiled": compiled} for case in scenes}
+        # (its 4-unit windows sample at SAMPLE_TIME: the -fast presets' sparser interval leaves them too few samples)
         u_sweep["u_overrides"] |= {"time.stop": "end", "measure.snapshots": "", "measure.stress": False,
-                                   "measure.dissipation": False, "measure.band": False}
+                                   "measure.dissipation": False, "measure.band": False,
+                                   "measure.sample_every": _sampling(scenes["rotational"])}
         if warm == "states":
             missing = [study_state(case, k) for case in scenes for k in seeds[case]
                        if study_state(case, k) not in SHIPPED_STATES]

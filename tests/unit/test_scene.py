@@ -33,9 +33,10 @@ def test_inputs_hold_unchanged_copies_of_the_shipped_scenes(name):
 
 def test_paper_scenes_use_paper_geometry():
     """The literal scenes and their -fast and -full presets: the paper's geometry and contact law; only the
-    -fast presets may change δt (to what the time-step benchmark chose) and every preset samples at the study's
-    interval in time (analysis/benchmarks/make_presets.py writes them with it)."""
-    from shearstudy.study.pipeline import SAMPLE_TIME
+    -fast presets may change δt (to what the time-step benchmark chose) and their cadences; every preset samples
+    at its design's interval in time (analysis/benchmarks/make_presets.py writes them with it)."""
+    from shearstudy.dem.deck import dissipation_every, stress_every
+    from shearstudy.study.pipeline import FAST_SAMPLE_TIME, FAST_STRESS_CONTACTS, SAMPLE_TIME
 
     for name in SHIPPED[1:]:
         s = scene_mod.shipped(name)
@@ -44,7 +45,14 @@ def test_paper_scenes_use_paper_geometry():
         assert s.contact.tangential == ("nonrotational" not in name)
         if name.endswith(("-fast", "-full")):
             assert s.time.dt >= 4e-4 and s.time.stop == "steady" and s.time.steady_rule == "settled"
-            assert s.measure.sample_every * s.time.dt == pytest.approx(SAMPLE_TIME)
+            fast = name.endswith("-fast")
+            assert s.measure.sample_every * s.time.dt == pytest.approx(FAST_SAMPLE_TIME if fast else SAMPLE_TIME)
+            # the sums' cadence: the fast design's fraction of a contact duration t_c, or the default (about half
+            # a contact); the contacts' losses always keep the default (the loss is a pulse of one t_c)
+            default = stress_every(s.with_values({"measure.stress_every": 0, "measure.dissipation_every": 0}))
+            steps_per_contact = s.contact_time / s.dt_lammps
+            assert stress_every(s) == (int(FAST_STRESS_CONTACTS * steps_per_contact) if fast else default)
+            assert dissipation_every(s) == default and 0.3 < default / steps_per_contact <= 0.5
         if not name.endswith("-fast"):
             assert s.time.dt == 4e-4
 

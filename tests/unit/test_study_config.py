@@ -18,12 +18,13 @@ def _plan(preset: str):
 
 
 @pytest.mark.parametrize("preset", ["", "fast", "full"])
-def test_every_case_samples_at_the_study_interval_and_stops_at_the_steady_state(preset):
+def test_every_case_samples_at_its_design_interval_and_stops_at_the_steady_state(preset):
     _, plan = _plan(preset)
     for scene, folder in plan:
         if folder.name.startswith("usweep"):
             continue
-        assert scene.measure.sample_every * scene.time.dt == pytest.approx(pipeline.SAMPLE_TIME, rel=1e-9)
+        interval = pipeline.FAST_SAMPLE_TIME if preset == "fast" else pipeline.SAMPLE_TIME
+        assert scene.measure.sample_every * scene.time.dt == pytest.approx(interval, rel=1e-9)
         assert scene.time.stop == "steady" and scene.measure.stress and scene.measure.band
         assert scene.particles.n == 5000
 
