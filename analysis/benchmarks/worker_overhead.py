@@ -1,7 +1,7 @@
 """The worker against the bare LAMMPS loop of the same deck, at the steady state of a paper scene.
 
 Every variant starts from the same steady restart (``--restart``, N = 5000) as a branch
-(``shearstudy.dem.deck.branch_setup``) and runs ``--steps`` steps, A B A B, best of ``--repeats``, each run in a
+(``shearstudy.dem.deck.branch_setup``) and runs ``--steps`` steps, ``--repeats`` rounds A B A B, each run in a
 fresh process of its own, as ``shearstudy run`` runs it (only a process's first LAMMPS instance restores the
 restart's contact history, docs/lammps.md, and the worker stops rather than run without it):
 
@@ -13,8 +13,9 @@ restart's contact history, docs/lammps.md, and the worker stops rather than run 
   LAMMPS variables and by the compiled plugin (``measure.compiled``, :mod:`shearstudy.dem.native`).
 
 Both sides count the setup (read_restart, first neighbour list) and the run; the worker also writes its
-files.  ``ratio`` = worker steps/s over bare steps/s.  Writes ``analysis/benchmarks/full/dem/
-worker_overhead.{json,md}``, recording the machine's load before and after.
+files.  ``ratio`` = bare seconds over worker seconds, each worker run right after a bare loop of its own, the
+median over rounds (the machine's speed drifts too much between rounds for the best of each to compare).  Writes
+``analysis/benchmarks/full/dem/worker_overhead.{json,md}``, recording the machine's load before and after.
 
     python analysis/benchmarks/worker_overhead.py --restart RUN/restart.STEP --case rotational \\
         [--steps 50000] [--repeats 3] [--dt-factor 1] [--sample-time 0.2]
@@ -25,6 +26,7 @@ from __future__ import annotations
 import argparse
 import multiprocessing
 import os
+import statistics
 import sys
 import tempfile
 import time
@@ -57,14 +59,32 @@ VARIANTS = [  # (name, scene overrides on top of the default measurements)
     ("worker + everything + stress by the contacts", EVERYTHING),
     ("worker + stress, compiled sums", {"measure.stress": True, "measure.compiled": True}),
     ("worker + stress + band, compiled sums", {"measure.stress": True, "measure.band": True, "measure.compiled": True}),
-    ("worker + everything + stress by the contacts, compiled sums (what the preset study measures)",
-     {**EVERYTHING, "measure.compiled": True}),
+    ("worker + everything + stress by the contacts, compiled sums", {**EVERYTHING, "measure.compiled": True}),
 ]
 
-
 #: the variant with every measurement the preset study runs: the -fast presets', the contacts' stress route,
-#: and the stress summed by the compiled plugin (shearstudy.dem.native), as the study does where it builds
-ALL_ON = "worker + everything + stress by the contacts, compiled sums (what the preset study measures)"
+#: and the stress summed by the compiled plugin (shearstudy.dem.native), as the study does where it builds,
+#: sampled and summed at the -fast preset's own cadences (:func:`preset_cadences`)
+ALL_ON = "worker + everything, sampled and summed as the fast preset does (what the preset study measures)"
+#: the rows of ``--rows preset``: the loop, the default worker and every measurement at both cadences
+PRESET_ROWS = ("worker", "worker + everything + stress by the contacts, compiled sums", ALL_ON)
+PRESETS = {"rotational": "paper-rotational-fast", "nonrotational": "paper-nonrotational-fast"}
+
+
+def preset_cadences(case: str, dt: float) -> dict:
+    """The -fast preset's sampling interval and its sums' and losses' cadences, in steps of ``dt`` (2σ/U), read
+    from the shipped preset (0: the default cadence) and converted at the same times."""
+    p = scene_mod.shipped(PRESETS[case])
+    per = p.time.dt / dt
+    m = p.measure
+    return {"measure.sample_every": round(m.sample_every * per), "measure.stress_every": round(m.stress_every * per),
+            "measure.dissipation_every": round(m.dissipation_every * per)}
+
+
+def variants(case: str, dt: float, rows: str) -> list[tuple[str, dict]]:
+    """Every variant (``rows`` "all") or the preset's rows only ("preset"), each with its scene overrides."""
+    every = VARIANTS + [(ALL_ON, {**EVERYTHING, "measure.compiled": True, **preset_cadences(case, dt)})]
+    return every if rows == "all" else [v for v in every if v[0] in PRESET_ROWS]
 
 
 def bench_scene(case: str, steps: int, dt_factor: float, sample_time: float):
@@ -115,39 +135,63 @@ def worker(scene, restart: Path, work: Path) -> float:
     return summary["wall_s"]
 
 
-def measure(case: str, restart: Path, steps: int, repeats: int, dt_factor: float, sample_time: float) -> dict:
+def measure(case: str, restart: Path, steps: int, repeats: int, dt_factor: float, sample_time: float,
+            rows: str = "all") -> dict:
     base = bench_scene(case, steps, dt_factor, sample_time)
+    chosen = variants(case, base.time.dt, rows)
     load_before = os.getloadavg()
     times: dict[str, list[float]] = {"bare": []}
-    times.update({name: [] for name, _ in VARIANTS})
+    times.update({name: [] for name, _ in chosen})
+    pairs: dict[str, list[float]] = {name: [] for name, _ in chosen}  # bare / variant, run back to back
     with tempfile.TemporaryDirectory(prefix="shearstudy-overhead-") as tmp:
-        for r in range(repeats):  # A B A B: every variant once per round
-            times["bare"].append(bare(base, restart))
-            for name, over in VARIANTS:
+        for r in range(repeats):  # A B A B: every variant once per round, each right after a bare loop of its own
+            for name, over in chosen:
+                times["bare"].append(bare(base, restart))
                 sc = base.with_values(over) if over else base
                 times[name].append(worker(sc, restart, Path(tmp) / f"{len(times[name])}-{name.replace(' ', '')}"))
+                pairs[name].append(times["bare"][-1] / times[name][-1])
             print(f"round {r + 1}: " + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in times.items()), flush=True)
     best = {k: min(v) for k, v in times.items()}
+    pairs["bare"] = [1.0] * repeats
     rows = [{"variant": k, "best_s": best[k], "all_s": times[k], "steps_per_s": steps / best[k],
-             "ratio_to_bare": best["bare"] / best[k]} for k in times]
+             "ratio_to_bare": statistics.median(pairs[k]), "ratio_pairs": pairs[k],
+             "ratio_best_of": best["bare"] / best[k]} for k in times]
     return {"case": case, "steps": steps, "dt": base.time.dt, "sample_every": base.measure.sample_every,
             "stress_every": base.measure.stress_every, "stress_steps": stress_every(base),
             "repeats": repeats, "restart": str(restart), "rows": rows,
             "bare_steps_per_s": steps / best["bare"], "worker_steps_per_s": steps / best["worker"],
-            "ratio": best["bare"] / best["worker"],
-            "ratio_all_on": best["bare"] / best[ALL_ON],  # the preset study's measurements (issue target ≥ 0.90)
+            # the median over rounds of bare / variant run back to back: the machine's speed drifts by up to a
+            # factor of two within minutes, which a ratio of the best of each (``ratio_best_of``) does not cancel
+            "ratio": statistics.median(pairs["worker"]),
+            "ratio_all_on": statistics.median(pairs[ALL_ON]),  # the preset study's measurements (target ≥ 0.90)
+            "preset_cadences": preset_cadences(case, base.time.dt),
             "load_before": load_before, "load_after": os.getloadavg(),
             "cores": os.cpu_count()}
+
+
+def _cadence_note(res: dict) -> str:
+    pc = res.get("preset_cadences")
+    if not pc:
+        return ""
+    return (f"  The last row samples every {pc['measure.sample_every']} steps and sums the collisional stress every "
+            f"{pc['measure.stress_every']} and the contacts' losses every {pc['measure.dissipation_every']} steps, "
+            "as the fast preset does (0: the default, half a contact).")
 
 
 def markdown(res: dict) -> str:
     lines = ["# Worker against the bare LAMMPS loop (generated by worker_overhead.py)", "",
              f"Case {res['case']}, N = 5000, stress evaluated every {res.get('stress_steps', '?')} steps, from the steady restart {Path(res['restart']).name}; {res['steps']} steps "
-             f"at δt = {res['dt']:g} (2σ/U), profiles every {res['sample_every']} steps; best of {res['repeats']}, "
-             f"A B A B, each run in a fresh process.  Load before {res['load_before'][0]:.2f}, after {res['load_after'][0]:.2f}.",
-             "", "| variant | best s | steps/s | bare / variant |", "|---|---|---|---|"]
+             f"at δt = {res['dt']:g} (2σ/U), profiles every {res['sample_every']} steps; {res['repeats']} rounds, "
+             f"A B A B, each run in a fresh process.  Load before {res['load_before'][0]:.2f}, after {res['load_after'][0]:.2f}."
+             + _cadence_note(res),
+             "", "`bare / variant`: the median over rounds of the bare loop's time over the variant's, each variant run "
+             "right after a bare loop of its own (the range over rounds beside it); `best s` the best of the "
+             "variant's rounds.", "",
+             "| variant | best s | steps/s (best) | bare / variant | range over rounds |", "|---|---|---|---|---|"]
     for r in res["rows"]:
-        lines.append(f"| {r['variant']} | {r['best_s']:.2f} | {r['steps_per_s']:.0f} | {r['ratio_to_bare']:.1%} |")
+        pairs = r.get("ratio_pairs", [r["ratio_to_bare"]])
+        lines.append(f"| {r['variant']} | {r['best_s']:.2f} | {r['steps_per_s']:.0f} | {r['ratio_to_bare']:.1%} | "
+                     f"{min(pairs):.1%}–{max(pairs):.1%} |")
     lines += ["", f"ratio (worker with the default measurements / bare) = {res['ratio']:.1%} (target ≥ 95 %).",
               f"ratio_all_on (worker with every measurement of the preset study / bare) = {res['ratio_all_on']:.1%} "
               "(target ≥ 90 %)."]
@@ -162,9 +206,11 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--dt-factor", type=float, default=1.0, help="δt in units of the paper's 4e-4")
     ap.add_argument("--sample-time", type=float, default=0.2, help="profile sampling interval (2σ/U)")
+    ap.add_argument("--rows", choices=("all", "preset"), default="all",
+                    help="every variant, or the loop, the default worker and every measurement at both cadences")
     ap.add_argument("--out", type=Path, default=OUT)
     a = ap.parse_args(argv)
-    res = measure(a.case, a.restart.resolve(), a.steps, a.repeats, a.dt_factor, a.sample_time)
+    res = measure(a.case, a.restart.resolve(), a.steps, a.repeats, a.dt_factor, a.sample_time, a.rows)
     res["made_by"] = results.made_by("analysis/benchmarks/worker_overhead.py", argv)
     print(results.write(a.out / "worker_overhead", res, markdown(res)))
     return 0

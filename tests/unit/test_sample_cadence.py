@@ -48,3 +48,18 @@ def test_a_design_names_the_sampling_the_sums_and_the_losses_cadence():
     assert design("2/20/10") == (2.0, 20, 10)
     with pytest.raises(ValueError, match="S/E/D"):
         design("2/20/10/5")
+
+
+def test_the_overhead_benchmark_times_the_fast_preset_at_its_own_cadences():
+    """worker_overhead's all-on row reads the -fast preset's sampling and sums from the shipped preset, in steps
+    of the benchmark's δt: at the preset's δt the preset's own numbers, at half of it twice as many steps."""
+    from shearstudy import scene as scene_mod
+    from worker_overhead import preset_cadences
+
+    for case in ("rotational", "nonrotational"):
+        fast = scene_mod.shipped(f"paper-{case}-fast")
+        m = fast.measure
+        same = preset_cadences(case, fast.time.dt)
+        assert same == {"measure.sample_every": m.sample_every, "measure.stress_every": m.stress_every,
+                        "measure.dissipation_every": m.dissipation_every}
+        assert preset_cadences(case, fast.time.dt / 2) == {k: 2 * v for k, v in same.items()}
