@@ -34,11 +34,13 @@ from pathlib import Path
 from shearstudy import results
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from worker_overhead import (ALL_ON, EVERYTHING, OUT, bare_here, bench_scene, branch_here,  # noqa: E402
-                             preset_cadences)
+from worker_overhead import (ALL_ON, EVERYTHING_LITERAL, OUT, bare_here, bench_scene, branch_arguments,  # noqa: E402
+                             branch_here, preset_cadences, variants)
 
 LITERAL = "worker + everything, every 0.4 time units, sums every half contact"
 VARIANTS = ("bare", LITERAL, ALL_ON)
+#: each worker variant here is worker_overhead.py's row of that name (the same scene overrides)
+OVERHEAD_ROW = {LITERAL: EVERYTHING_LITERAL, ALL_ON: ALL_ON}
 
 
 def scene_of(variant: str, case: str, steps: int, dt_factor: float):
@@ -46,10 +48,7 @@ def scene_of(variant: str, case: str, steps: int, dt_factor: float):
     base = bench_scene(case, steps, dt_factor, 0.4).with_values({"measure.blocks": 2})  # runs of a few samples
     if variant == "bare":
         return base
-    over = {**EVERYTHING, "measure.compiled": True}
-    if variant == ALL_ON:
-        over |= preset_cadences(case, base.time.dt)
-    return base.with_values(over)
+    return base.with_values(dict(variants(case, base.time.dt, "preset"))[OVERHEAD_ROW[variant]])
 
 
 def run_one(variant: str, case: str, steps: int, dt_factor: float, restart: str, work: str) -> None:
@@ -111,11 +110,9 @@ def markdown(res: dict) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python analysis/benchmarks/instructions.py")
-    ap.add_argument("--restart", required=True, type=Path, help="a steady restart of the paper scene (N = 5000)")
-    ap.add_argument("--case", choices=("rotational", "nonrotational"), default="rotational")
+    branch_arguments(ap)
     ap.add_argument("--steps", default="5000,10000",
                     help="the two run lengths, each at least two of every design's sampling intervals")
-    ap.add_argument("--dt-factor", type=float, default=2.0, help="δt in units of the paper's 4e-4 (the presets': 2)")
     ap.add_argument("--out", type=Path, default=OUT)
     ap.add_argument("--one", type=int, default=None, help=argparse.SUPPRESS)  # the counted process itself
     ap.add_argument("--work", default=None, help=argparse.SUPPRESS)

@@ -32,7 +32,7 @@ from shearstudy.dem.deck import branch_setup, stress_every
 from shearstudy.dem.engine import new_lammps
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from worker_overhead import OUT, bench_scene, in_fresh_process  # noqa: E402  (the same steady branch)
+from worker_overhead import OUT, bench_scene, branch_arguments, in_fresh_process  # noqa: E402  (the same steady branch)
 
 COMPILED = {"measure.stress": True, "measure.compiled": True}
 VARIANTS = [  # (name, scene overrides, extra deck lines: "virial" for the per-atom virial alone)
@@ -104,12 +104,10 @@ def markdown(res: dict) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python analysis/benchmarks/lammps_side.py")
-    ap.add_argument("--restart", required=True, type=Path, help="a steady restart of the paper scene (N = 5000)")
-    ap.add_argument("--case", choices=("rotational", "nonrotational"), default="rotational")
+    branch_arguments(ap)
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--sample-time", type=float, default=0.4, help="sampling interval (2σ/U): the presets'")
-    ap.add_argument("--dt-factor", type=float, default=2.0, help="δt in units of the paper's 4e-4 (the presets': 2)")
     ap.add_argument("--out", type=Path, default=OUT)
     a = ap.parse_args(argv)
     res = measure(a.case, a.restart.resolve(), a.steps, a.rounds, a.dt_factor, a.sample_time)

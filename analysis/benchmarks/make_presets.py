@@ -57,7 +57,6 @@ def preset_text(literal: str, case: str, factor: float, dt: float, preset: str =
     cadence = ""
     if preset == "fast":
         from shearstudy import scene as scene_mod
-
         from shearstudy.dem.deck import stress_every
 
         s = scene_mod.shipped(f"paper-{case}").with_values({"time.dt": dt, "measure.sample_every": every,

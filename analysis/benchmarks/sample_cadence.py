@@ -7,8 +7,9 @@ LAMMPS averaged since the last sample.  Its Python side costs per sample, so sam
 The collisional sums, and with the compiled sums the contacts' losses, are averaged inside LAMMPS at every
 ``measure.stress_every`` steps whatever the sampling, so they do not change with it; evaluating them less often
 is a saving of its own.  A design is ``S`` (sample every S, 2σ/U), ``S/E`` (and evaluate the sums every E
-steps instead of the default half contact) or ``S/E/D`` (and the contacts' losses every D steps instead of E).  This script measures both sides on the real steady state of a
-paper scene (N = 5000), with every measurement the preset study runs:
+steps instead of the default half contact) or ``S/E/D`` (and the contacts' losses every D steps instead of E).
+This script measures both sides on the real steady state of a paper scene (N = 5000), with every measurement
+the preset study runs:
 
 * **error**: one branch from ``--restart`` per design of ``--every``, each ``--time`` long.  The
   dynamics do not depend on what is measured, so every branch follows the same trajectory; the script checks this
@@ -51,7 +52,8 @@ from shearstudy import paper, results
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from shearstudy.dem.deck import dissipation_every, stress_every  # noqa: E402
-from worker_overhead import EVERYTHING, OUT, bare, bench_scene, branch_here, worker  # noqa: E402  (the same steady branch)
+from worker_overhead import (EVERYTHING, OUT, bare, bench_scene, branch_arguments, branch_here,  # noqa: E402
+                             worker)  # (the same steady branch)
 
 #: the fields compared per file a branch writes: the x-averaged profiles and local fields, and the band frame's
 FIELDS = {"profiles.npz": ("nu", "ux", "theta"), "stress.npz": ("Pxy", "Pyy", "qy"), "dissipation.npz": ("D",),
@@ -167,12 +169,11 @@ def error_part(case: str, restart: Path, everies: list[str], t: float, window: f
             for job in as_completed(jobs):
                 print(f"branch {job.result()} done", flush=True)
         noise = added_noise(folders)
+        probes = {k: scene_at(case, round(window / (dt_factor * paper.DT)), dt_factor, k, window) for k in everies}
         return {"time": t, "window": window, "windows": int(round(t / window)),
                 "max_rel_dE_between_branches": same_trajectory(folders), **noise,
-                "stress_steps": {k: stress_every(scene_at(case, round(window / (dt_factor * paper.DT)), dt_factor, k, window))
-                                 for k in everies},
-                "loss_steps": {k: dissipation_every(scene_at(case, round(window / (dt_factor * paper.DT)), dt_factor, k,
-                                                             window)) for k in everies}}
+                "stress_steps": {k: stress_every(sc) for k, sc in probes.items()},
+                "loss_steps": {k: dissipation_every(sc) for k, sc in probes.items()}}
 
 
 def cost_part(case: str, restart: Path, everies: list[str], steps: int, dt_factor: float, repeats: int) -> dict:
@@ -235,13 +236,11 @@ def markdown(res: dict) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python analysis/benchmarks/sample_cadence.py")
-    ap.add_argument("--restart", required=True, type=Path, help="a steady restart of the paper scene (N = 5000)")
-    ap.add_argument("--case", choices=("rotational", "nonrotational"), default="nonrotational")
+    branch_arguments(ap, case="nonrotational")
     ap.add_argument("--time", type=float, default=200.0, help="length of each error branch (2σ/U)")
     ap.add_argument("--window", type=float, default=10.0, help="profile window (2σ/U)")
     ap.add_argument("--every", default="0.2,0.4,1,1/20",
                     help="designs S, S/E or S/E/D (sample every S, 2σ/U; sums every E steps; losses every D), densest first")
-    ap.add_argument("--dt-factor", type=float, default=2.0, help="δt in units of the paper's 4e-4 (the presets': 2)")
     ap.add_argument("--cost-steps", type=int, default=25000)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--only", choices=("error", "cost"), default=None)

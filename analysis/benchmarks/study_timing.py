@@ -205,13 +205,13 @@ def table(args) -> int:
                          f"(≈ {sum(lr['dem_cpu_s'].values()) / 2:.0f} s of wall time on 2 cores).")
             timing["literal_reference"] = {**lr, "steady_profile_err": ref}
     repeat_path = OUT / "timing-repeat.json"
-    if repeat_path.exists():  # the same study timed again (study_timing.py run --tag repeat)
-        rep = json.loads(repeat_path.read_text())
-        lines += ["", f"The same study timed again (timing-repeat.json): {rep['total_s']:.0f} s in all, {rep['dem_s']:.0f} s "
-                  f"of DEM, onsets {rep['t_steady']}; load before {rep['load_before'][0]:.2f}, after "
-                  f"{rep['load_after'][0]:.2f}" + (".  Its steady-profile errors equal the first timing's to the last "
+    repeat = json.loads(repeat_path.read_text()) if repeat_path.exists() else None
+    if repeat:  # the same study timed again (study_timing.py run --tag repeat)
+        lines += ["", f"The same study timed again (timing-repeat.json): {repeat['total_s']:.0f} s in all, {repeat['dem_s']:.0f} s "
+                  f"of DEM, onsets {repeat['t_steady']}; load before {repeat['load_before'][0]:.2f}, after "
+                  f"{repeat['load_after'][0]:.2f}" + (".  Its steady-profile errors equal the first timing's to the last "
                   "digit: the same computation, so the machine's speed is what differs."
-                  if rep.get("steady_profile_err") == timing.get("steady_profile_err") else ".")]
+                  if repeat.get("steady_profile_err") == timing.get("steady_profile_err") else ".")]
     earlier_repeat = OUT / "timing-sample04-repeat.json"
     if earlier and earlier_repeat.exists():
         rep = json.loads(earlier_repeat.read_text())
@@ -221,7 +221,6 @@ def table(args) -> int:
         lines += ["", f"The full-precision design against the study in {full['verdicts_reference']}: verdicts_match = "
                   f"{str(full.get('verdicts_match')).lower()} (verdicts{outputs('full')}.md)."]
     (OUT / "timing.md").write_text("\n".join(lines) + "\n")
-    repeat = json.loads(repeat_path.read_text()) if repeat_path.exists() else None
     _plot(timing, ref, OUT / "timing.png", full, earlier, repeat)
     print("\n".join(lines))
     return 0

@@ -46,6 +46,9 @@ CASES = {"rotational": "paper-rotational", "nonrotational": "paper-nonrotational
 #: every measurement the preset study turns on (the -fast presets' and the contacts' stress route)
 EVERYTHING = {"measure.stress": True, "measure.dissipation": True, "measure.band": True, "measure.stress_pairs": True}
 
+#: every measurement sampled as the other rows are, the sums at their default cadence: the literal study's design
+EVERYTHING_LITERAL = "worker + everything + stress by the contacts, compiled sums"
+
 VARIANTS = [  # (name, scene overrides on top of the default measurements)
     ("worker", {}),
     ("worker, no wall forces", {"measure.wall_forces": False}),
@@ -59,7 +62,7 @@ VARIANTS = [  # (name, scene overrides on top of the default measurements)
     ("worker + everything + stress by the contacts", EVERYTHING),
     ("worker + stress, compiled sums", {"measure.stress": True, "measure.compiled": True}),
     ("worker + stress + band, compiled sums", {"measure.stress": True, "measure.band": True, "measure.compiled": True}),
-    ("worker + everything + stress by the contacts, compiled sums", {**EVERYTHING, "measure.compiled": True}),
+    (EVERYTHING_LITERAL, {**EVERYTHING, "measure.compiled": True}),
 ]
 
 #: the variant with every measurement the preset study runs: the -fast presets', the contacts' stress route,
@@ -67,7 +70,7 @@ VARIANTS = [  # (name, scene overrides on top of the default measurements)
 #: sampled and summed at the -fast preset's own cadences (:func:`preset_cadences`)
 ALL_ON = "worker + everything, sampled and summed as the fast preset does (what the preset study measures)"
 #: the rows of ``--rows preset``: the loop, the default worker and every measurement at both cadences
-PRESET_ROWS = ("worker", "worker + everything + stress by the contacts, compiled sums", ALL_ON)
+PRESET_ROWS = ("worker", EVERYTHING_LITERAL, ALL_ON)
 PRESETS = {"rotational": "paper-rotational-fast", "nonrotational": "paper-nonrotational-fast"}
 
 
@@ -95,6 +98,13 @@ def bench_scene(case: str, steps: int, dt_factor: float, sample_time: float):
     return scene_mod.shipped(CASES[case]).with_values({
         "time.dt": dt, "time.t_end": t_end, "time.checkpoint": t_end, "measure.sample_every": every,
         "measure.window": t_end, "measure.snapshots": ""})
+
+
+def branch_arguments(ap: argparse.ArgumentParser, case: str = "rotational", dt_factor: float = 2.0) -> None:
+    """The arguments of every benchmark on a steady branch of a paper scene: the restart, the case, δt."""
+    ap.add_argument("--restart", required=True, type=Path, help="a steady restart of the paper scene (N = 5000)")
+    ap.add_argument("--case", choices=tuple(CASES), default=case)
+    ap.add_argument("--dt-factor", type=float, default=dt_factor, help="δt in units of the paper's 4e-4 (the presets': 2)")
 
 
 def in_fresh_process(fn, *args):
@@ -200,11 +210,9 @@ def markdown(res: dict) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python analysis/benchmarks/worker_overhead.py")
-    ap.add_argument("--restart", required=True, type=Path, help="a steady restart of the paper scene (N = 5000)")
-    ap.add_argument("--case", choices=CASES, default="rotational")
+    branch_arguments(ap, dt_factor=1.0)
     ap.add_argument("--steps", type=int, default=50000)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--dt-factor", type=float, default=1.0, help="δt in units of the paper's 4e-4")
     ap.add_argument("--sample-time", type=float, default=0.2, help="profile sampling interval (2σ/U)")
     ap.add_argument("--rows", choices=("all", "preset"), default="all",
                     help="every variant, or the loop, the default worker and every measurement at both cadences")

@@ -120,8 +120,8 @@ SAMPLE_TIME = 0.4
 #: duration t_c, the contacts' losses keeping the default half contact: on a steady N = 5000 rotational branch,
 #: sampling every 2 instead of 0.4 and summing the stress every 0.8 t_c instead of 0.5 adds at most 0.42 of a
 #: 10-unit window's own spread to any profile or local field (the band frame's ν in the band; a window's error
-#: grows by 8.4 %, by 1.8 % in the median field), nothing to the losses, and shifts no average by more than 0.34 of its error, while the
-#: worker's Python side runs a fifth as often and the sums inside LAMMPS half as often
+#: grows by 8.4 %, by 1.8 % in the median field), nothing to the losses, and shifts no average by more than 0.34
+#: of its error, while the worker's Python side runs a fifth as often and the sums inside LAMMPS half as often
 #: (analysis/benchmarks/full/dem/sample_cadence_<case>.md, worker_overhead.md); the -full presets keep
 #: SAMPLE_TIME and the default cadences (analysis/benchmarks/make_presets.py writes both)
 FAST_SAMPLE_TIME = 2.0
