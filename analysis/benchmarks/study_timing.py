@@ -9,7 +9,7 @@
 command, from an empty folder, and writes ``analysis/benchmarks/full/study/timing.json`` (``timing-full.json``
 for ``--preset full``, :func:`outputs`): the stages' wall
 times (the study's own ``timings``), the cores, δt, seeds, t_steady and the RMS error of the steady profiles
-per case, and the machine's load before and after; with ``--reference`` also ``verdicts_match``
+per case, and the machine's load before and after; with ``--reference`` also ``verdicts_match`` and ``verdicts_consistent``
 (:func:`shearstudy.study.verdicts.match` against that study) and ``verdicts.{json,md}``.  ``table`` adds the literal settings for comparison (from
 the run folders of a literal study, ``--literal-runs``: their own wall times and steady-profile errors) and
 writes ``timing.md`` and ``timing.png``.  ``compare`` judges two finished studies against each other the same way
@@ -95,8 +95,8 @@ def run(args) -> int:
     if args.reference:  # does it say what the reference study says (every steady verdict, every ratio)?
         ref = json.loads((Path(args.reference) / "results.json").read_text())
         m = write_verdicts(res, ref, suffix, "study_timing.py run")
-        timing.update(verdicts_match=m["verdicts_match"], state_match=m.get("state_match"),
-                      verdicts_ratio_groups=m.get("ratio_groups"))
+        timing.update(verdicts_match=m["verdicts_match"], verdicts_consistent=m.get("verdicts_consistent"),
+                      state_match=m.get("state_match"), verdicts_ratio_groups=m.get("ratio_groups"))
         if args.warm != "none":  # the onsets the warm seeds spared: the reference's cold seeds'
             timing["t_steady_cold"] = {c: (ref["cases"].get(c, {}).get("steady") or {}).get("t_steady_seeds")
                                        for c in scenes}
@@ -132,8 +132,9 @@ def compare(args) -> int:
     res, ref = (json.loads((Path(p) / "results.json").read_text()) for p in (args.study, args.reference))
     made_by = f"study_timing.py compare --study {args.study} --reference {args.reference} --tag {shlex.quote(args.tag)}"
     suffix = f"-{args.tag}" if args.tag else ""  # "" re-judges the fast study's own verdicts.{json,md}
-    ok = write_verdicts(res, ref, suffix, made_by)["verdicts_match"]
-    print(f"verdicts_match = {str(ok).lower()}: {OUT / f'verdicts{suffix}.md'}")
+    m = write_verdicts(res, ref, suffix, made_by)
+    print(f"verdicts_match = {str(m['verdicts_match']).lower()}, verdicts_consistent = "
+          f"{str(m['verdicts_consistent']).lower()}: {OUT / f'verdicts{suffix}.md'}")
     return 0
 
 
@@ -191,7 +192,8 @@ def table(args) -> int:
                   + ", ".join(f"{c} {v}" for c, v in cold["t_steady"].items()) + "."]
     if timing.get("verdicts_reference"):
         lines += ["", f"Against the study in {timing['verdicts_reference']}: verdicts_match = "
-                  f"{str(timing.get('verdicts_match')).lower()} (verdicts.md)."]
+                  f"{str(timing.get('verdicts_match')).lower()}, verdicts_consistent = "
+                  f"{str(timing.get('verdicts_consistent')).lower()} (verdicts.md)."]
     ref = None
     if lit_path.exists():  # the committed literal study (4-5 seeds to t = 1000, not the real steady state)
         lit = json.loads(lit_path.read_text())

@@ -22,6 +22,13 @@ numerator.  :func:`ratio_groups` takes each group's median pull and says how man
 against how many would by chance alone if both studies measured one state with Gaussian errors
 (n_groups · erfc(n_sigma/√2): with 64 groups at two errors, about 3, so that "every ratio agrees" fails by chance
 in about 19 of 20 comparisons of one state with itself), and the mean squared pull (1 for such a pair).
+
+``verdicts_consistent`` asks the question that survives that: could one state measured twice give these
+verdicts and ratios?  It is True when every verdict is the same, the largest group pull lies within the
+family-wise bound (the pull one of ``n_groups`` independent Gaussian groups exceeds by chance with probability
+``ALPHA`` in all: Šidák, |z| > Φ⁻¹(1 − [1 − (1 − ALPHA)^(1/n)]/2), 3.4 for 65 groups), and as many groups beyond
+``n_sigma`` as were found come by chance with probability at least ``ALPHA``.  ``verdicts_match`` stays the
+stricter rule, every ratio within ``n_sigma``.
 """
 
 from __future__ import annotations
@@ -29,6 +36,8 @@ from __future__ import annotations
 import math
 import statistics
 
+#: the chance at which two measurements of one state are called inconsistent (family-wise, module docstring)
+ALPHA = 0.05
 FIELDS = ("nu", "theta", "ux")
 #: the steady-state groups compared: name -> (results.json block of a case, key of its mean; the error is key_err)
 STATE = {"energy ratio": ("steady", "energy_ratio"), "peak ν, x-averaged": ("band", "peak_nu_xavg"),
@@ -95,8 +104,21 @@ def ratio_groups(ratio_rows: list, n_sigma: float = 2.0) -> dict:
     k = sum(abs(x) > n_sigma for x in med)
     # P(at least k of n groups beyond n_sigma by chance): binomial, the groups taken as independent
     p_chance = sum(math.comb(n, j) * q**j * (1 - q) ** (n - j) for j in range(k, n + 1))
+    largest = max((abs(x) for x in med), default=None)
+    bound = family_wise_bound(n)
     return {"n_groups": n, "beyond": k, "by_chance": n * q, "p_chance": p_chance,
-            "mean_pull2": sum(x * x for x in med) / n if n else None}
+            "mean_pull2": sum(x * x for x in med) / n if n else None,
+            "largest_pull": largest, "family_wise_bound": bound,
+            "consistent": bool(n) and largest <= bound and p_chance >= ALPHA}
+
+
+def family_wise_bound(n_groups: int, alpha: float = ALPHA) -> float | None:
+    """The |pull| that the largest of ``n_groups`` independent standard-normal pulls exceeds with probability
+    ``alpha`` (Šidák: each group's two-sided tail 1 − (1 − alpha)^(1/n); 1.96 for one group)."""
+    if n_groups < 1:
+        return None
+    tail = -math.expm1(math.log1p(-alpha) / n_groups)  # 1 - (1 - alpha)^(1/n), without cancellation
+    return statistics.NormalDist().inv_cdf(1.0 - tail / 2.0)
 
 
 def match(a: dict, b: dict, n_sigma: float = 2.0) -> dict:
@@ -133,13 +155,16 @@ def match(a: dict, b: dict, n_sigma: float = 2.0) -> dict:
             for case in sorted(set(a.get("cases", {})) & set(b.get("cases", {})))}
     judged = [r for r in ratio_rows if r["pull"] is not None]
     states = [r for r in state_rows if r["pull"] is not None]
+    groups = ratio_groups(ratio_rows, n_sigma)
     return {"agreement": rows, "ratios": ratio_rows, "state": state_rows, "best_fit_free": best, "only_in_one": only,
             "state_match": bool(states) and all(r["agrees"] for r in states),
             "n_sigma": n_sigma,
             "verdicts_match": bool(rows or judged) and all(r["same"] for r in rows) and all(r["agrees"] for r in judged),
             "differing_verdicts": sum(not r["same"] for r in rows),
+            "verdicts_consistent": bool(rows or judged) and all(r["same"] for r in rows)
+            and (groups["consistent"] if judged else True),
             "disagreeing_ratios": sum(not r["agrees"] for r in judged), "ratios_judged": len(judged),
-            "ratio_groups": ratio_groups(ratio_rows, n_sigma)}
+            "ratio_groups": groups}
 
 
 def markdown(m: dict, a_name: str = "a", b_name: str = "b") -> str:
@@ -152,7 +177,12 @@ def markdown(m: dict, a_name: str = "a", b_name: str = "b") -> str:
         lines += [f"The ratios form {g['n_groups']} groups of one measured quantity (the closures share it): "
                   f"{g['beyond']} groups' median pull lies beyond {m['n_sigma']:g}, against {g['by_chance']:.1f} "
                   f"expected by chance for one state measured twice (probability of at least as many by chance "
-                  f"{g['p_chance']:.2g}); mean squared pull {g['mean_pull2']:.2f} (1 for such a pair).", ""]
+                  f"{g['p_chance']:.2g}); mean squared pull {g['mean_pull2']:.2f} (1 for such a pair).", "",
+                  f"verdicts_consistent: **{str(m.get('verdicts_consistent')).lower()}** (every verdict the same; the "
+                  f"largest group pull {g['largest_pull']:.2f} against the family-wise bound "
+                  f"{g['family_wise_bound']:.2f} that one of {g['n_groups']} groups of one state exceeds with "
+                  f"probability {ALPHA:g}; the count beyond {m['n_sigma']:g} at chance {g['p_chance']:.2g}, "
+                  f"consistent above {ALPHA:g})", ""]
     lines += [f"| case | closure | wall | method | frame | {a_name} | {b_name} |", "|---|---|---|---|---|---|---|"]
     lines += [f"| {r['case']} | {r['closure']} | {r['wall']} | {r['method']} | {r['frame']} | {r['a']} | {r['b']} |"
               for r in m["agreement"] if not r["same"]] or ["| (every verdict the same) | | | | | | |"]

@@ -72,3 +72,40 @@ def test_ratio_groups_take_each_measured_quantitys_median_pull_against_what_chan
     assert m["ratio_groups"]["beyond"] == 0 and m["ratio_groups"]["mean_pull2"] == 0.0
     assert math.isclose(m["ratio_groups"]["p_chance"], 1.0)  # at least none: certain
     assert m["ratio_groups"]["n_groups"] * 6 >= m["ratios_judged"] > 0
+
+
+def test_the_family_wise_bound_is_the_pull_the_largest_of_n_groups_exceeds_one_time_in_twenty():
+    import math
+
+    assert math.isclose(verdicts.family_wise_bound(1), 1.959963984540054, rel_tol=1e-12)  # the normal's 97.5 % point
+    for n in (2, 65, 400):
+        b = verdicts.family_wise_bound(n)
+        inside = 1.0 - math.erfc(b / math.sqrt(2))  # P(|z| <= b) for one group
+        assert math.isclose(inside**n, 1.0 - verdicts.ALPHA, rel_tol=1e-12)
+    assert verdicts.family_wise_bound(0) is None
+
+
+def test_verdicts_are_consistent_for_a_chance_sized_shift_and_not_for_a_large_one_or_a_turned_verdict():
+    m = verdicts.match(STUDY, STUDY)
+    assert m["verdicts_consistent"] and m["ratio_groups"]["consistent"]
+    n = m["ratio_groups"]["n_groups"]
+    bound = verdicts.family_wise_bound(n)
+    assert 3.0 < bound < 4.5  # dozens of groups: three combined errors in one of them is chance
+    for shift, consistent in ((3.0, True), (4.5, False)):
+        other = copy.deepcopy(STUDY)
+        for closure in other["cases"]["rotational"]["constitutive"].values():  # the group: every closure's ratio
+            stat = closure["viscosity"]["dense"]
+            stat["mean"] += shift * (2 ** 0.5) * stat["mean_err"]
+        m = verdicts.match(STUDY, other)
+        g = m["ratio_groups"]
+        assert not m["verdicts_match"] and abs(g["largest_pull"] - shift) < 1e-9 and g["beyond"] == 1
+        assert m["verdicts_consistent"] is consistent
+    other = copy.deepcopy(STUDY)
+    row = next(r for r in other["cases"]["nonrotational"]["agreement"] if r["t"] == "steady" and r["method"] == "bvp"
+               and all(r.get(f"rms_{k}") is not None and r.get(f"err_{k}") for k in verdicts.FIELDS))
+    key = (row["closure"], row["wall"], row["method"], row["frame"])
+    was = verdicts.agreement_verdicts(STUDY["cases"]["nonrotational"])[key][0]
+    for k in verdicts.FIELDS:
+        row[f"rms_{k}"] = (10.0 if was == "agrees" else 0.5) * row[f"err_{k}"]
+    m = verdicts.match(STUDY, other)
+    assert m["ratio_groups"]["consistent"] and not m["verdicts_consistent"]  # one verdict turned is enough
