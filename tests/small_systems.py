@@ -44,17 +44,19 @@ def _global_array(lmp, fix, rows, cols):
     return np.array([[lmp.extract_fix(fix, 0, 2, r, c) for c in range(cols)] for r in range(rows)])
 
 
-def compiled_beside_variables(intervals: int = 4, seed: int = 11) -> dict:
+def compiled_beside_variables(intervals: int = 4, seed: int = 11, bin_width: float | None = None) -> dict:
     """The quick scene (stress and band on) with its deck's stress sums by LAMMPS variables and, beside them in
     the same instance and trajectory, the compiled plugin's (:mod:`shearstudy.dem.native`).  Before each of
     ``intervals`` intervals of 20 samples every atom gets a band frame of its own (height, slope, 1/√(1 + slope²)
     and its unwrapped x, as ``StressBand._set_frame`` stores them).  Returns, per interval, whether both arrays
     are equal bit for bit (``equal``), whether every disk fell in a ỹ bin and the f·y, f·ỹ sums were loaded, the
-    disks of this rank that crossed x = L, and the number of MPI ranks."""
+    disks of this rank that crossed x = L, and the number of MPI ranks.  ``bin_width``: the slabs' width
+    ``measure.bin`` (σ; the quick scene's own by default)."""
     from shearstudy import scene as scene_mod
 
     s = scene_mod.shipped("quick").with_values({"measure.stress": True, "measure.band": True, "time.t_end": 2.0,
-                                                "measure.window": 1.0})
+                                                "measure.window": 1.0,
+                                                **({"measure.bin": bin_width} if bin_width else {})})
     E, S = deck.stress_every(s), s.measure.sample_every
     g, gb = deck.stress_bins(s), deck.band_stress_bins(s)
     every = f"{E} {S // E} {S} stsa"

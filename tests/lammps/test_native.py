@@ -37,6 +37,13 @@ def test_compiled_sums_equal_the_variables_bit_for_bit_on_one_trajectory():
     assert res["crossed"] > 0  # some disks crossed x = L between frames: the unwrapped x is exercised
 
 
+@pytest.mark.parametrize("width", [0.5, 0.75])
+def test_compiled_sums_equal_the_variables_bit_for_bit_at_other_slab_widths(width):
+    # 0.5: 1/H exact, the plugin multiplies where the band variable divides; 0.75: it divides as the variable does
+    res = compiled_beside_variables(intervals=2, bin_width=width)
+    assert res["equal"] == [True] * 2 and res["every_disk_binned"] and res["loaded"]
+
+
 @pytest.mark.full  # two MPI ranks: the plugin sums each rank's atoms and reduces them as fix ave/chunk does
 def test_compiled_sums_equal_the_variables_on_two_mpi_ranks():
     mpiexec = Path(sys.executable).with_name("mpiexec")

@@ -87,7 +87,10 @@ struct Bins {
     h = width;
     invh = 1.0 / width;
     n = bins;
-    divide = div;
+    int exponent;
+    // H a power of two (1 sigma in every shipped scene): 1/H is exact, and (y - Y0) * (1/H) is the quotient
+    // (y - Y0) / H to the last bit, so the division is only needed for other widths
+    divide = div && std::frexp(width, &exponent) != 0.5;
     memory->create(one, n, cols, "shearstudy/bins:one");
     memory->create(sum, n, cols, "shearstudy/bins:sum");
     memory->create(many, n, cols, "shearstudy/bins:many");
@@ -107,17 +110,19 @@ struct Bins {
     for (int m = 0; m < n; m++)
       for (int k = 0; k < cols; k++) a[m][k] = 0.0;
   }
-  // the bin of coordinate y, or -1 outside
+  // (y - Y0) / H, the coordinate in bin widths
+  double scaled(double y) const { return divide ? (y - y0) / h : (y - y0) * invh; }
+  // the bin of coordinate y, or -1 outside (for 0 <= t < n the truncation (int) t is floor(t))
   int bin(double y) const
   {
-    const double b = std::floor(divide ? (y - y0) / h : (y - y0) * invh);
-    return (b >= 0.0 && b < n) ? (int) b : -1;
+    const double t = scaled(y);
+    return (t >= 0.0 && t < n) ? (int) t : -1;
   }
   // the bin of coordinate y, the first or last one outside them
   int clipped(double y) const
   {
-    const double b = std::floor(divide ? (y - y0) / h : (y - y0) * invh);
-    return b < 0.0 ? 0 : (b >= n ? n - 1 : (int) b);
+    const double t = scaled(y);
+    return t >= 0.0 ? (t < n ? (int) t : n - 1) : 0;
   }
   void reduce(MPI_Comm world)
   {
