@@ -151,6 +151,16 @@ def literal_reference(runs: Path) -> dict:
             "seeds": {c: len(v) for c, v in walls.items()}}
 
 
+def _flags(timing: dict) -> str:
+    """A timing's verdict flags against its reference, those it recorded."""
+    return ", ".join(f"{k} = {str(timing[k]).lower()}" for k in ("verdicts_match", "verdicts_consistent") if k in timing)
+
+
+#: the chosen design's study timed again, the same computation (``run --tag``): its file and what it was
+RETIMED = (("timing-repeat.json", "timed again"),
+           ("timing-again.json", "timed a third time, with the plugin's slab lookup rid of its division"))
+
+
 def table(args) -> int:
     timing = json.loads((OUT / "timing.json").read_text())
     warm = f" --warm {timing['warm']}" if is_warm(timing) else ""
@@ -191,9 +201,7 @@ def table(args) -> int:
         lines += ["", f"Beside it, {cold['what']}: {cold['total_s']:.0f} s in all, t_steady "
                   + ", ".join(f"{c} {v}" for c, v in cold["t_steady"].items()) + "."]
     if timing.get("verdicts_reference"):
-        lines += ["", f"Against the study in {timing['verdicts_reference']}: verdicts_match = "
-                  f"{str(timing.get('verdicts_match')).lower()}, verdicts_consistent = "
-                  f"{str(timing.get('verdicts_consistent')).lower()} (verdicts.md)."]
+        lines += ["", f"Against the study in {timing['verdicts_reference']}: {_flags(timing)} (verdicts.md)."]
     ref = None
     if lit_path.exists():  # the committed literal study (4-5 seeds to t = 1000, not the real steady state)
         lit = json.loads(lit_path.read_text())
@@ -206,14 +214,15 @@ def table(args) -> int:
             lines.append(f"Its DEM: {lr['seeds']} seeds, CPU seconds per case {lr['dem_cpu_s']} "
                          f"(≈ {sum(lr['dem_cpu_s'].values()) / 2:.0f} s of wall time on 2 cores).")
             timing["literal_reference"] = {**lr, "steady_profile_err": ref}
-    repeat_path = OUT / "timing-repeat.json"
-    repeat = json.loads(repeat_path.read_text()) if repeat_path.exists() else None
-    if repeat:  # the same study timed again (study_timing.py run --tag repeat)
-        lines += ["", f"The same study timed again (timing-repeat.json): {repeat['total_s']:.0f} s in all, {repeat['dem_s']:.0f} s "
+    retimed = [(json.loads((OUT / name).read_text()), what, name) for name, what in RETIMED if (OUT / name).exists()]
+    for repeat, what, name in retimed:  # the same study timed again (study_timing.py run --tag repeat, --tag again)
+        lines += ["", f"The same study {what} ({name}): {repeat['total_s']:.0f} s in all, {repeat['dem_s']:.0f} s "
                   f"of DEM, onsets {repeat['t_steady']}; load before {repeat['load_before'][0]:.2f}, after "
                   f"{repeat['load_after'][0]:.2f}" + (".  Its steady-profile errors equal the first timing's to the last "
                   "digit: the same computation, so the machine's speed is what differs."
-                  if repeat.get("steady_profile_err") == timing.get("steady_profile_err") else ".")]
+                  if repeat.get("steady_profile_err") == timing.get("steady_profile_err") else ".")
+                  + (f"  Against the study in {repeat['verdicts_reference']}: {_flags(repeat)} "
+                     f"(verdicts{name[len('timing'):-len('.json')]}.md)." if repeat.get("verdicts_reference") else "")]
     earlier_repeat = OUT / "timing-sample04-repeat.json"
     if earlier and earlier_repeat.exists():
         rep = json.loads(earlier_repeat.read_text())
@@ -223,13 +232,13 @@ def table(args) -> int:
         lines += ["", f"The full-precision design against the study in {full['verdicts_reference']}: verdicts_match = "
                   f"{str(full.get('verdicts_match')).lower()} (verdicts{outputs('full')}.md)."]
     (OUT / "timing.md").write_text("\n".join(lines) + "\n")
-    _plot(timing, ref, OUT / "timing.png", full, earlier, repeat)
+    _plot(timing, ref, OUT / "timing.png", full, earlier, retimed)
     print("\n".join(lines))
     return 0
 
 
 def _plot(timing: dict, ref: dict | None, path: Path, full: dict | None = None, earlier: dict | None = None,
-          repeat: dict | None = None) -> None:
+          retimed: list | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -246,10 +255,11 @@ def _plot(timing: dict, ref: dict | None, path: Path, full: dict | None = None, 
         if f:
             fw = " (warm starts)" if is_warm(full) else ""
             ax.plot(full["total_s"] / 60, f["nu"], mk, color="C3", label=f"full precision{fw}: {case}")
-        r = ((repeat or {}).get("steady_profile_err") or {}).get(case)
-        if r:
-            ax.plot(repeat["total_s"] / 60, r["nu"], mk, color="C0", mfc="none",
-                    label=f"chosen settings, timed again: {case}")
+        for k, (repeat, what, _) in enumerate(retimed or []):
+            r = (repeat.get("steady_profile_err") or {}).get(case)
+            if r:
+                ax.plot(repeat["total_s"] / 60, r["nu"], mk, color="C0", mfc="none", ms=6 + 3 * k,
+                        label=f"chosen settings, {what.split(',')[0]}: {case}")
         g = ((earlier or {}).get("steady_profile_err") or {}).get(case)
         if g:
             ax.plot(earlier["total_s"] / 60, g["nu"], mk, color="C4", mfc="none",
