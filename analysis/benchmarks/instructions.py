@@ -35,7 +35,7 @@ from shearstudy import results
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from worker_overhead import (ALL_ON, EVERYTHING_LITERAL, OUT, bare_here, bench_scene, branch_arguments,  # noqa: E402
-                             branch_here, preset_cadences, variants)
+                             branch_here, cadence_words, preset_cadences, variants)
 
 LITERAL = "worker + everything, every 0.4 time units, sums every half contact"
 VARIANTS = ("bare", LITERAL, ALL_ON)
@@ -62,12 +62,18 @@ def run_one(variant: str, case: str, steps: int, dt_factor: float, restart: str,
         raise SystemExit(f"{variant}: {summary.get('reason')}")
 
 
+def child_command(variant: str, case: str, steps: int, dt_factor: float, restart: Path, work: str) -> list[str]:
+    """The command of a fresh process that runs ``variant`` for ``steps`` steps and nothing else (:func:`run_one`),
+    for a tool to wrap (valgrind here, perf in where_time_goes.py)."""
+    return [sys.executable, str(Path(__file__).resolve()), "--one", str(VARIANTS.index(variant)), "--case", case,
+            "--steps", str(steps), "--dt-factor", str(dt_factor), "--restart", str(restart), "--work", work]
+
+
 def counted(variant: str, case: str, steps: int, dt_factor: float, restart: Path) -> int:
     """Instructions executed by a fresh process running ``variant`` for ``steps`` steps (cachegrind's I refs)."""
     with tempfile.TemporaryDirectory(prefix="shearstudy-instructions-") as tmp:
         cmd = ["valgrind", "--tool=cachegrind", "--cache-sim=no", f"--cachegrind-out-file={tmp}/cg.out",
-               sys.executable, __file__, "--one", str(VARIANTS.index(variant)), "--case", case,
-               "--steps", str(steps), "--dt-factor", str(dt_factor), "--restart", str(restart), "--work", f"{tmp}/run"]
+               *child_command(variant, case, steps, dt_factor, restart, f"{tmp}/run")]
         # Python's own allocator confuses valgrind (its collector then crashes the process): plain malloc instead
         out = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "PYTHONMALLOC": "malloc"})
         if out.returncode:
@@ -99,9 +105,8 @@ def markdown(res: dict) -> str:
              f"Case {res['case']}, N = 5000, branched from the steady restart {Path(res['restart']).name}; "
              f"δt = {res['dt']:g} (2σ/U).  Instructions counted by valgrind (cachegrind, no cache simulation) for "
              f"runs of {short} and {long} steps, each in a fresh process; per step = the difference over the "
-             f"{long - short} steps between, so the start and setup are taken off.  The fast preset samples every "
-             f"{pc['measure.sample_every']} steps, sums the stress every {pc['measure.stress_every']} and the "
-             f"losses every {pc['measure.dissipation_every']} steps.", "",
+             f"{long - short} steps between, so the start and setup are taken off.  The fast preset "
+             f"{cadence_words(pc)}.", "",
              "| variant | instructions per step | bare / variant |", "|---|---|---|"]
     for r in res["rows"]:
         lines.append(f"| {r['variant']} | {r['per_step']:.3g} | {r['ratio_to_bare']:.1%} |")

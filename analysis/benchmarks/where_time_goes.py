@@ -36,10 +36,9 @@ from pathlib import Path
 from shearstudy import results
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from instructions import VARIANTS as COUNTED  # noqa: E402
-from worker_overhead import ALL_ON, OUT, branch_arguments, preset_cadences, bench_scene  # noqa: E402
+from instructions import child_command  # noqa: E402
+from worker_overhead import ALL_ON, OUT, bench_scene, branch_arguments, cadence_words, preset_cadences  # noqa: E402
 
-HERE = Path(__file__).resolve().parent
 VARIANTS = ("bare", ALL_ON)
 #: per-step fixes that do the same work in both variants (functions of liblammps.so): the time unit
 YARDSTICK = ("LAMMPS_NS::FixNVESphere::initial_integrate", "LAMMPS_NS::FixNVESphere::final_integrate",
@@ -54,9 +53,7 @@ def sampled(variant: str, case: str, steps: int, dt_factor: float, restart: Path
     with tempfile.TemporaryDirectory(prefix="shearstudy-perf-") as tmp:
         data = f"{tmp}/perf.data"
         cmd = ["perf", "record", "-e", "cpu-clock", "-F", str(frequency), "-o", data, "--",
-               sys.executable, str(HERE / "instructions.py"), "--one", str(COUNTED.index(variant)), "--case", case,
-               "--steps", str(steps), "--dt-factor", str(dt_factor), "--restart", str(restart),
-               "--work", f"{tmp}/run"]
+               *child_command(variant, case, steps, dt_factor, restart, f"{tmp}/run")]
         out = subprocess.run(cmd, capture_output=True, text=True)
         if out.returncode:
             raise SystemExit(f"{variant} at {steps} steps failed under perf:\n{out.stderr[-2000:]}")
@@ -131,9 +128,7 @@ def markdown(res: dict) -> str:
              f"{short} and {long} steps, each in a fresh process; each run's samples divided by its own samples per "
              f"step in the yardstick functions (the integrator, the walls' motion and the 2D constraint, the same work "
              f"in both variants), so the machine's speed drops out; per step = the difference between the two "
-             f"lengths.  The worker samples every {pc['measure.sample_every']} steps, sums the stress every "
-             f"{pc['measure.stress_every']} and the losses every {pc['measure.dissipation_every']} steps, as the fast "
-             f"preset does.  The yardstick is {res['yardstick_share_of_bare']:.0%} of the bare loop's step.", "",
+             f"lengths.  The worker {cadence_words(pc)}, as the fast preset does.  The yardstick is {res['yardstick_share_of_bare']:.0%} of the bare loop's step.", "",
              "Each function's time per step as a share of the bare loop's whole step (functions of at least "
              f"{SHOWN:.1%} in either variant):", "",
              "| function | bare loop | worker, every measurement | difference |", "|---|---|---|---|"]

@@ -179,6 +179,12 @@ def measure(case: str, restart: Path, steps: int, repeats: int, dt_factor: float
             "cores": os.cpu_count()}
 
 
+def cadence_words(pc: dict) -> str:
+    """The ``-fast`` preset's cadences (:func:`preset_cadences`) in words, for a benchmark's table header."""
+    return (f"samples every {pc['measure.sample_every']} steps, sums the stress every {pc['measure.stress_every']} "
+            f"and the losses every {pc['measure.dissipation_every']} steps")
+
+
 def _cadence_note(res: dict) -> str:
     pc = res.get("preset_cadences")
     if not pc:
