@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from shearstudy.dem import deck, native
-from shearstudy.dem.engine import new_lammps
+from shearstudy.dem.engine import close_lammps, new_lammps
 
 KN = 3000.0  # normal stiffness of the hand-built Hooke contacts, (U/σ)²
 
@@ -91,5 +91,5 @@ def compiled_beside_variables(intervals: int = 4, seed: int = 11, bin_width: flo
         out["crossed"] = int(np.sum(np.abs(np.array(lmp.numpy.extract_compute("sbxu", 1, 1)[:n]) - x) > 1.0))
         out["ranks"] = int(lmp.extract_setting("world_size"))
     finally:
-        lmp.close()
+        close_lammps(lmp)  # on two MPI ranks it also ends MPI, so mpiexec sees both exit cleanly
     return out

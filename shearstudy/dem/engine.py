@@ -99,6 +99,19 @@ def new_lammps(cmdargs: list[str] | None = None, check: bool = True):
     return lmp
 
 
+def close_lammps(lmp) -> None:
+    """Delete the instance ``lmp``; when it runs on more than one MPI rank, also end MPI in this process.
+
+    Under ``mpiexec`` a rank that exits without ``MPI_Finalize`` while another is still running makes
+    mpiexec kill the job ("BAD TERMINATION ... EXIT CODE: 9"), a race the ranks lose now and then after
+    a run that succeeded.  No LAMMPS instance can be made in this process afterwards: for MPI ranks about
+    to exit (the worker under ``--np``)."""
+    if lmp.extract_setting("world_size") > 1:
+        lmp.finalize()  # closes the instance, then MPI_Finalize (collective: every rank calls it)
+    else:
+        lmp.close()
+
+
 def has_omp_styles() -> bool:
     """Whether the OPENMP package provides the granular pair style."""
     lmp = new_lammps(check=False)

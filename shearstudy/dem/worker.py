@@ -32,7 +32,7 @@ from shearstudy.dem import checkpoints, lees_edwards, monitors
 from shearstudy.dem.deck import lammps_path
 from shearstudy.dem.decks import branch_setup, resume_setup, shear_deck
 from shearstudy.dem.refresh import SLAB as FRESH_SLAB, refresh_velocities
-from shearstudy.dem.engine import new_lammps
+from shearstudy.dem.engine import close_lammps, new_lammps
 from shearstudy.dem.measurements import Frame, RunContext, measurements_for
 from shearstudy.dem.measurements.profiles import json_safe
 from shearstudy.dem.order import final_values, order_parameters
@@ -293,7 +293,7 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
             except Exception as exc:  # a measurement that cannot finish must not hide the run's own status
                 extra.setdefault("conclude_errors", []).append(f"{type(m).__name__}: {exc}")
     wall_s = time.perf_counter() - t0
-    lmp.close()
+    close_lammps(lmp)
     if not root:
         return {}
     summary = _summary(folder, scene, step, wall_s, row, extra)
