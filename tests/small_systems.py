@@ -59,6 +59,7 @@ def compiled_beside_variables(intervals: int = 4, seed: int = 11, bin_width: flo
                                                 **({"measure.bin": bin_width} if bin_width else {})})
     E, S = deck.stress_every(s), s.measure.sample_every
     g, gb = deck.stress_bins(s), deck.band_stress_bins(s)
+    # the variables' fix ave/chunk reads the same compute stsa at the same steps; the plugin fix schedules it
     every = f"{E} {S // E} {S} stsa"
     compiled = [f"plugin load {native.plugin_path()}",
                 f"fix cstress all {native.FIX_STYLE} {every} channel {g['y0']!r} {g['h']!r} {g['bins']} "

@@ -13,7 +13,8 @@
 //
 // Nevery, Nrepeat, Nfreq as for `fix ave/chunk`: every Nevery steps, Nrepeat times before each multiple of
 // Nfreq, the per-bin sums are taken, and their mean over the Nrepeat evaluations is the output (as
-// `fix ave/chunk ... norm none`).  STRESS_ATOM_ID is a `compute stress/atom` (6 columns xx yy zz xy xz yz).
+// `fix ave/chunk ... norm none`).  STRESS_ATOM_ID is a `compute stress/atom` (6 columns xx yy zz xy xz yz)
+// that serves this fix alone: the fix schedules it, so the per-atom virial is tallied at its evaluations only.
 // Bin m (0-based) holds Y0 + m H <= y < Y0 + (m+1) H; atoms outside the NBINS bins are left out.
 //
 // channel: bins in y; the fix's global array has NBINS rows and 10 columns, as `fix ave/chunk` of a
@@ -166,19 +167,19 @@ class Averaged : public Fix {
     global_freq = nfreq;
     irepeat = 0;
     nvalid = nextvalid();
-    modify->addstep_compute_all(nvalid);
   }
 
   int setmask() override { return END_OF_STEP; }
 
+  // called by the fixes' init(), once their computes are found
   void init() override
   {
     // a run that starts past the next evaluation (a restart, a reset timestep) evaluates from the next one
     if (nvalid < update->ntimestep) {
       irepeat = 0;
       nvalid = nextvalid();
-      modify->addstep_compute_all(nvalid);
     }
+    schedule(nvalid);
   }
 
   void setup(int) override { end_of_step(); }
@@ -193,18 +194,20 @@ class Averaged : public Fix {
     irepeat++;
     if (irepeat < nrepeat) {
       nvalid += nevery;
-      modify->addstep_compute(nvalid);
+      schedule(nvalid);
       return;
     }
     irepeat = 0;
     finish(nrepeat);
     nvalid = ntimestep + nfreq - ((bigint) nrepeat - 1) * nevery;
-    modify->addstep_compute(nvalid);
+    schedule(nvalid);
   }
 
   int frequency() const { return nfreq; }
 
  protected:
+  // ask the computes that evaluate() invokes to be current at `step` (none by default)
+  virtual void schedule(bigint) {}
   virtual void start() = 0;
   virtual void evaluate(bool last) = 0;
   virtual void finish(int nrepeat) = 0;
@@ -333,8 +336,15 @@ class FixStressBins : public Averaged {
   void init() override
   {
     stress = modify->get_compute_by_id(stress_id);
-    if (!stress || !stress->peratom_flag || stress->size_peratom_cols < 4)
+    if (!stress || !stress->peratom_flag || stress->size_peratom_cols < 4 || !(stress->pressatomflag & 1))
       error->all(FLERR, "fix shearstudy/stress/bins: {} is not a compute stress/atom", stress_id);
+    // This fix alone decides when the per-atom virial is tallied.  LAMMPS tallies it at every step on which
+    // any per-atom-virial compute is scheduled, and LAMMPS 2025's Modify::addstep_compute schedules every
+    // compute that keeps a time list whenever any fix schedules its own next step: the wall forces' fix
+    // ave/time, every 2 steps, would have the pair style tally and zero the per-atom virial 10 times as
+    // often as this fix reads it.  Taken off that list (timeflag 0), the compute is scheduled by schedule()
+    // below at this fix's evaluations only; it must serve this fix alone.
+    stress->timeflag = 0;
     frames.find(lmp, STYLE);
     Averaged::init();
   }
@@ -361,6 +371,8 @@ class FixStressBins : public Averaged {
   void start() override { frames.start(); }
 
   void finish(int nrepeat) override { frames.finish(nrepeat); }
+
+  void schedule(bigint step) override { stress->addstep(step); }
 
   // one evaluation: this step's per-bin sums of both frames in one pass over the atoms, summed over all ranks
   void evaluate(bool) override
