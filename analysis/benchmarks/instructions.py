@@ -34,8 +34,8 @@ from pathlib import Path
 from shearstudy import results
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from worker_overhead import (ALL_ON, EVERYTHING_LITERAL, OUT, bare_here, bench_scene, branch_arguments,  # noqa: E402
-                             branch_here, cadence_words, preset_cadences, variants)
+from worker_overhead import (ALL_ON, EVERYTHING_LITERAL, OUT, as_the_worker_runs, bare_here, bench_scene,  # noqa: E402
+                             branch_arguments, branch_here, cadence_words, preset_cadences, variants)
 
 LITERAL = "worker + everything, every 0.4 time units, sums every half contact"
 VARIANTS = ("bare", LITERAL, ALL_ON)
@@ -75,7 +75,7 @@ def counted(variant: str, case: str, steps: int, dt_factor: float, restart: Path
         cmd = ["valgrind", "--tool=cachegrind", "--cache-sim=no", f"--cachegrind-out-file={tmp}/cg.out",
                *child_command(variant, case, steps, dt_factor, restart, f"{tmp}/run")]
         # Python's own allocator confuses valgrind (its collector then crashes the process): plain malloc instead
-        out = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "PYTHONMALLOC": "malloc"})
+        out = subprocess.run(cmd, capture_output=True, text=True, env={**as_the_worker_runs(), "PYTHONMALLOC": "malloc"})
         if out.returncode:
             raise SystemExit(f"{variant} at {steps} steps failed:\n{out.stderr[-2000:]}")
         m = re.search(r"I\s+refs:\s+([\d,]+)", out.stderr)

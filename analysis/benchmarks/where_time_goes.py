@@ -37,7 +37,8 @@ from shearstudy import results
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from instructions import child_command  # noqa: E402
-from worker_overhead import ALL_ON, OUT, bench_scene, branch_arguments, cadence_words, preset_cadences  # noqa: E402
+from worker_overhead import (ALL_ON, OUT, as_the_worker_runs, bench_scene, branch_arguments,  # noqa: E402
+                             cadence_words, preset_cadences)
 
 VARIANTS = ("bare", ALL_ON)
 #: per-step fixes that do the same work in both variants (functions of liblammps.so): the time unit
@@ -54,7 +55,7 @@ def sampled(variant: str, case: str, steps: int, dt_factor: float, restart: Path
         data = f"{tmp}/perf.data"
         cmd = ["perf", "record", "-e", "cpu-clock", "-F", str(frequency), "-o", data, "--",
                *child_command(variant, case, steps, dt_factor, restart, f"{tmp}/run")]
-        out = subprocess.run(cmd, capture_output=True, text=True)
+        out = subprocess.run(cmd, capture_output=True, text=True, env=as_the_worker_runs())
         if out.returncode:
             raise SystemExit(f"{variant} at {steps} steps failed under perf:\n{out.stderr[-2000:]}")
         rep = subprocess.run(["perf", "report", "-i", data, "--stdio", "-n", "--sort", "dso,symbol"],

@@ -35,7 +35,7 @@ from pathlib import Path
 
 from shearstudy import paper, results, scene as scene_mod
 from shearstudy.dem.deck import branch_setup, stress_every
-from shearstudy.dem.engine import new_lammps
+from shearstudy.dem.engine import new_lammps, worker_env
 from shearstudy.dem.run import prepare
 from shearstudy.dem.worker import drive
 
@@ -109,9 +109,21 @@ def branch_arguments(ap: argparse.ArgumentParser, case: str = "rotational", dt_f
 
 def in_fresh_process(fn, *args):
     """``fn(*args)`` in a fresh process of its own: each LAMMPS instance is its process's first, as in
-    ``shearstudy run``, and the bare loop and the worker run under the same conditions."""
+    ``shearstudy run``, and the bare loop and the worker run under the same conditions, in the worker's own
+    environment (:func:`as_the_worker_runs`)."""
+    as_the_worker_runs()
     with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
         return pool.submit(fn, *args).result()
+
+
+def as_the_worker_runs() -> dict:
+    """The environment ``shearstudy run`` gives its worker (:func:`shearstudy.dem.engine.worker_env`, one
+    OpenMP thread), set in this process for the processes it starts, and returned.  Without it numpy's BLAS
+    starts a thread per core whose spinning costs CPU time: under valgrind two identical 10 000-step runs then
+    differed by up to 190 million instructions (1 % of the worker's), with it by 1 million."""
+    env = worker_env(1)
+    os.environ.update(env)
+    return env
 
 
 def bare(scene, restart: Path) -> float:
