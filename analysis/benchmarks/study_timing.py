@@ -158,7 +158,9 @@ def _flags(timing: dict) -> str:
 
 #: the chosen design's study timed again, the same computation (``run --tag``): its file and what it was
 RETIMED = (("timing-repeat.json", "timed again"),
-           ("timing-again.json", "timed a third time, with the plugin's slab lookup rid of its division"))
+           ("timing-again.json", "timed a third time, with the plugin's slab lookup rid of its division"),
+           ("timing-virial.json", "timed a fourth time, with the per-atom virial tallied at the plugin's "
+                                  "evaluations only"))
 
 
 def table(args) -> int:
