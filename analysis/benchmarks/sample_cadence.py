@@ -184,9 +184,9 @@ def cost_part(case: str, restart: Path, everies: list[str], steps: int, dt_facto
     times = {"bare": [], **{k: [] for k in scenes}}
     with tempfile.TemporaryDirectory(prefix="shearstudy-sampling-cost-") as tmp:
         for r in range(repeats):  # A B A B
-            times["bare"].append(bare(base, restart))
+            times["bare"].append(bare(base, restart)[0])  # whole runs: setup + run
             for k, sc in scenes.items():
-                times[k].append(worker(sc, restart, Path(tmp) / f"{r}-{k.replace('/', '-')}"))
+                times[k].append(worker(sc, restart, Path(tmp) / f"{r}-{k.replace('/', '-')}")[0])
             print(f"round {r + 1}: " + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in times.items()), flush=True)
     best = {k: min(v) for k, v in times.items()}
     return {"steps": steps, "repeats": repeats, "best_s": best, "all_s": times,

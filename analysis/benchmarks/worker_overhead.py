@@ -12,9 +12,12 @@ restart's contact history, docs/lammps.md, and the worker stops rather than run 
 * one variant per optional measurement (stress, dissipation, band) and all of them on, the stress summed by
   LAMMPS variables and by the compiled plugin (``measure.compiled``, :mod:`shearstudy.dem.native`).
 
-Both sides count the setup (read_restart, first neighbour list) and the run; the worker also writes its
-files.  ``ratio`` = bare seconds over worker seconds, each worker run right after a bare loop of its own, the
-median over rounds (the machine's speed drifts too much between rounds for the best of each to compare).  Writes
+``ratio`` = the bare ``run``'s seconds over the worker's sampling loop's (its summary's ``loop_s``: the chunks of
+steps, the samples, the checkpoints), each worker run right after a bare loop of its own, the median over rounds
+(the machine's speed drifts too much between rounds for the best of each to compare): the ratio of the steps per
+second a long run goes at.  ``ratio_whole_run`` counts each side's setup too (read_restart, the deck, the first
+neighbour list; the worker's measurements' preparation and the files it writes at the end), about 0.1 s that a
+run of 50 000 steps weights by 1.5 % and a study's seeds of a million steps by 0.1 %.  Writes
 ``analysis/benchmarks/full/dem/worker_overhead.{json,md}``, recording the machine's load before and after.
 
     python analysis/benchmarks/worker_overhead.py --restart RUN/restart.STEP --case rotational \\
@@ -84,6 +87,13 @@ def preset_cadences(case: str, dt: float) -> dict:
             "measure.dissipation_every": round(m.dissipation_every * per)}
 
 
+def preset_windows(case: str) -> dict:
+    """The -fast preset's profile window and checkpoint interval (2σ/U), read from the shipped preset: how often
+    the worker closes a window and writes its files (every checkpoint, :meth:`Measurement.save`)."""
+    p = scene_mod.shipped(PRESETS[case])
+    return {"measure.window": p.measure.window, "time.checkpoint": p.time.checkpoint}
+
+
 def variants(case: str, dt: float, rows: str) -> list[tuple[str, dict]]:
     """Every variant (``rows`` "all") or the preset's rows only ("preset"), each with its scene overrides."""
     every = VARIANTS + [(ALL_ON, {**EVERYTHING, "measure.compiled": True, **preset_cadences(case, dt)})]
@@ -126,18 +136,21 @@ def as_the_worker_runs() -> dict:
     return env
 
 
-def bare(scene, restart: Path) -> float:
-    """Wall seconds of setup + one ``run`` of the branch deck (no Python in the loop), in a fresh process."""
+def bare(scene, restart: Path) -> tuple[float, float]:
+    """Wall seconds of the branch deck's setup + one ``run`` (no Python in the loop), and of the ``run`` alone,
+    in a fresh process."""
     return in_fresh_process(bare_here, scene, restart)
 
 
-def bare_here(scene, restart: Path) -> float:
+def bare_here(scene, restart: Path) -> tuple[float, float]:
     lmp = new_lammps(["-log", "none", "-screen", "none"])
     try:
         t0 = time.perf_counter()
         lmp.commands_string(branch_setup(scene, str(restart), dump_path=os.devnull))
+        t1 = time.perf_counter()
         lmp.command(f"run {scene.n_steps}")
-        return time.perf_counter() - t0
+        t2 = time.perf_counter()
+        return t2 - t0, t2 - t1
     finally:
         lmp.close()
 
@@ -148,13 +161,14 @@ def branch_here(scene, restart: Path, work: Path) -> dict:
     return drive(folder, progress=False, branch=str(restart))
 
 
-def worker(scene, restart: Path, work: Path) -> float:
-    """Wall seconds of the worker's own loop (its summary's ``wall_s``: setup, chunks, measurements, files), run
-    in a fresh process (the process's start-up is not counted)."""
+def worker(scene, restart: Path, work: Path) -> tuple[float, float]:
+    """Wall seconds of the worker's run (its summary's ``wall_s``: setup, chunks, measurements, files) and of
+    its sampling loop alone (``loop_s``: the chunks, the samples, the checkpoints), run in a fresh process (the
+    process's start-up is not counted)."""
     summary = in_fresh_process(branch_here, scene, restart, work)
     if summary.get("status") != "finished":
         raise SystemExit(f"worker run failed: {summary.get('reason')}")
-    return summary["wall_s"]
+    return summary["wall_s"], summary["loop_s"]
 
 
 def measure(case: str, restart: Path, steps: int, repeats: int, dt_factor: float, sample_time: float,
@@ -162,31 +176,48 @@ def measure(case: str, restart: Path, steps: int, repeats: int, dt_factor: float
     base = bench_scene(case, steps, dt_factor, sample_time)
     chosen = variants(case, base.time.dt, rows)
     load_before = os.getloadavg()
-    times: dict[str, list[float]] = {"bare": []}
-    times.update({name: [] for name, _ in chosen})
-    pairs: dict[str, list[float]] = {name: [] for name, _ in chosen}  # bare / variant, run back to back
+    names = ["bare"] + [name for name, _ in chosen]
+    whole: dict[str, list[float]] = {name: [] for name in names}  # setup + run, as the worker's wall_s
+    loop: dict[str, list[float]] = {name: [] for name in names}  # the run alone, as the worker's loop_s
+    pairs: dict[str, list[float]] = {name: [] for name, _ in chosen}  # bare / variant of the loops, back to back
+    pairs_whole: dict[str, list[float]] = {name: [] for name, _ in chosen}  # the same of the whole runs
     with tempfile.TemporaryDirectory(prefix="shearstudy-overhead-") as tmp:
         for r in range(repeats):  # A B A B: every variant once per round, each right after a bare loop of its own
             for name, over in chosen:
-                times["bare"].append(bare(base, restart))
-                sc = base.with_values(over) if over else base
-                times[name].append(worker(sc, restart, Path(tmp) / f"{len(times[name])}-{name.replace(' ', '')}"))
-                pairs[name].append(times["bare"][-1] / times[name][-1])
-            print(f"round {r + 1}: " + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in times.items()), flush=True)
-    best = {k: min(v) for k, v in times.items()}
-    pairs["bare"] = [1.0] * repeats
-    rows = [{"variant": k, "best_s": best[k], "all_s": times[k], "steps_per_s": steps / best[k],
+                for times, t in zip((whole, loop), bare(base, restart)):
+                    times["bare"].append(t)
+                # the all-on row also closes its windows and saves as the preset does (the other rows and the
+                # other benchmarks, whose runs are shorter than a window, close one window at the end)
+                sc = base.with_values({**over, **(preset_windows(case) if name == ALL_ON else {})}) if over else base
+                ran = worker(sc, restart, Path(tmp) / f"{len(whole[name])}-{name.replace(' ', '')}")
+                for times, t in zip((whole, loop), ran):
+                    times[name].append(t)
+                pairs[name].append(loop["bare"][-1] / loop[name][-1])
+                pairs_whole[name].append(whole["bare"][-1] / whole[name][-1])
+            print(f"round {r + 1}: " + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in loop.items()), flush=True)
+    pairs["bare"] = pairs_whole["bare"] = [1.0] * repeats
+    best = {k: min(v) for k, v in whole.items()}
+    best_loop = {k: min(v) for k, v in loop.items()}
+    rows = [{"variant": k, "best_loop_s": best_loop[k], "all_loop_s": loop[k], "steps_per_s": steps / best_loop[k],
              "ratio_to_bare": statistics.median(pairs[k]), "ratio_pairs": pairs[k],
-             "ratio_best_of": best["bare"] / best[k]} for k in times]
+             "best_s": best[k], "all_s": whole[k], "steps_per_s_whole_run": steps / best[k],
+             "ratio_to_bare_whole_run": statistics.median(pairs_whole[k]), "ratio_pairs_whole_run": pairs_whole[k],
+             "ratio_best_of": best_loop["bare"] / best_loop[k]} for k in names]
     return {"case": case, "steps": steps, "dt": base.time.dt, "sample_every": base.measure.sample_every,
             "stress_every": base.measure.stress_every, "stress_steps": stress_every(base),
             "repeats": repeats, "restart": str(restart), "rows": rows,
-            "bare_steps_per_s": steps / best["bare"], "worker_steps_per_s": steps / best["worker"],
+            "bare_steps_per_s": steps / best_loop["bare"], "worker_steps_per_s": steps / best_loop["worker"],
             # the median over rounds of bare / variant run back to back: the machine's speed drifts by up to a
-            # factor of two within minutes, which a ratio of the best of each (``ratio_best_of``) does not cancel
+            # factor of two within minutes, which a ratio of the best of each (``ratio_best_of``) does not cancel.
+            # The ratios are of the loops' steps per second, the rate a long run goes at; the whole runs' add
+            # each side's setup (read_restart, the measurements' preparation and files), a fixed cost that a
+            # benchmark's short run weights far more than a study's runs of a million steps do
             "ratio": statistics.median(pairs["worker"]),
             "ratio_all_on": statistics.median(pairs[ALL_ON]),  # the preset study's measurements (target ≥ 0.90)
-            "preset_cadences": preset_cadences(case, base.time.dt),
+            "ratio_whole_run": statistics.median(pairs_whole["worker"]),
+            "ratio_all_on_whole_run": statistics.median(pairs_whole[ALL_ON]),
+            "setup_s": {k: statistics.median(w - lp for w, lp in zip(whole[k], loop[k])) for k in names},
+            "preset_cadences": preset_cadences(case, base.time.dt), "preset_windows": preset_windows(case),
             "load_before": load_before, "load_after": os.getloadavg(),
             "cores": os.cpu_count()}
 
@@ -213,7 +244,10 @@ def _cadence_note(res: dict) -> str:
         return ""
     return (f"  The last row samples every {pc['measure.sample_every']} steps and sums the collisional stress every "
             f"{pc['measure.stress_every']} and the contacts' losses every {pc['measure.dissipation_every']} steps, "
-            "as the fast preset does (0: the default, half a contact).")
+            "as the fast preset does (0: the default, half a contact)"
+            + (f", and closes a profile window every {res['preset_windows']['measure.window']:g} time units and "
+               f"writes its files at every checkpoint ({res['preset_windows']['time.checkpoint']:g}) and at the end"
+               if res.get("preset_windows") else "") + ".")
 
 
 def markdown(res: dict) -> str:
@@ -223,16 +257,23 @@ def markdown(res: dict) -> str:
              f"A B A B, each run {FRESH_PROCESS}.  Load before {res['load_before'][0]:.2f}, after {res['load_after'][0]:.2f}."
              + _cadence_note(res),
              "", "`bare / variant`: the median over rounds of the bare loop's time over the variant's, each variant run "
-             "right after a bare loop of its own (the range over rounds beside it); `best s` the best of the "
-             "variant's rounds.", "",
-             "| variant | best s | steps/s (best) | bare / variant | range over rounds |", "|---|---|---|---|---|"]
+             "right after a bare loop of its own (the range over rounds beside it), of the loops alone: the bare "
+             "`run` and the worker's sampling loop (its chunks of steps, samples and checkpoints; the summary's "
+             "`loop_s`), the steps per second a long run goes at.  `whole run` adds each side's setup (read_restart, "
+             "the deck, the measurements' preparation and files at the end; `setup s`, the median), a fixed cost "
+             "that this benchmark's short runs weight far more than a study's runs of a million steps.  `best s` and "
+             "`steps/s` are the best of the variant's rounds, of the loop.", "",
+             "| variant | best s | steps/s (best) | bare / variant | range over rounds | setup s | bare / variant, whole run |",
+             "|---|---|---|---|---|---|---|"]
     for r in res["rows"]:
-        pairs = r.get("ratio_pairs", [r["ratio_to_bare"]])
-        lines.append(f"| {r['variant']} | {r['best_s']:.2f} | {r['steps_per_s']:.0f} | {r['ratio_to_bare']:.1%} | "
-                     f"{min(pairs):.1%}–{max(pairs):.1%} |")
-    lines += ["", f"ratio (worker with the default measurements / bare) = {res['ratio']:.1%} (target ≥ 95 %).",
+        pairs = r["ratio_pairs"]
+        lines.append(f"| {r['variant']} | {r['best_loop_s']:.2f} | {r['steps_per_s']:.0f} | {r['ratio_to_bare']:.1%} | "
+                     f"{min(pairs):.1%}–{max(pairs):.1%} | {res['setup_s'][r['variant']]:.2f} | "
+                     f"{r['ratio_to_bare_whole_run']:.1%} |")
+    lines += ["", f"ratio (worker with the default measurements / bare) = {res['ratio']:.1%} (target ≥ 95 %); "
+              f"whole runs {res['ratio_whole_run']:.1%}.",
               f"ratio_all_on (worker with every measurement of the preset study / bare) = {res['ratio_all_on']:.1%} "
-              "(target ≥ 90 %)."]
+              f"(target ≥ 90 %); whole runs {res['ratio_all_on_whole_run']:.1%} (ratio_all_on_whole_run)."]
     return "\n".join(lines)
 
 

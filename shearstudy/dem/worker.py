@@ -18,6 +18,7 @@ everything sampled is kept and ``shearstudy run --resume RUN_DIR`` continues fro
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import signal
 import sys
@@ -205,6 +206,7 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
     if steadiness is not None and resume:
         steadiness.resume(step)
     bar, row, measures, refreshed = None, {}, [], None
+    loop_from, loop_t0, loop_s = step, None, None
     homogeneous = lees_edwards.is_lees_edwards(scene)
     try:
         lmp.commands_string(setup)
@@ -229,6 +231,11 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
             bar = tqdm(total=n_steps, initial=step, unit="step", unit_scale=True,
                        desc=f"shearstudy {scene.name}", file=sys.stderr, mininterval=1.0, dynamic_ncols=True)
         first = True
+        # Everything made so far (modules, scene, deck) lives as long as the run.  Frozen, Python's cyclic
+        # collector stops walking it at every full collection: that walk cost 0.5 % of the worker's CPU time at
+        # the fast preset's cadences (perf, N = 5000), and the samples' arrays are freed by reference counts.
+        gc.freeze()
+        loop_from, loop_t0 = step, time.perf_counter()
         # a sheared periodic box: every chunk is part of one run for fix deform (shearstudy.dem.lees_edwards)
         keywords = lees_edwards.run_keywords(scene, step) if homogeneous else ""
         while step < n_steps:
@@ -265,6 +272,8 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
                     m.close_window((step - W) * scene.time.dt, step * scene.time.dt)
                 if root:
                     checkpoints.prune(folder.path, step)
+                if scene.checkpoint_steps and step % scene.checkpoint_steps == 0:
+                    save_all(measures)  # the restart of this step is written: its windows with it
                 found_before = steadiness is not None and steadiness.t_steady is not None
                 # judged at the last window too, so that the run's own verdict covers all it sampled, as the
                 # study's judgement of its files does
@@ -282,11 +291,13 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
         status, reason = "stopped", (str(exc) if isinstance(exc, RunAborted)
                                      else f"{type(exc).__name__}: {exc}".strip())
     finally:
+        if loop_t0 is not None:
+            loop_s = time.perf_counter() - loop_t0
         if bar is not None:
             bar.close()
         if series is not None:
             series.close()
-        extra = {}
+        extra = save_all(measures)
         for m in measures:
             try:
                 extra.update(m.conclude())
@@ -296,7 +307,10 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
     close_lammps(lmp)
     if not root:
         return {}
-    summary = _summary(folder, scene, step, wall_s, row, extra)
+    summary = _summary(folder, scene, step, wall_s, row, extra, first_step=resumed_from or 0)
+    # the sampling loop alone (its chunks of steps, the samples, the checkpoints; not the deck's setup, the
+    # measurements' preparation or their files at the end): the rate a long run goes at
+    summary.update(loop_s=loop_s, loop_steps_per_s=(step - loop_from) / loop_s if loop_s else None)
     if steadiness is not None:
         summary.update(t_steady=steadiness.t_steady, steadiness_check_s=steadiness.seconds)
         if steadiness.verdict is not None:
@@ -322,7 +336,21 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
     return summary
 
 
-def _summary(folder: RunFolder, scene, step: int, wall_s: float, row: dict, extra: dict) -> dict:
+def save_all(measures) -> dict:
+    """Every measurement's closed windows written (:meth:`Measurement.save`); a measurement that cannot save
+    does not stop the others, and is named in the returned ``conclude_errors``."""
+    errors = []
+    for m in measures:
+        try:
+            m.save()
+        except Exception as exc:
+            errors.append(f"{type(m).__name__}: {exc}")
+    return {"conclude_errors": errors} if errors else {}
+
+
+def _summary(folder: RunFolder, scene, step: int, wall_s: float, row: dict, extra: dict, first_step: int = 0) -> dict:
+    """The run's summary at ``step``; ``wall_s`` is this session's time, which ran from ``first_step`` (a resumed run's
+    checkpoint), so ``steps_per_s`` counts this session's steps only."""
     mean_nu, order = None, None
     if folder.profiles_file.exists():
         prof = folder.profiles()
@@ -334,7 +362,7 @@ def _summary(folder: RunFolder, scene, step: int, wall_s: float, row: dict, extr
         "steps": step,
         "t_end": step * scene.time.dt,
         "wall_s": wall_s,
-        "steps_per_s": step / wall_s if wall_s > 0 else None,
+        "steps_per_s": (step - first_step) / wall_s if wall_s > 0 else None,
         "n_samples": extra.pop("n_samples", 0),
         "nubar": scene.box.nubar,
         "mean_nu": mean_nu,

@@ -43,6 +43,10 @@ def test_default_run_writes_the_run_folder(default_run):
     assert summary["n_samples"] == s.n_steps // s.measure.sample_every
     assert summary["nubar"] == 0.121 and summary["E_final"] > 0
     assert "step" in stderr  # the progress bar
+    # the sampling loop is part of the run, so it took less time and went at least as fast
+    assert 0 < summary["loop_s"] < summary["wall_s"]
+    assert summary["loop_steps_per_s"] == pytest.approx(summary["steps"] / summary["loop_s"])
+    assert summary["loop_steps_per_s"] > summary["steps_per_s"] == pytest.approx(summary["steps"] / summary["wall_s"])
     assert "shearstudy" in json.loads((run_dir / "run.json").read_text())["command_line"]
 
 
@@ -214,6 +218,11 @@ def test_a_run_folder_whose_path_has_spaces_quotes_hash_and_dollar_runs_and_resu
     assert (odd / "log.lammps").stat().st_size > 0 and (odd / "dump.lammpstrj").stat().st_size > 0
     done = resume_run(odd, progress=False, t_end=4.0)
     assert done["resumed"] and done["steps"] == s.n_steps
+    # the resumed session's rate counts the steps it ran (from its checkpoint), not the run's whole length
+    this_session = done["steps"] - done["resumed_from_step"]
+    assert 0 < this_session < done["steps"]
+    assert done["steps_per_s"] == pytest.approx(this_session / done["wall_s"])
+    assert done["loop_steps_per_s"] == pytest.approx(this_session / done["loop_s"])
     plain, again = read_timeseries(tmp_path / "plain"), read_timeseries(odd)
     np.testing.assert_array_equal(again["step"], plain["step"])
     first = plain["t"] <= 2.0
