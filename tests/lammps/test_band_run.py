@@ -86,6 +86,7 @@ def test_band_frame_dissipation_bins_each_pair_at_its_midpoints_distance_from_th
         frame.derived["centreline"] = cl
         m.sample(frame)
         m.close_window(0.0, 1.0)
+        m.save()
         m.conclude()
     finally:
         lmp.close()

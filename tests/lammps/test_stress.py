@@ -53,6 +53,7 @@ def _measure(s, lmp, tmp_path, steps=2, centreline=None):
             frame.derived["centreline"] = centreline
         m.sample(frame)
     m.close_window(0.0, 1.0)
+    m.save()
     return load(tmp_path / m.path)
 
 

@@ -65,6 +65,7 @@ def test_three_routes_agree_on_a_dense_cluster_by_hand(tmp_path):
                 m.sample(frame)
         for m in ms:
             m.close_window(0.0, 1.0)
+            m.save()
     finally:
         lmp.close()
     pairs, atoms = load(tmp_path / "stress-pairs.npz"), load(tmp_path / "stress.npz")

@@ -54,7 +54,7 @@ def test_the_overhead_benchmark_times_the_fast_preset_at_its_own_cadences():
     """worker_overhead's all-on row reads the -fast preset's sampling and sums from the shipped preset, in steps
     of the benchmark's δt: at the preset's δt the preset's own numbers, at half of it twice as many steps."""
     from shearstudy import scene as scene_mod
-    from worker_overhead import preset_cadences
+    from worker_overhead import preset_cadences, preset_windows
 
     for case in ("rotational", "nonrotational"):
         fast = scene_mod.shipped(f"paper-{case}-fast")
@@ -63,3 +63,5 @@ def test_the_overhead_benchmark_times_the_fast_preset_at_its_own_cadences():
         assert same == {"measure.sample_every": m.sample_every, "measure.stress_every": m.stress_every,
                         "measure.dissipation_every": m.dissipation_every}
         assert preset_cadences(case, fast.time.dt / 2) == {k: 2 * v for k, v in same.items()}
+        # and closes its windows and saves its files as the preset does (in time units, whatever δt)
+        assert preset_windows(case) == {"measure.window": m.window, "time.checkpoint": fast.time.checkpoint}

@@ -12,10 +12,16 @@ def test_a_resumed_store_that_gains_a_field_keeps_one_row_per_window(tmp_path):
     first = WindowStore(path, {"what": "test"}, static={"y_edges": np.arange(4.0)})
     first.append(0.0, 1.0, {"a": np.ones(3)})
     first.append(1.0, 2.0, {"a": 2 * np.ones(3)})
+    assert not path.exists()  # windows are written when the measurement saves, not as they close
+    first.save()
+    written = path.stat().st_ino
+    first.save()  # nothing new: the file is not rewritten (a rewrite replaces it by a new file)
+    assert path.stat().st_ino == written
     again = WindowStore(path, {"what": "test"}, static={"y_edges": np.arange(4.0)})
     again.resume(2.0)
     again.append(2.0, 3.0, {"a": 3 * np.ones(3), "b": np.arange(3.0)})
     again.append(3.0, 4.0, {"b": np.ones(3)})
+    again.save()
     d = load(path)
     assert d["t_end"].tolist() == [1.0, 2.0, 3.0, 4.0]
     assert d["a"].shape == d["b"].shape == (4, 3)

@@ -62,6 +62,7 @@ class BandFrame(Measurement):
     def prepare(self, resume_step):
         s = self.scene
         self.per_window = s.window_steps // s.measure.sample_every
+        self._current, self._unsaved = None, False  # the band profiles so far; closed since written
         if not self.ctx.root:
             return
         self.acc = band_mod.BandFrameAccumulator(s.box.height, s.length, bin=s.measure.bin,
@@ -96,7 +97,7 @@ class BandFrame(Measurement):
 
     def current_order(self) -> dict | None:
         """Band-frame order parameters of every closed window so far (:func:`shearstudy.dem.steadiness.band_order`)."""
-        prof = getattr(self, "_current", None)
+        prof = self._current
         if prof is None:
             return None
         from shearstudy.dem.steadiness import band_order
@@ -114,11 +115,10 @@ class BandFrame(Measurement):
             prof = self.acc.profiles({**profile_meta(self.scene), "source": "dem-band", "frame": "band"})
         except InputError:  # no band in any window yet (an early, still uniform gas)
             prof = None
-        if prof is not None:
-            if self.previous is not None:
-                prof = on_common_slabs(self.previous, prof)
-            prof.save(self.ctx.folder.file(BAND_PROFILES))
+        if prof is not None and self.previous is not None:
+            prof = on_common_slabs(self.previous, prof)
         self._current = prof
+        self._unsaved = True
         rows = np.full((self.per_window, len(LINE)), np.nan)
         got = np.array(self.line[-self.per_window:], float).reshape(-1, len(LINE))
         rows[:len(got)] = got
@@ -129,3 +129,11 @@ class BandFrame(Measurement):
                 arrays[f"{k}_window"] = float(np.nanmean(rows[ok, LINE.index(k)])) if ok.any() else np.nan
         self.store.append(t0, t1, arrays)
         self.line = []
+
+    def save(self):
+        if not self.ctx.root:
+            return
+        if self._unsaved and self._current is not None:
+            self._current.save(self.ctx.folder.file(BAND_PROFILES))
+        self._unsaved = False
+        self.store.save()

@@ -220,6 +220,13 @@ class Dissipation(Measurement):
                 self.band_store.append(t0, t1, self._window(self.band_frames))
             self.band_frames = []
 
+    def save(self):
+        if not self.ctx.root:
+            return
+        self.store.save()
+        if self.band is not None:
+            self.band_store.save()
+
     def conclude(self) -> dict:
         if self.ctx.root:
             self.series.close()

@@ -112,6 +112,10 @@ class HomogeneousShear(Measurement):
         self.rdf.append(t0, t1, {"g": np.mean(self.g_frames, axis=0)})
         self.g_frames = []
 
+    def save(self):
+        if self.ctx.root:
+            self.rdf.save()
+
     def conclude(self) -> dict:
         if self.ctx.root:
             self.series.close()

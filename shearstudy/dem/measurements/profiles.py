@@ -46,7 +46,8 @@ def json_safe(obj):
 
 
 class XProfiles(Measurement):
-    """Slab profiles averaged over x (the paper's σ × L cells), rewritten at every closed window."""
+    """Slab profiles averaged over x (the paper's σ × L cells) and their order parameters, reduced at every
+    closed window (the stop rule reads them) and written when the worker saves."""
 
     def prepare(self, resume_step):
         self.acc = profile_accumulator(self.scene) if self.ctx.root else None
@@ -58,6 +59,7 @@ class XProfiles(Measurement):
             self.previous = prof.select(keep) if keep.any() else None
         self.n_samples = 0
         self._current = (None, None)
+        self._unsaved = False  # windows closed since the files were written
 
     def current(self):
         """(every closed window as Profiles, their order parameters) so far; (None, None) before the first."""
@@ -77,10 +79,16 @@ class XProfiles(Measurement):
         prof = self.acc.profiles(profile_meta(self.scene))
         if self.previous is not None:
             prof = self.previous.concat(prof)
+        self._current = (prof, order_parameters(prof, nubar=self.scene.box.nubar))
+        self._unsaved = True
+
+    def save(self):
+        prof, op = self._current
+        if self.acc is None or prof is None or not self._unsaved:
+            return
         prof.save(self.ctx.folder.profiles_file)
-        op = order_parameters(prof, nubar=self.scene.box.nubar)
         (self.ctx.folder.path / ORDER).write_text(json.dumps(json_safe(op)) + "\n")
-        self._current = (prof, op)
+        self._unsaved = False
 
     def conclude(self) -> dict:
         return {"n_samples": self.n_samples}

@@ -4,7 +4,10 @@
   after that step, so a resumed run neither loses nor duplicates a sample;
 * ``sample(frame) -> dict``: one sample (every ``measure.sample_every`` steps); returns the time-series
   columns it contributes (``timeseries.csv``);
-* ``close_window(t0, t1)``: a profile window [t0, t1] (units 2σ/U) closed: write the window's results;
+* ``close_window(t0, t1)``: a profile window [t0, t1] (units 2σ/U) closed: reduce the window's results;
+* ``save()``: write every closed window's results to the run folder.  The worker calls it at every checkpoint
+  and once the run ends (for any reason), so the files hold at least every window up to the last checkpoint,
+  the windows a resume keeps;
 * ``conclude() -> dict``: the run ended (for any reason): close files, return entries for ``summary.json``.
 
 The worker gathers each frame once (positions, velocities and spins of every atom by ID, collective over MPI
@@ -71,6 +74,9 @@ class Measurement:
         return {}
 
     def close_window(self, t0: float, t1: float) -> None:
+        pass
+
+    def save(self) -> None:
         pass
 
     def conclude(self) -> dict:

@@ -282,6 +282,10 @@ class Stress(Measurement):
         self.store.append(t0, t1, arrays)
         self.frames_kin, self.frames_coll, self.frames_area, self.frames_inside = [], [], [], []
 
+    def save(self):
+        if self.ctx.root:
+            self.store.save()
+
 
 class StressBand(Stress):
     """The same tensor and flux against the distance ỹ from the band centreline (``stress-band.npz``).

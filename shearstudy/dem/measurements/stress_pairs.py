@@ -219,3 +219,7 @@ class StressPairs(Measurement):
                 arrays[k + "_err"] = np.std([b[k] for b in blocks], axis=0, ddof=1) / math.sqrt(nb)
         self.store.append(t0, t1, arrays)
         self.frames = []
+
+    def save(self):
+        if self.ctx.root:
+            self.store.save()

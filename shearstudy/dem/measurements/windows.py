@@ -1,7 +1,12 @@
-"""A per-window store of arrays in one ``.npz`` (windows × ...), rewritten atomically at every closed window.
+"""A per-window store of arrays in one ``.npz`` (windows × ...), rewritten atomically by :meth:`WindowStore.save`.
 
-Used by the measurements whose results are per profile window (dissipation, stress, band line).  On resume
-the windows that end after the checkpoint are dropped, so the file always matches the samples kept.
+Used by the measurements whose results are per profile window (dissipation, stress, band line).  The windows
+are kept in memory as they close and the file is rewritten when the measurement saves: the worker saves at
+every checkpoint and when the run ends (:class:`shearstudy.dem.measurements.protocol.Measurement`).  A
+rewrite at every window instead cost the file's whole size each time, so a run of W windows wrote about W²/2
+windows' worth (rewriting an 800-unit seed of the fast preset window by window took 3.2 s; the run took
+212 s, and the cost grows with the square of a run's length).  On resume the windows that end after the checkpoint are dropped, so the file
+matches the samples kept.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ class WindowStore:
         self.t_start: list[float] = []
         self.t_end: list[float] = []
         self.rows: dict[str, list] = {}
+        self.unsaved = False  # windows appended (or dropped on resume) since the file was last written
 
     def resume(self, t_keep: float | None) -> None:
         """Keep the windows of an existing file that end at or before ``t_keep``; None: start afresh."""
@@ -31,6 +37,7 @@ class WindowStore:
         self.t_end = [float(x) for x in np.asarray(data["t_end"])[keep]]
         skip = {"t_start", "t_end", "meta", *self.static}
         self.rows = {k: list(np.asarray(v)[keep]) for k, v in data.items() if k not in skip}
+        self.unsaved = not keep.all()
 
     def append(self, t0: float, t1: float, arrays: dict) -> None:
         """Add one window.  A field the earlier windows lack (a run resumed by a newer version that measures
@@ -46,13 +53,17 @@ class WindowStore:
         self.t_end.append(float(t1))
         for k, v in arrays.items():
             self.rows[k].append(np.asarray(v))
-        self.save()
+        self.unsaved = True
 
     def save(self) -> None:
+        """Write every window so far to the file (atomically), if any changed since the last save."""
+        if not self.unsaved:
+            return
         tmp = self.path.with_name(self.path.name + ".tmp.npz")
         np.savez(tmp, t_start=np.array(self.t_start), t_end=np.array(self.t_end), meta=np.array(json.dumps(self.meta)),
                  **self.static, **{k: np.array(v) for k, v in self.rows.items()})
         tmp.replace(self.path)
+        self.unsaved = False
 
 
 def load(path: str | Path) -> dict:
