@@ -160,7 +160,10 @@ def _flags(timing: dict) -> str:
 RETIMED = (("timing-repeat.json", "timed again"),
            ("timing-again.json", "timed a third time, with the plugin's slab lookup rid of its division"),
            ("timing-virial.json", "timed a fourth time, with the per-atom virial tallied at the plugin's "
-                                  "evaluations only"))
+                                  "evaluations only"),
+           ("timing-saves.json", "timed a fifth time, with the measurements' window files written at checkpoints "
+                                 "instead of at every window and the worker's lasting objects frozen for Python's "
+                                 "collector"))
 
 
 def table(args) -> int:
