@@ -7,7 +7,8 @@ S = ``measure.sample_every`` steps.  After each chunk it gathers one frame and h
 measurement of the scene (:mod:`shearstudy.dem.measurements`: time series, profiles, snapshots, dissipation,
 stress, band frame); every ``measure.window`` it closes a window in all of them, checks the overlap monitor
 and, with ``time.stop = "steady"``, the steadiness criterion (:mod:`shearstudy.dem.steadiness`).
-``restart.<step>`` LAMMPS checkpoints are written every ``scene.checkpoint_steps`` (the two newest kept).
+``restart.<step>`` LAMMPS checkpoints are written every ``scene.checkpoint_steps`` (the two newest kept), and
+with each the measurements write their closed windows' files (``Measurement.save``; again when the run ends).
 
 Stopping: SIGINT or SIGTERM (to this process or its group) and the death of the parent process (even by
 SIGKILL: noticed at the next chunk) end the run at the next chunk boundary with status ``interrupted``;
@@ -273,7 +274,8 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
                 if root:
                     checkpoints.prune(folder.path, step)
                 if scene.checkpoint_steps and step % scene.checkpoint_steps == 0:
-                    save_all(measures)  # the restart of this step is written: its windows with it
+                    for m in measures:  # the restart of this step is written: its windows with it
+                        m.save()
                 found_before = steadiness is not None and steadiness.t_steady is not None
                 # judged at the last window too, so that the run's own verdict covers all it sampled, as the
                 # study's judgement of its files does

@@ -5,8 +5,8 @@ are kept in memory as they close and the file is rewritten when the measurement 
 every checkpoint and when the run ends (:class:`shearstudy.dem.measurements.protocol.Measurement`).  A
 rewrite at every window instead cost the file's whole size each time, so a run of W windows wrote about W²/2
 windows' worth (rewriting an 800-unit seed of the fast preset window by window took 3.2 s; the run took
-212 s, and the cost grows with the square of a run's length).  On resume the windows that end after the checkpoint are dropped, so the file
-matches the samples kept.
+212 s, and the cost grows with the square of a run's length).  On resume the windows that end after the
+checkpoint are dropped, so the file matches the samples kept.
 """
 
 from __future__ import annotations
