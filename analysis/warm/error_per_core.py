@@ -49,10 +49,13 @@ DESIGNS = ("cold", "warm", "branches")
 
 
 def loop_rate() -> float:
-    """Steps per second of the worker with every measurement of the preset study (worker_overhead.json)."""
+    """Steps per second of the worker with every measurement of the preset study: the best round of
+    worker_overhead.json's all-on row (its sampling loop's rate, from the version that times the loop alone)."""
+    sys.path.insert(0, str(REPO / "analysis" / "benchmarks"))
+    from worker_overhead import ALL_ON
+
     res = json.loads((REPO / "analysis" / "benchmarks" / "full" / "dem" / "worker_overhead.json").read_text())
-    row = min(res["rows"], key=lambda r: abs(r["ratio_to_bare"] - res["ratio_all_on"]))
-    return float(row["steps_per_s"])
+    return float(next(r for r in res["rows"] if r["variant"] == ALL_ON)["steps_per_s"])
 
 
 def bulk(y: np.ndarray, height: float, edge: float) -> np.ndarray:
