@@ -36,7 +36,7 @@ from shearstudy.dem.decks import branch_setup, resume_setup, shear_deck
 from shearstudy.dem.refresh import SLAB as FRESH_SLAB, refresh_velocities
 from shearstudy.dem.engine import close_lammps, new_lammps
 from shearstudy.dem.measurements import Frame, RunContext, measurements_for
-from shearstudy.dem.measurements.profiles import json_safe
+from shearstudy.dem.measurements.profiles import XProfiles, json_safe
 from shearstudy.dem.order import final_values, order_parameters
 from shearstudy.dem.sampling import TimeSeries, gather
 from shearstudy.errors import RunAborted
@@ -274,7 +274,7 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
                 if root:
                     checkpoints.prune(folder.path, step)
                 if scene.checkpoint_steps and step % scene.checkpoint_steps == 0:
-                    for m in measures:  # the restart of this step is written: its windows with it
+                    for m in saving_order(measures):  # the restart of this step is written: its windows with it
                         m.save()
                 found_before = steadiness is not None and steadiness.t_steady is not None
                 # judged at the last window too, so that the run's own verdict covers all it sampled, as the
@@ -338,11 +338,18 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
     return summary
 
 
+def saving_order(measures) -> list:
+    """The measurements in the order their files are written: the x-profiles last.  Their last window decides
+    the checkpoint a resume starts from (:func:`shearstudy.dem.checkpoints.latest`), so a run killed between two
+    saves resumes from the checkpoint before, whose windows every file holds, and drops the later ones."""
+    return sorted(measures, key=lambda m: isinstance(m, XProfiles))
+
+
 def save_all(measures) -> dict:
-    """Every measurement's closed windows written (:meth:`Measurement.save`); a measurement that cannot save
-    does not stop the others, and is named in the returned ``conclude_errors``."""
+    """Every measurement's closed windows written (:meth:`Measurement.save`, in :func:`saving_order`); a
+    measurement that cannot save does not stop the others, and is named in the returned ``conclude_errors``."""
     errors = []
-    for m in measures:
+    for m in saving_order(measures):
         try:
             m.save()
         except Exception as exc:

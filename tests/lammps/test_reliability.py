@@ -78,6 +78,43 @@ def test_sigkill_and_resume_lose_and_duplicate_nothing(tmp_path):
         assert np.nanmax(np.abs(a - b)) <= 1e-3 * np.nanmax(np.abs(b))
 
 
+def test_a_run_killed_between_two_saves_resumes_from_the_checkpoint_every_file_holds(tmp_path):
+    """At a checkpoint the measurements write their window files one after another, the x-profiles last
+    (worker.saving_order), because their last window picks the checkpoint a resume starts from.  A run killed
+    after the stress file was written but before the profiles were is emulated here: the profiles hold the
+    windows of the checkpoint before, the stress file one more.  The resume then starts from that earlier
+    checkpoint, drops the stress file's extra window and takes it again, so every file ends with each window
+    once, the ones before the checkpoint those of the unbroken run."""
+    from shearstudy.dem.measurements import RunContext, measurements_for
+    from shearstudy.dem.measurements.profiles import XProfiles
+    from shearstudy.dem.measurements.windows import load
+    from shearstudy.dem.worker import saving_order
+
+    s = _quick(**{"time.t_end": 8.0, "measure.window": 2.0, "time.checkpoint": 4.0, "measure.stress": True})
+    ctx = RunContext(lmp=None, scene=s, folder=RunFolder(tmp_path / "unused"), root=True)
+    order = saving_order(measurements_for(ctx))
+    assert isinstance(order[-1], XProfiles) and not any(isinstance(m, XProfiles) for m in order[:-1])
+    ref = tmp_path / "ref"
+    run_scene(s, ref, progress=False)
+    run = tmp_path / "killed"
+    run_scene(s, run, progress=False)
+    # the state of a kill at t = 8 after stress.npz was saved, before profiles.npz was: the run's last
+    # restart (8) written, its profiles as saved at the checkpoint t = 4, no summary
+    prof = Profiles.load(run)
+    prof.select(prof.t_end <= 4.0 + 1e-9).save(run / "profiles.npz")
+    (run / "summary.json").unlink()
+    assert sorted(RunFolder(run).restarts()) == [round(4.0 / s.time.dt), round(8.0 / s.time.dt)]  # t = 4 and 8
+    assert load(run / "stress.npz")["t_end"].tolist() == [2.0, 4.0, 6.0, 8.0]
+    done = resume_run(run, progress=False)
+    assert done["resumed_from_step"] * s.time.dt == pytest.approx(4.0)
+    a, b = load(ref / "stress.npz"), load(run / "stress.npz")
+    assert b["t_end"].tolist() == a["t_end"].tolist() == [2.0, 4.0, 6.0, 8.0]
+    early = a["t_end"] <= 4.0
+    for k in ("Pxy_c", "Pyy_c", "nu"):
+        np.testing.assert_array_equal(b[k][early], a[k][early])
+    assert Profiles.load(run).t_end.tolist() == Profiles.load(ref).t_end.tolist()
+
+
 @pytest.mark.full  # a second resume path (about 6 s); the kill-and-resume test stays in the default suite
 def test_a_run_at_its_cap_continues_to_a_raised_cap(tmp_path):
     """``resume_run(DIR, t_end=T)`` (``shearstudy run --resume DIR --t-end T``) continues a run that finished at
