@@ -16,8 +16,8 @@ restart's contact history, docs/lammps.md, and the worker stops rather than run 
 steps, the samples, the checkpoints), each worker run right after a bare loop of its own, the median over rounds
 (the machine's speed drifts too much between rounds for the best of each to compare): the ratio of the steps per
 second a long run goes at.  ``ratio_whole_run`` counts each side's setup too (read_restart, the deck, the first
-neighbour list; the worker's measurements' preparation and the files it writes at the end), about 0.1 s that a
-run of 50 000 steps weights by 1.5 % and a study's seeds of a million steps by 0.1 %.  Writes
+neighbour list; the worker's measurements' preparation and the files it writes at the end; ``setup_s``), a
+fixed cost that a run of 50 000 steps weights about 20 times as much as a study's seeds of a million do.  Writes
 ``analysis/benchmarks/full/dem/worker_overhead.{json,md}``, recording the machine's load before and after.
 
     python analysis/benchmarks/worker_overhead.py --restart RUN/restart.STEP --case rotational \\
@@ -181,14 +181,15 @@ def measure(case: str, restart: Path, steps: int, repeats: int, dt_factor: float
     loop: dict[str, list[float]] = {name: [] for name in names}  # the run alone, as the worker's loop_s
     pairs: dict[str, list[float]] = {name: [] for name, _ in chosen}  # bare / variant of the loops, back to back
     pairs_whole: dict[str, list[float]] = {name: [] for name, _ in chosen}  # the same of the whole runs
+    # the all-on row also closes its windows and saves as the preset does (the other rows and the other
+    # benchmarks, whose runs are shorter than a window, close one window at the end)
+    scenes = {name: base.with_values({**over, **(preset_windows(case) if name == ALL_ON else {})}) if over else base
+              for name, over in chosen}
     with tempfile.TemporaryDirectory(prefix="shearstudy-overhead-") as tmp:
         for r in range(repeats):  # A B A B: every variant once per round, each right after a bare loop of its own
-            for name, over in chosen:
+            for name, sc in scenes.items():
                 for times, t in zip((whole, loop), bare(base, restart)):
                     times["bare"].append(t)
-                # the all-on row also closes its windows and saves as the preset does (the other rows and the
-                # other benchmarks, whose runs are shorter than a window, close one window at the end)
-                sc = base.with_values({**over, **(preset_windows(case) if name == ALL_ON else {})}) if over else base
                 ran = worker(sc, restart, Path(tmp) / f"{len(whole[name])}-{name.replace(' ', '')}")
                 for times, t in zip((whole, loop), ran):
                     times[name].append(t)

@@ -207,7 +207,7 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
     if steadiness is not None and resume:
         steadiness.resume(step)
     bar, row, measures, refreshed = None, {}, [], None
-    loop_from, loop_t0, loop_s = step, None, None
+    loop_from, loop_t0, loop_s = step, None, None  # where and when the sampling loop began, how long it took
     homogeneous = lees_edwards.is_lees_edwards(scene)
     try:
         lmp.commands_string(setup)
@@ -236,7 +236,7 @@ def drive(run_dir: Path, threads: int = 1, progress: bool = True, resume: bool =
         # collector stops walking it at every full collection: that walk cost 0.5 % of the worker's CPU time at
         # the fast preset's cadences (perf, N = 5000), and the samples' arrays are freed by reference counts.
         gc.freeze()
-        loop_from, loop_t0 = step, time.perf_counter()
+        loop_t0 = time.perf_counter()
         # a sheared periodic box: every chunk is part of one run for fix deform (shearstudy.dem.lees_edwards)
         keywords = lees_edwards.run_keywords(scene, step) if homogeneous else ""
         while step < n_steps:

@@ -18,7 +18,6 @@ import numpy as np
 from shearstudy.dem import band as band_mod
 from shearstudy.dem.measurements.protocol import Frame, Measurement
 from shearstudy.dem.measurements.profiles import profile_meta
-from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.errors import InputError
 from shearstudy.profiles import FIELDS, Profiles
 from shearstudy.runfolder import BAND_LINE, BAND_PROFILES
@@ -82,8 +81,7 @@ class BandFrame(Measurement):
         meta = {"units": {"mean": "sigma", "amplitude": "sigma", "wavelength": "sigma", "t": "2 sigma/U"},
                 "L": s.length, "height": s.box.height,
                 "what": "band centreline of every sample (shearstudy.dem.band.centreline)"}
-        self.store = WindowStore(folder.file(BAND_LINE), meta)
-        self.store.resume(t_keep)
+        self.store = self.open_store(folder.file(BAND_LINE), meta, resume_step)
 
     def sample(self, frame: Frame) -> dict:
         if not self.ctx.root:
@@ -136,4 +134,4 @@ class BandFrame(Measurement):
         if self._unsaved and self._current is not None:
             self._current.save(self.ctx.folder.file(BAND_PROFILES))
         self._unsaved = False
-        self.store.save()
+        super().save()

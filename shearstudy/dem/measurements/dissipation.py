@@ -46,7 +46,6 @@ import numpy as np
 
 from shearstudy.dem.deck import DISSIPATION_FIX, compiled_dissipation, lammps_contact
 from shearstudy.dem.measurements.protocol import Frame, Measurement
-from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.dem.sampling import TimeSeries, gather
 from shearstudy.errors import RunAborted
 from shearstudy.runfolder import DISSIPATION_BAND_PROFILES, DISSIPATION_PROFILES, DISSIPATION_SERIES
@@ -82,8 +81,8 @@ class Dissipation(Measurement):
                 "L": s.length, "height": s.box.height,
                 "what": "power lost by mobile-mobile contacts, binned by the slab of the pair midpoint, mean over "
                         "the window's samples: D = normal dashpot + tangential loss, D_t = tangential loss alone"}
-        self.store = WindowStore(folder.file(DISSIPATION_PROFILES), meta, static={"y_edges": self.edges})
-        self.store.resume(None if resume_step is None else resume_step * s.time.dt)
+        self.store = self.open_store(folder.file(DISSIPATION_PROFILES), meta, resume_step,
+                                     static={"y_edges": self.edges})
         self.frames: list[np.ndarray] = []
         self.band = None
         if s.measure.band:
@@ -97,9 +96,8 @@ class Dissipation(Measurement):
                          "what": meta["what"].replace("pair midpoint", "pair midpoint's distance from the band "
                                                       "centreline") + "; area: the slab's accessible area (sigma^2)"}
             band_meta["units"] = {**meta["units"], "area": "sigma^2"}
-            self.band_store = WindowStore(folder.file(DISSIPATION_BAND_PROFILES), band_meta,
-                                          static={"y_edges": self.band.y_edges})
-            self.band_store.resume(None if resume_step is None else resume_step * s.time.dt)
+            self.band_store = self.open_store(folder.file(DISSIPATION_BAND_PROFILES), band_meta, resume_step,
+                                              static={"y_edges": self.band.y_edges})
             self.band_frames: list[np.ndarray] = []
             self.active = None  # compiled: the centreline the running interval is binned in
 
@@ -219,13 +217,6 @@ class Dissipation(Measurement):
             if self.band_frames:
                 self.band_store.append(t0, t1, self._window(self.band_frames))
             self.band_frames = []
-
-    def save(self):
-        if not self.ctx.root:
-            return
-        self.store.save()
-        if self.band is not None:
-            self.band_store.save()
 
     def conclude(self) -> dict:
         if self.ctx.root:

@@ -34,7 +34,6 @@ from shearstudy.dem.lees_edwards import RDF_BIN, RDF_CUT, RDF_FIX, VIRIAL_FIX
 from shearstudy.dem.measurements.dissipation import Dissipation
 from shearstudy.dem.measurements.protocol import Frame, Measurement
 from shearstudy.dem.measurements.series import global_fix_vector
-from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.dem.sampling import TimeSeries
 from shearstudy.lees_edwards import image_separation, shear_rate_lammps
 from shearstudy.runfolder import HOMOGENEOUS_SERIES, PAIR_DISTRIBUTION
@@ -67,10 +66,9 @@ class HomogeneousShear(Measurement):
                 folder.file(stale).unlink(missing_ok=True)
         self.series = TimeSeries(folder.file(HOMOGENEOUS_SERIES), keep_until=resume_step, columns=COLUMNS)
         edges = np.arange(self.n_rdf + 1) * RDF_BIN
-        self.rdf = WindowStore(folder.file(PAIR_DISTRIBUTION),
-                               {"what": "g(r) of the mobile disks at the samples, window mean", "r": "sigma"},
-                               static={"r_edges": edges})
-        self.rdf.resume(None if resume_step is None else resume_step * s.time.dt)
+        self.rdf = self.open_store(folder.file(PAIR_DISTRIBUTION),
+                                   {"what": "g(r) of the mobile disks at the samples, window mean", "r": "sigma"},
+                                   resume_step, static={"r_edges": edges})
         self.g_frames: list[np.ndarray] = []
 
     def sample(self, frame: Frame) -> dict:
@@ -111,10 +109,6 @@ class HomogeneousShear(Measurement):
             return
         self.rdf.append(t0, t1, {"g": np.mean(self.g_frames, axis=0)})
         self.g_frames = []
-
-    def save(self):
-        if self.ctx.root:
-            self.rdf.save()
 
     def conclude(self) -> dict:
         if self.ctx.root:

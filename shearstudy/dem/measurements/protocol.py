@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.runfolder import RunFolder
 from shearstudy.scene import Scene
 
@@ -66,6 +67,15 @@ class Measurement:
     def __init__(self, ctx: RunContext):
         self.ctx = ctx
         self.scene = ctx.scene
+        self._stores: list[WindowStore] = []  # the window files :meth:`save` writes
+
+    def open_store(self, path, meta: dict, resume_step: int | None, static: dict | None = None) -> WindowStore:
+        """A per-window file of this measurement, holding on resume the windows up to ``resume_step`` (None:
+        a fresh run), written by :meth:`save`."""
+        store = WindowStore(path, meta, static=static)
+        store.resume(None if resume_step is None else resume_step * self.scene.time.dt)
+        self._stores.append(store)
+        return store
 
     def prepare(self, resume_step: int | None) -> None:
         pass
@@ -77,7 +87,8 @@ class Measurement:
         pass
 
     def save(self) -> None:
-        pass
+        for store in self._stores:
+            store.save()
 
     def conclude(self) -> dict:
         return {}

@@ -44,7 +44,6 @@ import numpy as np
 
 from shearstudy.dem.deck import STRESS_COLUMNS, band_stress_bins, stress_bins
 from shearstudy.dem.measurements.protocol import Frame, Measurement
-from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.profiles import flow_fields
 from shearstudy.runfolder import STRESS_BAND_PROFILES, STRESS_PROFILES
 
@@ -170,8 +169,7 @@ class Stress(Measurement):
                 "blocks": s.measure.blocks, "frame": self.frame_name}
         if resume_step is None:
             self.ctx.folder.file(self.path).unlink(missing_ok=True)
-        self.store = WindowStore(self.ctx.folder.file(self.path), meta, static={"y_edges": self.edges})
-        self.store.resume(None if resume_step is None else resume_step * s.time.dt)
+        self.store = self.open_store(self.ctx.folder.file(self.path), meta, resume_step, static={"y_edges": self.edges})
 
     def _collisional(self) -> np.ndarray:
         """The deck's per-bin averages since the last sample: (len(COLL), bins), LAMMPS units."""
@@ -281,10 +279,6 @@ class Stress(Measurement):
                 arrays[k] = a
         self.store.append(t0, t1, arrays)
         self.frames_kin, self.frames_coll, self.frames_area, self.frames_inside = [], [], [], []
-
-    def save(self):
-        if self.ctx.root:
-            self.store.save()
 
 
 class StressBand(Stress):

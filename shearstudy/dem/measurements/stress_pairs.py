@@ -37,7 +37,6 @@ import numpy as np
 
 from shearstudy.dem.deck import lammps_contact
 from shearstudy.dem.measurements.protocol import Frame, Measurement
-from shearstudy.dem.measurements.windows import WindowStore
 from shearstudy.dem.sampling import gather
 from shearstudy.errors import RunAborted
 from shearstudy.runfolder import STRESS_PAIRS_PROFILES
@@ -123,8 +122,7 @@ class StressPairs(Measurement):
                 "frame": "x-averaged", "sampled": "every measure.sample_every steps"}
         if resume_step is None:
             ctx.folder.file(self.path).unlink(missing_ok=True)
-        self.store = WindowStore(ctx.folder.file(self.path), meta, static={"y_edges": self.edges})
-        self.store.resume(None if resume_step is None else resume_step * s.time.dt)
+        self.store = self.open_store(ctx.folder.file(self.path), meta, resume_step, static={"y_edges": self.edges})
 
     def _contacts(self, frame: Frame, f: np.ndarray, torque: np.ndarray | None):
         """(i, j, r, F, power): 0-based atom indices, branch x_i − x_j and the force on i that LAMMPS applied
@@ -219,7 +217,3 @@ class StressPairs(Measurement):
                 arrays[k + "_err"] = np.std([b[k] for b in blocks], axis=0, ddof=1) / math.sqrt(nb)
         self.store.append(t0, t1, arrays)
         self.frames = []
-
-    def save(self):
-        if self.ctx.root:
-            self.store.save()
