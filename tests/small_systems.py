@@ -50,7 +50,8 @@ def compiled_beside_variables(intervals: int = 4, seed: int = 11, bin_width: flo
     ``intervals`` intervals of 20 samples every atom gets a band frame of its own (height, slope, 1/√(1 + slope²)
     and its unwrapped x, as ``StressBand._set_frame`` stores them).  Returns, per interval, whether both arrays
     are equal bit for bit (``equal``), whether every disk fell in a ỹ bin and the f·y, f·ỹ sums were loaded, the
-    disks of this rank that crossed x = L, and the number of MPI ranks.  ``bin_width``: the slabs' width
+    disks of this rank that crossed x = L, the number of MPI ranks, the plugin's evaluations (``evaluations``)
+    and how many of them read the pair style's per-atom virial directly (``direct``, the fix's scalar).  ``bin_width``: the slabs' width
     ``measure.bin`` (σ; the quick scene's own by default)."""
     from shearstudy import scene as scene_mod
 
@@ -91,6 +92,8 @@ def compiled_beside_variables(intervals: int = 4, seed: int = 11, bin_width: flo
         x = np.array(lmp.numpy.extract_atom("x")[:n, 0])
         out["crossed"] = int(np.sum(np.abs(np.array(lmp.numpy.extract_compute("sbxu", 1, 1)[:n]) - x) > 1.0))
         out["ranks"] = int(lmp.extract_setting("world_size"))
+        # how many of the plugin's evaluations read the pair style's per-atom virial without the compute
+        out["direct"], out["evaluations"] = int(lmp.extract_fix("cstress", 0, 0)), intervals * 20 * (S // E)
     finally:
         close_lammps(lmp)  # on two MPI ranks it also ends MPI, so mpiexec sees both exit cleanly
     return out

@@ -4,7 +4,8 @@ The plugin's ``fix shearstudy/stress/bins`` must give the same per-slab sums as 
 ``fix ave/chunk`` it replaces, in the channel and in the band frame.  Both run side by side in one real LAMMPS
 instance of the quick scene, on one trajectory, with a band frame stored by hand in every atom (heights and
 slopes that differ from atom to atom, disks crossing the periodic boundary between frames), and are compared
-bit for bit.  A real run with ``measure.compiled = true`` writes the same stress files as one without.  The
+bit for bit.  On one process the plugin reads the pair style's per-atom virial itself while the variables read
+``compute stress/atom``; on two ranks both read the compute.  A real run with ``measure.compiled = true`` writes the same stress files as one without.  The
 hand-computed configurations of ``test_stress.py`` run both ways too.
 """
 
@@ -35,6 +36,9 @@ def test_compiled_sums_equal_the_variables_bit_for_bit_on_one_trajectory():
     assert res["equal"] == [True] * 4  # four intervals, each with new per-atom frames
     assert res["every_disk_binned"] and res["loaded"]  # every disk in a ỹ bin, walls included; f·y, f·ỹ sums loaded
     assert res["crossed"] > 0  # some disks crossed x = L between frames: the unwrapped x is exercised
+    # on one process every evaluation read the pair style's per-atom virial itself, ghost images included
+    # (newton on), and still equalled the variables, which read compute stress/atom
+    assert res["direct"] == res["evaluations"] > 0
 
 
 @pytest.mark.parametrize("width", [0.5, 0.75])
@@ -61,6 +65,7 @@ def test_compiled_sums_equal_the_variables_on_two_mpi_ranks():
     assert len(results) == 2 and all(r["ranks"] == 2 for r in results)
     for r in results:
         assert r["equal"] == [True] * 4 and r["every_disk_binned"] and r["loaded"]
+        assert r["direct"] == 0  # on two ranks a ghost's owner may be elsewhere: the plugin invokes the compute
 
 
 def test_a_run_with_compiled_sums_writes_the_same_stress_files(tmp_path):

@@ -13,8 +13,15 @@
 //
 // Nevery, Nrepeat, Nfreq as for `fix ave/chunk`: every Nevery steps, Nrepeat times before each multiple of
 // Nfreq, the per-bin sums are taken, and their mean over the Nrepeat evaluations is the output (as
-// `fix ave/chunk ... norm none`).  STRESS_ATOM_ID is a `compute stress/atom` (6 columns xx yy zz xy xz yz)
-// that serves this fix alone: the fix schedules it, so the per-atom virial is tallied at its evaluations only.
+// `fix ave/chunk ... norm none`).  STRESS_ATOM_ID is a `compute stress/atom NULL virial` (6 columns xx yy zz
+// xy xz yz) that serves this fix alone: the fix schedules it, so the per-atom virial is tallied at its
+// evaluations only.  On one process, with the pair style the only source of per-atom virial, the fix does not
+// invoke the compute: it reads the pair style's per-atom virial itself, adds each ghost image's share to the
+// disk it images (as the compute's reverse communication does) and scales it by -nktv2p, the compute's
+// arithmetic on the same numbers, in the pass that bins them.  That leaves out the compute's own passes over
+// every atom (clear, copy, communicate, scale), which cost about as much as the binning.  Otherwise (several
+// processes, bonds, k-space, a fix with a per-atom virial, a disk with two ghost images) it invokes the compute.
+// The fix's global scalar counts the evaluations that read the per-atom virial directly.
 // Bin m (0-based) holds Y0 + m H <= y < Y0 + (m+1) H; atoms outside the NBINS bins are left out.
 //
 // channel: bins in y; the fix's global array has NBINS rows and 10 columns, as `fix ave/chunk` of a
@@ -329,9 +336,15 @@ class FixStressBins : public Averaged {
     size_array_rows = frames.channel.n;
     size_array_cols = NSUM + 1;
     extarray = 0;
+    scalar_flag = 1;    // the number of evaluations that read the pair style's per-atom virial directly
+    extscalar = 0;
   }
 
-  ~FixStressBins() override { frames.destroy(memory); }
+  ~FixStressBins() override
+  {
+    frames.destroy(memory);
+    memory->destroy(image_of);
+  }
 
   void init() override
   {
@@ -345,6 +358,8 @@ class FixStressBins : public Averaged {
     // often as this fix reads it.  Taken off that list (timeflag 0), the compute is scheduled by schedule()
     // below at this fix's evaluations only; it must serve this fix alone.
     stress->timeflag = 0;
+    if (strcmp(stress->style, "stress/atom") != 0)
+      error->all(FLERR, "fix shearstudy/stress/bins: {} is not a compute stress/atom", stress_id);
     frames.find(lmp, STYLE);
     Averaged::init();
   }
@@ -356,6 +371,8 @@ class FixStressBins : public Averaged {
     if (j == 0) return channel.y0 + (i + 0.5) * channel.h;
     return (j >= 1 && j <= NSUM) ? channel.out[i][j - 1] : 0.0;
   }
+
+  double compute_scalar() override { return (double) direct_evaluations; }
 
   double memory_usage() override { return 4.0 * (frames.channel.n + frames.band.n) * NSUM * sizeof(double); }
 
@@ -377,32 +394,107 @@ class FixStressBins : public Averaged {
   // one evaluation: this step's per-bin sums of both frames in one pass over the atoms, summed over all ranks
   void evaluate(bool) override
   {
-    if (!(stress->invoked_flag & Compute::INVOKED_PERATOM)) {
+    const bool direct = read_directly();
+    if (direct) direct_evaluations++;
+    if (!direct && !(stress->invoked_flag & Compute::INVOKED_PERATOM)) {
       stress->compute_peratom();
       stress->invoked_flag |= Compute::INVOKED_PERATOM;
     }
     frames.load(atom, domain);
-    double **s = stress->array_atom;
-    double **x = atom->x, **f = atom->f, **v = atom->v;
-    imageint *image = atom->image;
-    int *mask = atom->mask;
+    // the rows of LAMMPS's per-atom arrays lie one after the other (Memory::create): read as one block each
+    const double *x = &atom->x[0][0], *f = &atom->f[0][0], *v = &atom->v[0][0];
+    const imageint *image = atom->image;
+    const int *mask = atom->mask;
     const int n = atom->nlocal;
+    const bool has_band = frames.has_band;
     Bins &channel = frames.channel, &band = frames.band;
-    for (int i = 0; i < n; i++) {
-      if (!(mask[i] & groupbit)) continue;
-      const double y = x[i][1];
-      int b = channel.bin(y);
-      if (b >= 0) add(channel.one[b], f[i], v[i], s[i], y);
-      if (frames.has_band) {
-        const double yt = frames.ytilde(i, frames.unwrapped_x(domain, x[i], image[i]), y);
-        b = band.bin(yt);
-        if (b >= 0) add(band.one[b], f[i], v[i], s[i], yt);
+    // In blocks of disks: first each disk's bins (and ytilde), then its sums.  Were a disk's band bin found in
+    // the pass that adds to it, every store would wait for that bin and the next disk's loads for the stores;
+    // found beforehand, the stores' addresses are known as the loop reaches them.  Each bin receives the same
+    // terms in the same order as in one pass.
+    constexpr int BLOCK = 256;
+    int chan_bin[BLOCK], band_bin[BLOCK];
+    double ytilde[BLOCK];
+    for (int start = 0; start < n; start += BLOCK) {
+      const int end = start + BLOCK < n ? start + BLOCK : n;
+      for (int i = start; i < end; i++) {
+        const int k = i - start;
+        chan_bin[k] = band_bin[k] = -1;
+        if (!(mask[i] & groupbit)) continue;
+        const double y = x[3 * i + 1];
+        chan_bin[k] = channel.bin(y);
+        if (!has_band) continue;
+        ytilde[k] = frames.ytilde(i, frames.unwrapped_x(domain, x + 3 * i, image[i]), y);
+        band_bin[k] = band.bin(ytilde[k]);
+      }
+      for (int i = start; i < end; i++) {
+        const int k = i - start, bc = chan_bin[k], bb = band_bin[k];
+        if (bc < 0 && bb < 0) continue;
+        double own[4];    // with direct: disk i's stress*volume xx yy (zz) xy, compute stress/atom's 0 1 (2) 3
+        const double *s = direct ? virial_of(i, mask[i], own) : stress->array_atom[i];
+        if (bc >= 0) add(channel.one[bc], f + 3 * i, v + 3 * i, s, x[3 * i + 1]);
+        if (bb >= 0) add(band.one[bb], f + 3 * i, v + 3 * i, s, ytilde[k]);
       }
     }
     frames.reduce(world);
   }
 
  private:
+  int *image_of = nullptr;    // per owned disk, the index of its ghost image, or -1 (read_directly())
+  int nimage = 0;             // the length of image_of
+  double **vatom = nullptr;   // the pair style's per-atom virial of this step (read_directly())
+  double nktv2p = 0.0;        // -force->nktv2p, the compute's conversion to stress*volume
+  int stress_bit = 0;         // the compute's group: its stress is zero outside it
+  bigint direct_evaluations = 0;    // the fix's global scalar
+
+  // Whether this step's per-atom stress can be read from the pair style as compute stress/atom NULL virial
+  // would give it, and if so the ghost image of every owned disk (image_of) for virial_of()
+  bool read_directly()
+  {
+    Pair *pair = force->pair;
+    if (comm->nprocs > 1 || !pair || !pair->vatom || !pair->vflag_atom || update->vflag_atom != update->ntimestep ||
+        force->bond || force->angle || force->dihedral || force->improper || force->kspace)
+      return false;
+    for (int k = 0; k < modify->nfix; k++)
+      if (modify->fix[k]->virial_peratom_flag) return false;
+    vatom = pair->vatom;
+    nktv2p = -force->nktv2p;
+    stress_bit = stress->groupbit;
+    const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
+    if (nimage < atom->nmax) {
+      memory->grow(image_of, atom->nmax, "shearstudy/stress/bins:image_of");
+      nimage = atom->nmax;
+    }
+    for (int i = 0; i < nlocal; i++) image_of[i] = -1;
+    // with newton on, the pair style tallies ghosts' shares, which the compute adds to the disk they image
+    if (!force->newton) return true;
+    const tagint *tag = atom->tag;
+    for (int g = nlocal; g < nall; g++) {
+      const int owner = atom->map(tag[g]);    // the owned copy on one process (Atom::map prefers it)
+      if (owner < 0 || owner >= nlocal || image_of[owner] >= 0) return false;    // two images: order matters
+      image_of[owner] = g;
+    }
+    return true;
+  }
+
+  // disk i's stress*volume (columns xx yy zz xy) from the pair style's per-atom virial: its own share plus its
+  // ghost image's, times -nktv2p, each column summed and scaled in the order compute stress/atom uses
+  const double *virial_of(int i, int imask, double *own) const
+  {
+    if (!(imask & stress_bit)) {
+      own[0] = own[1] = own[2] = own[3] = 0.0;
+      return own;
+    }
+    const double *vi = vatom[i];
+    const int g = image_of[i];
+    for (int k = 0; k < 4; k++) {
+      double sum = 0.0 + vi[k];    // the compute clears its array and adds the pair's share to it
+      if (g >= 0) sum += vatom[g][k];
+      own[k] = sum * nktv2p;
+    }
+    return own;
+  }
+
   static constexpr const char *STYLE = "shearstudy/stress/bins";
   std::string stress_id;
   Compute *stress = nullptr;
