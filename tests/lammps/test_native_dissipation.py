@@ -26,8 +26,9 @@ pytestmark = needs_plugin
 GAMMA_N, GAMMA_T, KT, MU = 6.0, 2.0, 750.0, 0.5
 
 
-def _hand_pairs():
-    """The three pairs, their frames and the fix's readings (vector, channel rows, band rows)."""
+def _hand_pairs(fixes_before=()):
+    """The three pairs, their frames and the fix's readings (vector, channel rows, band rows); ``fixes_before``:
+    deck lines placed just before the dissipation fix (so that they act on the forces before it reads them)."""
     s = scene_mod.shipped("quick").with_values({"measure.stress": True, "measure.band": True,
                                                 "measure.compiled": True})
     L, H, nb = s.length, s.box.height, s.n_bins
@@ -37,7 +38,7 @@ def _hand_pairs():
     fix = (f"fix dis mobile {native.DISSIPATION_STYLE} 1 1 1 {GAMMA_N!r} {KN!r} 1 channel {-H / 2!r} {H / nb!r} {nb} "
            f"band {gb['y0']!r} {gb['h']!r} {gb['bins']}")
     extra = ["create_atoms 2 single 50.0 -2.1 0 units box", "set type 2 diameter 1.0", "set type 2 mass 1.0",
-             "group mobile type 1", fix]
+             "group mobile type 1", *fixes_before, fix]
     lmp = disks(s, xy, v, pair=f"pair_style gran/hooke/history {KN!r} {KT!r} {GAMMA_N!r} {GAMMA_T!r} {MU!r} 1",
                 extra=extra)
     try:
@@ -86,6 +87,16 @@ def test_hand_computed_contacts_give_every_number_of_the_fix():
         want[int(math.floor((yt - gb["y0"]) / gb["h"]))] += row
     assert slab(0.3) != int(math.floor((yt_a + H / 2) / gb["h"]))  # the band frame moved pair A's slab
     np.testing.assert_allclose(band, want, rtol=1e-6, atol=1e-9)
+
+
+def test_a_fix_that_sets_forces_does_not_hide_a_contact_from_the_scan():
+    # The scan skips disks without force, which touch nothing when the pair style is the only force.  A fix that
+    # sets forces breaks that: here every force is zeroed before the fix reads them, and every contact must
+    # still be found, with the same numbers.
+    _, vec, channel, band = _hand_pairs()
+    _, vec0, channel0, band0 = _hand_pairs(["fix zero all setforce 0.0 0.0 0.0"])
+    assert vec[5:].tolist() == vec0[5:].tolist() == [2, 1]  # the contact counts: two bulk pairs, one wall pair
+    assert np.array_equal(vec0, vec) and np.array_equal(channel0, channel) and np.array_equal(band0, band)
 
 
 def test_a_run_evaluated_at_the_samples_writes_the_python_routes_files(tmp_path):

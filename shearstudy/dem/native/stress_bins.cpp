@@ -34,7 +34,8 @@
 //
 // The dissipation measurement's Python side reads every contact at the sample instants only.  This fix
 // evaluates the same losses at every evaluation (Nevery, Nrepeat, Nfreq as above) from the pair style's own
-// neighbour list, so their time average between samples is not an instantaneous value:
+// neighbour list (passing over disks without force, which touch nothing: see init()), so their time average
+// between samples is not an instantaneous value:
 //
 //   fix ID MOBILE shearstudy/dissipation/bins Nevery Nrepeat Nfreq GAMMA_N K_N TANGENTIAL channel Y0 H NBINS
 //       [band Y0 H NBINS]
@@ -534,6 +535,15 @@ class FixDissipationBins : public Averaged {
       error->all(FLERR, "fix {}: the pair style's single() gives no tangential force and sliding velocity", STYLE);
     if (!atom->radius_flag || !atom->rmass_flag) error->all(FLERR, "fix {}: needs atom_style sphere", STYLE);
     if (atom->map_style == Atom::MAP_NONE) error->all(FLERR, "fix {}: needs atom_modify map", STYLE);
+    // Only a handful of the list's pairs touch at a time in a granular gas, and a disk that touches nothing feels
+    // no contact force: the scan skips the pairs of disks whose force is exactly zero, which halves its time.
+    // A touching disk could be skipped only if its contact forces cancelled to the last bit in every component
+    // (a set of measure zero), or if a fix set forces after the pair style (fix setforce, freeze, ...: any
+    // post_force fix but enforce2d, which zeroes f_z alone); with such a fix the scan reads every disk.
+    skip_forceless = true;
+    for (int k = 0; k < modify->nfix; k++)
+      if ((modify->fmask[k] & (POST_FORCE | POST_FORCE_RESPA)) && strcmp(modify->fix[k]->style, "enforce2d") != 0)
+        skip_forceless = false;
     frames.find(lmp, STYLE);
     Averaged::init();
   }
@@ -579,8 +589,10 @@ class FixDissipationBins : public Averaged {
     const NeighList *list = pair->list;    // set up after the fixes' init(), so looked up here
     if (!list) error->all(FLERR, "fix {}: the pair style has no neighbour list", STYLE);
     double sums[4] = {0.0, 0.0, 0.0, 0.0}, elastic = 0.0, n_pp = 0.0, n_pw = 0.0;
+    double **f = atom->f;
     for (int ii = 0; ii < list->inum; ii++) {
       const int i = list->ilist[ii];
+      if (skip_forceless && f[i][0] == 0.0 && f[i][1] == 0.0 && f[i][2] == 0.0) continue;
       const int *jlist = list->firstneigh[i];
       for (int jj = 0; jj < list->numneigh[i]; jj++) {
         const int j = jlist[jj] & NEIGHMASK;
@@ -642,6 +654,7 @@ class FixDissipationBins : public Averaged {
   static constexpr int NTOTAL = 7;    // D_pp D_pw Dt_pp Dt_pw (means), E_el n_pp n_pw (at the last evaluation)
   double gamma_n = 0.0, kn = 0.0;
   bool tangential = false;
+  bool skip_forceless = false;    // the scan passes over disks without force (init())
   Pair *pair = nullptr;
   Frames frames;
   double power[4] = {0.0, 0.0, 0.0, 0.0}, last[3] = {0.0, 0.0, 0.0}, totals[NTOTAL];
