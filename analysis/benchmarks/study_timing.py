@@ -163,7 +163,10 @@ RETIMED = (("timing-repeat.json", "timed again"),
                                   "evaluations only"),
            ("timing-saves.json", "timed a fifth time, with the measurements' window files written at checkpoints "
                                  "instead of at every window and the worker's lasting objects frozen for Python's "
-                                 "collector"))
+                                 "collector"),
+           ("timing-plugin.json", "timed a sixth time, with the stress plugin reading the per-atom virial itself and "
+                                  "finding its bins a block at a time, and the loss plugin passing over disks "
+                                  "without force"))
 
 
 def table(args) -> int:
@@ -224,7 +227,7 @@ def table(args) -> int:
         lines += ["", f"The same study {what} ({name}): {repeat['total_s']:.0f} s in all, {repeat['dem_s']:.0f} s "
                   f"of DEM, onsets {repeat['t_steady']}; load before {repeat['load_before'][0]:.2f}, after "
                   f"{repeat['load_after'][0]:.2f}" + (".  Its steady-profile errors equal the first timing's to the last "
-                  "digit: the same computation, so the machine's speed is what differs."
+                  "digit: the same computation, so what differs is the machine's speed and the change named."
                   if repeat.get("steady_profile_err") == timing.get("steady_profile_err") else ".")
                   + (f"  Against the study in {repeat['verdicts_reference']}: {_flags(repeat)} "
                      f"(verdicts{name[len('timing'):-len('.json')]}.md)." if repeat.get("verdicts_reference") else "")]
@@ -249,7 +252,7 @@ def _plot(timing: dict, ref: dict | None, path: Path, full: dict | None = None, 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    fig, ax = plt.subplots(figsize=(9.6, 4.2))
     warm = " (warm starts)" if is_warm(timing) else ""
     cold = timing.get("cold_reference") or {}
     for case, mk in (("rotational", "s"), ("nonrotational", "o")):
@@ -287,7 +290,7 @@ def _plot(timing: dict, ref: dict | None, path: Path, full: dict | None = None, 
     ax.set_xlabel("wall time from scratch on 2 cores [min]")
     ax.set_ylabel("RMS standard error of the steady ν profile [1]")
     ax.set_title("The full study: time against steady-profile error", fontsize=9)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the axes: no point hidden
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
