@@ -115,6 +115,13 @@ def run(args) -> int:
     return 0
 
 
+def _when(timing: dict) -> str:
+    """When a timing's study ran: its results' start time, from the study folder if it is still there."""
+    path = Path(timing.get("study_folder", "")) / "results.json"
+    started = json.loads(path.read_text()).get("provenance", {}).get("started") if path.exists() else None
+    return f"on {started}" if started else f"from {timing.get('study_folder')}"
+
+
 def write_verdicts(res: dict, ref: dict, tag: str, made_by: str) -> dict:
     """``verdicts{tag}.{json,md}`` under ``OUT``: the study ``res`` against ``ref`` (both ``results.json`` as
     dicts, :func:`shearstudy.study.verdicts.match`); returns the comparison."""
@@ -156,17 +163,17 @@ def _flags(timing: dict) -> str:
     return ", ".join(f"{k} = {str(timing[k]).lower()}" for k in ("verdicts_match", "verdicts_consistent") if k in timing)
 
 
-#: the chosen design's study timed again, the same computation (``run --tag``): its file and what it was
-RETIMED = (("timing-repeat.json", "timed again"),
+#: the chosen design's study timed at other times, the same computation (``run --tag``): its file and what it was;
+#: ``timing.json`` holds the latest timing, of the package as it is
+RETIMED = (("timing-first.json", "timed first, in a slow phase of the machine and before the changes the later timings "
+                                 "name"),
+           ("timing-repeat.json", "timed again, straight after"),
            ("timing-again.json", "timed a third time, with the plugin's slab lookup rid of its division"),
            ("timing-virial.json", "timed a fourth time, with the per-atom virial tallied at the plugin's "
                                   "evaluations only"),
            ("timing-saves.json", "timed a fifth time, with the measurements' window files written at checkpoints "
                                  "instead of at every window and the worker's lasting objects frozen for Python's "
-                                 "collector"),
-           ("timing-plugin.json", "timed a sixth time, with the stress plugin reading the per-atom virial itself and "
-                                  "finding its bins a block at a time, and the loss plugin passing over disks "
-                                  "without force"))
+                                 "collector"))
 
 
 def table(args) -> int:
@@ -204,6 +211,8 @@ def table(args) -> int:
             lines += ["", f"{label}: the total is summed over {len(t['sessions'])} sessions of the same study "
                       "(" + ", ".join(f"{x['wall_s']:.0f} s" for x in t["sessions"]) + "): "
                       f"{t['sessions'][0].get('note') or ''}."]
+    lines += ["", f"The chosen row is the latest timing (timing.json), of shearstudy {timing.get('version')} as it ran "
+              f"{_when(timing)}; the same computation timed at other times and after other changes follows below."]
     cold = timing.get("cold_reference")
     if cold:
         lines += ["", f"Beside it, {cold['what']}: {cold['total_s']:.0f} s in all, t_steady "
@@ -226,8 +235,9 @@ def table(args) -> int:
     for repeat, what, name in retimed:  # the same study timed again (study_timing.py run --tag repeat, --tag again)
         lines += ["", f"The same study {what} ({name}): {repeat['total_s']:.0f} s in all, {repeat['dem_s']:.0f} s "
                   f"of DEM, onsets {repeat['t_steady']}; load before {repeat['load_before'][0]:.2f}, after "
-                  f"{repeat['load_after'][0]:.2f}" + (".  Its steady-profile errors equal the first timing's to the last "
-                  "digit: the same computation, so what differs is the machine's speed and the change named."
+                  f"{repeat['load_after'][0]:.2f}" + (".  Its steady-profile errors equal the chosen row's to the last "
+                  "digit: the same computation, so what differs is the machine's speed"
+                  + (" and the code changes named" if (" with " in what or " before " in what) else "") + "."
                   if repeat.get("steady_profile_err") == timing.get("steady_profile_err") else ".")
                   + (f"  Against the study in {repeat['verdicts_reference']}: {_flags(repeat)} "
                      f"(verdicts{name[len('timing'):-len('.json')]}.md)." if repeat.get("verdicts_reference") else "")]
@@ -258,7 +268,7 @@ def _plot(timing: dict, ref: dict | None, path: Path, full: dict | None = None, 
     for case, mk in (("rotational", "s"), ("nonrotational", "o")):
         e = timing["steady_profile_err"].get(case)
         if e:
-            ax.plot(timing["total_s"] / 60, e["nu"], mk, color="C0", label=f"chosen settings{warm}: {case}")
+            ax.plot(timing["total_s"] / 60, e["nu"], mk, color="C0", label=f"chosen settings{warm}, latest timing: {case}")
         f = ((full or {}).get("steady_profile_err") or {}).get(case)
         if f:
             fw = " (warm starts)" if is_warm(full) else ""
