@@ -115,13 +115,6 @@ def run(args) -> int:
     return 0
 
 
-def _when(timing: dict) -> str:
-    """When a timing's study ran: its results' start time, from the study folder if it is still there."""
-    path = Path(timing.get("study_folder", "")) / "results.json"
-    started = json.loads(path.read_text()).get("provenance", {}).get("started") if path.exists() else None
-    return f"on {started}" if started else f"from {timing.get('study_folder')}"
-
-
 def write_verdicts(res: dict, ref: dict, tag: str, made_by: str) -> dict:
     """``verdicts{tag}.{json,md}`` under ``OUT``: the study ``res`` against ``ref`` (both ``results.json`` as
     dicts, :func:`shearstudy.study.verdicts.match`); returns the comparison."""
@@ -163,17 +156,17 @@ def _flags(timing: dict) -> str:
     return ", ".join(f"{k} = {str(timing[k]).lower()}" for k in ("verdicts_match", "verdicts_consistent") if k in timing)
 
 
-#: the chosen design's study timed at other times, the same computation (``run --tag``): its file and what it was;
-#: ``timing.json`` holds the latest timing, of the package as it is
+#: the chosen design's study timed at other times, the same computation (``run --tag``): its file, what it was and
+#: whether the code differed from the latest timing's, which ``timing.json`` holds (of the package as it is)
 RETIMED = (("timing-first.json", "timed first, in a slow phase of the machine and before the changes the later timings "
-                                 "name"),
-           ("timing-repeat.json", "timed again, straight after"),
-           ("timing-again.json", "timed a third time, with the plugin's slab lookup rid of its division"),
+                                 "name", True),
+           ("timing-repeat.json", "timed again, straight after", True),
+           ("timing-again.json", "timed a third time, with the plugin's slab lookup rid of its division", True),
            ("timing-virial.json", "timed a fourth time, with the per-atom virial tallied at the plugin's "
-                                  "evaluations only"),
+                                  "evaluations only", True),
            ("timing-saves.json", "timed a fifth time, with the measurements' window files written at checkpoints "
                                  "instead of at every window and the worker's lasting objects frozen for Python's "
-                                 "collector"))
+                                 "collector", True))
 
 
 def table(args) -> int:
@@ -211,8 +204,8 @@ def table(args) -> int:
             lines += ["", f"{label}: the total is summed over {len(t['sessions'])} sessions of the same study "
                       "(" + ", ".join(f"{x['wall_s']:.0f} s" for x in t["sessions"]) + "): "
                       f"{t['sessions'][0].get('note') or ''}."]
-    lines += ["", f"The chosen row is the latest timing (timing.json), of shearstudy {timing.get('version')} as it ran "
-              f"{_when(timing)}; the same computation timed at other times and after other changes follows below."]
+    lines += ["", f"The chosen row is the latest timing (timing.json), of shearstudy {timing.get('version')} as it is "
+              "now; the same computation timed at other times and after other changes follows below."]
     cold = timing.get("cold_reference")
     if cold:
         lines += ["", f"Beside it, {cold['what']}: {cold['total_s']:.0f} s in all, t_steady "
@@ -231,13 +224,14 @@ def table(args) -> int:
             lines.append(f"Its DEM: {lr['seeds']} seeds, CPU seconds per case {lr['dem_cpu_s']} "
                          f"(≈ {sum(lr['dem_cpu_s'].values()) / 2:.0f} s of wall time on 2 cores).")
             timing["literal_reference"] = {**lr, "steady_profile_err": ref}
-    retimed = [(json.loads((OUT / name).read_text()), what, name) for name, what in RETIMED if (OUT / name).exists()]
-    for repeat, what, name in retimed:  # the same study timed again (study_timing.py run --tag repeat, --tag again)
+    retimed = [(json.loads((OUT / name).read_text()), what, name, changed) for name, what, changed in RETIMED
+               if (OUT / name).exists()]
+    for repeat, what, name, changed in retimed:  # the same study timed again (study_timing.py run --tag repeat, --tag again)
         lines += ["", f"The same study {what} ({name}): {repeat['total_s']:.0f} s in all, {repeat['dem_s']:.0f} s "
                   f"of DEM, onsets {repeat['t_steady']}; load before {repeat['load_before'][0]:.2f}, after "
                   f"{repeat['load_after'][0]:.2f}" + (".  Its steady-profile errors equal the chosen row's to the last "
                   "digit: the same computation, so what differs is the machine's speed"
-                  + (" and the code changes named" if (" with " in what or " before " in what) else "") + "."
+                  + (" and the code changes since" if changed else "") + "."
                   if repeat.get("steady_profile_err") == timing.get("steady_profile_err") else ".")
                   + (f"  Against the study in {repeat['verdicts_reference']}: {_flags(repeat)} "
                      f"(verdicts{name[len('timing'):-len('.json')]}.md)." if repeat.get("verdicts_reference") else "")]
@@ -273,7 +267,7 @@ def _plot(timing: dict, ref: dict | None, path: Path, full: dict | None = None, 
         if f:
             fw = " (warm starts)" if is_warm(full) else ""
             ax.plot(full["total_s"] / 60, f["nu"], mk, color="C3", label=f"full precision{fw}: {case}")
-        for k, (repeat, what, _) in enumerate(retimed or []):
+        for k, (repeat, what, _, _) in enumerate(retimed or []):
             r = (repeat.get("steady_profile_err") or {}).get(case)
             if r:
                 ax.plot(repeat["total_s"] / 60, r["nu"], mk, color="C0", mfc="none", ms=6 + 3 * k,
