@@ -51,8 +51,8 @@ def compiled_beside_variables(intervals: int = 4, seed: int = 11, bin_width: flo
     and its unwrapped x, as ``StressBand._set_frame`` stores them).  Returns, per interval, whether both arrays
     are equal bit for bit (``equal``), whether every disk fell in a ỹ bin and the f·y, f·ỹ sums were loaded, the
     disks of this rank that crossed x = L, the number of MPI ranks, the plugin's evaluations (``evaluations``)
-    and how many of them read the pair style's per-atom virial directly (``direct``, the fix's scalar).  ``bin_width``: the slabs' width
-    ``measure.bin`` (σ; the quick scene's own by default)."""
+    and how many of them read the pair style's per-atom virial directly (``direct``, the fix's scalar).
+    ``bin_width``: the slabs' width ``measure.bin`` (σ; the quick scene's own by default)."""
     from shearstudy import scene as scene_mod
 
     s = scene_mod.shipped("quick").with_values({"measure.stress": True, "measure.band": True, "time.t_end": 2.0,

@@ -5,8 +5,8 @@ The plugin's ``fix shearstudy/stress/bins`` must give the same per-slab sums as 
 instance of the quick scene, on one trajectory, with a band frame stored by hand in every atom (heights and
 slopes that differ from atom to atom, disks crossing the periodic boundary between frames), and are compared
 bit for bit.  On one process the plugin reads the pair style's per-atom virial itself while the variables read
-``compute stress/atom``; on two ranks both read the compute.  A real run with ``measure.compiled = true`` writes the same stress files as one without.  The
-hand-computed configurations of ``test_stress.py`` run both ways too.
+``compute stress/atom``; on two ranks both read the compute.  A real run with ``measure.compiled = true`` writes
+the same stress files as one without.  The hand-computed configurations of ``test_stress.py`` run both ways too.
 """
 
 import json
